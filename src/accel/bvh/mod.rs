@@ -1,0 +1,1 @@
+//! Pure-Rust wide BVH backend (binned SAH build, SIMD packet traversal).

@@ -1,0 +1,1 @@
+//! The Embree backend of [`super::Accel`].

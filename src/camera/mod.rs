@@ -1,0 +1,1 @@
+//! Cameras and per-pixel ray bundles (centre + four corners).

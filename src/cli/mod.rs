@@ -1,0 +1,48 @@
+//! Command-line front end. `anyhow` lives here and nowhere else: each subcommand
+//! turns the library's typed errors into one message and a non-zero exit.
+
+mod bench;
+mod diff;
+mod info;
+mod render;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// satrender: glTF 2.0 to OpenEXR with 5-ray bundles and summed-area-table texture filtering.
+#[derive(Parser, Debug)]
+#[command(name = "satrender", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Render a glTF scene (or the built-in default scene) to OpenEXR.
+    Render(render::RenderArgs),
+    /// Print what a glTF scene contains.
+    Info(info::InfoArgs),
+    /// Benchmark ray-bundle throughput of every backend and strategy.
+    Bench(bench::BenchArgs),
+    /// Compare two EXR images (RMSE, PSNR, relative MSE, FLIP).
+    Diff(diff::DiffArgs),
+}
+
+/// Parses arguments, runs the subcommand, prints any error and returns the exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Info(a) => info::run(a),
+        Command::Bench(a) => bench::run(a),
+        Command::Diff(a) => diff::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("satrender: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

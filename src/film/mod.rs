@@ -1,0 +1,1 @@
+//! The film: beauty and AOV buffers, OpenEXR output and PNG preview.

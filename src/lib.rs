@@ -1,0 +1,21 @@
+//! satrender: a glTF 2.0 to OpenEXR renderer that traces five rays per pixel
+//! (centre and corners), derives each pixel's texture footprint from the bundle and
+//! averages textures over it with summed-area tables.
+//!
+//! Data flow: [`scene`] loads a glTF file; [`accel`] builds Embree or the pure-Rust
+//! BVH over its meshes; [`camera`] makes a [`camera`] bundle per pixel; [`footprint`]
+//! turns the bundle's hits into a UV footprint; [`texture`] filters over it;
+//! [`shading`] evaluates glTF PBR with shadow rays; [`film`] writes EXR and PNG.
+#![warn(missing_docs)]
+
+pub mod accel;
+pub mod camera;
+#[cfg(feature = "embree")]
+pub mod embree;
+pub mod film;
+pub mod footprint;
+pub mod ray;
+pub mod render;
+pub mod scene;
+pub mod shading;
+pub mod texture;

@@ -1,0 +1,1 @@
+//! The renderer: tiles, bundles, footprints, shading, into a film.

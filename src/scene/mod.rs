@@ -1,0 +1,310 @@
+//! The scene as the renderer sees it: world-space triangle meshes, glTF PBR
+//! materials, textures with their samplers, cameras and lights.
+//!
+//! Everything here is immutable after loading and shared read-only by all threads.
+//! Loading from glTF 2.0 lives in [`load`].
+
+pub mod load;
+
+pub use load::{load, load_from_slice, LoadOptions, SceneError};
+
+use crate::accel::TriangleMesh;
+use crate::texture::Texture;
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use std::sync::Arc;
+
+/// Axis-aligned bounding box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Minimum corner.
+    pub min: Vec3,
+    /// Maximum corner.
+    pub max: Vec3,
+}
+
+impl Default for Aabb {
+    fn default() -> Self {
+        Self::EMPTY
+    }
+}
+
+impl Aabb {
+    /// The empty box (grows from nothing).
+    pub const EMPTY: Aabb =
+        Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+
+    /// Grows the box to contain `p`.
+    pub fn grow(&mut self, p: Vec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    /// Whether the box contains nothing.
+    pub fn is_empty(&self) -> bool {
+        self.min.cmpgt(self.max).any()
+    }
+
+    /// Centre point.
+    pub fn center(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    /// Diagonal length.
+    pub fn diagonal(&self) -> f32 {
+        (self.max - self.min).length()
+    }
+}
+
+/// One glTF triangle primitive instance, transformed to world space.
+///
+/// Its index in [`Scene::meshes`] is its geometry id in the accelerators.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    /// Node and mesh name, for messages.
+    pub name: String,
+    /// World-space positions.
+    pub positions: Vec<Vec3>,
+    /// World-space unit shading normals, one per vertex (generated when the file has none).
+    pub normals: Vec<Vec3>,
+    /// World-space tangents with handedness in `w` (glTF convention), present when a
+    /// normal map needs them.
+    pub tangents: Option<Vec<Vec4>>,
+    /// TEXCOORD_0 and TEXCOORD_1, when present.
+    pub texcoords: [Option<Vec<Vec2>>; 2],
+    /// COLOR_0 as linear RGBA, when present.
+    pub colors: Option<Vec<Vec4>>,
+    /// Triangles, counter-clockwise front faces in world space (winding already
+    /// flipped for negative-determinant transforms). Every index is in range.
+    pub indices: Vec<[u32; 3]>,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+}
+
+impl Mesh {
+    /// The borrowed geometry an accelerator builds from.
+    pub fn triangle_mesh(&self) -> TriangleMesh<'_> {
+        TriangleMesh { positions: &self.positions, indices: &self.indices }
+    }
+}
+
+/// glTF `alphaMode`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AlphaMode {
+    /// Alpha ignored.
+    #[default]
+    Opaque,
+    /// Alpha compared with the material's cutoff; below it, the surface is not there.
+    Mask,
+    /// Alpha blended.
+    Blend,
+}
+
+/// `KHR_texture_transform` as an affine map of UV: `uv' = matrix * uv + offset`
+/// (spec: translation * rotation * scale, rotation counter-clockwise in UV).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvTransform {
+    /// The 2x2 linear part, columns as in glam; footprints are transformed by it too.
+    pub matrix: glam::Mat2,
+    /// Translation.
+    pub offset: Vec2,
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        Self { matrix: glam::Mat2::IDENTITY, offset: Vec2::ZERO }
+    }
+}
+
+impl UvTransform {
+    /// Builds the transform from the extension's offset, rotation (radians) and scale.
+    pub fn from_offset_rotation_scale(offset: Vec2, rotation: f32, scale: Vec2) -> Self {
+        let (s, c) = rotation.sin_cos();
+        // KHR_texture_transform: rotation matrix [[c, s], [-s, c]] (row-major) applied
+        // after scale and before translation.
+        let rot = glam::Mat2::from_cols(Vec2::new(c, -s), Vec2::new(s, c));
+        Self { matrix: rot * glam::Mat2::from_diagonal(scale), offset }
+    }
+
+    /// Applies the transform to a UV point.
+    pub fn apply(&self, uv: Vec2) -> Vec2 {
+        self.matrix * uv + self.offset
+    }
+}
+
+/// A material's reference to a texture (glTF `textureInfo`).
+#[derive(Clone, Debug)]
+pub struct TextureRef {
+    /// Index into [`Scene::textures`].
+    pub texture: usize,
+    /// Which TEXCOORD set (0 or 1) the texture reads.
+    pub tex_coord: usize,
+    /// `KHR_texture_transform`, identity when absent.
+    pub transform: UvTransform,
+}
+
+/// glTF metallic-roughness material (spec section 3.9 and appendix B).
+#[derive(Clone, Debug)]
+pub struct Material {
+    /// Name, for messages.
+    pub name: String,
+    /// Linear RGBA factor.
+    pub base_color_factor: Vec4,
+    /// sRGB-encoded base colour texture (decoded to linear on load).
+    pub base_color_texture: Option<TextureRef>,
+    /// Metalness factor.
+    pub metallic_factor: f32,
+    /// Perceptual roughness factor.
+    pub roughness_factor: f32,
+    /// Roughness in G, metalness in B (linear).
+    pub metallic_roughness_texture: Option<TextureRef>,
+    /// Tangent-space normal map (linear).
+    pub normal_texture: Option<TextureRef>,
+    /// `normalTexture.scale`.
+    pub normal_scale: f32,
+    /// Ambient occlusion in R (linear).
+    pub occlusion_texture: Option<TextureRef>,
+    /// `occlusionTexture.strength`.
+    pub occlusion_strength: f32,
+    /// Linear RGB emissive factor.
+    pub emissive_factor: Vec3,
+    /// `KHR_materials_emissive_strength`, 1 when absent.
+    pub emissive_strength: f32,
+    /// sRGB-encoded emissive texture (decoded to linear on load).
+    pub emissive_texture: Option<TextureRef>,
+    /// Alpha mode.
+    pub alpha_mode: AlphaMode,
+    /// Alpha cutoff for [`AlphaMode::Mask`].
+    pub alpha_cutoff: f32,
+    /// Whether back faces are shaded as front faces.
+    pub double_sided: bool,
+}
+
+impl Default for Material {
+    /// The glTF default material: white, metallic 1, roughness 1, single-sided.
+    fn default() -> Self {
+        Self {
+            name: "default".into(),
+            base_color_factor: Vec4::ONE,
+            base_color_texture: None,
+            metallic_factor: 1.0,
+            roughness_factor: 1.0,
+            metallic_roughness_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
+            occlusion_texture: None,
+            occlusion_strength: 1.0,
+            emissive_factor: Vec3::ZERO,
+            emissive_strength: 1.0,
+            emissive_texture: None,
+            alpha_mode: AlphaMode::Opaque,
+            alpha_cutoff: 0.5,
+            double_sided: false,
+        }
+    }
+}
+
+/// Camera projection (glTF `camera`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Perspective with vertical field of view `yfov` (radians).
+    Perspective {
+        /// Vertical field of view in radians.
+        yfov: f32,
+        /// Width / height, when the file fixes it.
+        aspect_ratio: Option<f32>,
+        /// Near plane distance.
+        znear: f32,
+        /// Far plane distance; `None` is infinite.
+        zfar: Option<f32>,
+    },
+    /// Orthographic with half-extents `xmag`, `ymag`.
+    Orthographic {
+        /// Half width of the view volume.
+        xmag: f32,
+        /// Half height of the view volume.
+        ymag: f32,
+        /// Near plane distance.
+        znear: f32,
+        /// Far plane distance.
+        zfar: f32,
+    },
+}
+
+/// A camera placed in the world. glTF cameras look down their local -Z with +Y up.
+#[derive(Clone, Debug)]
+pub struct SceneCamera {
+    /// Camera (or node) name.
+    pub name: String,
+    /// Projection.
+    pub projection: Projection,
+    /// Camera-to-world transform (rigid; scale removed).
+    pub camera_to_world: Mat4,
+}
+
+/// `KHR_lights_punctual` light type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// Parallel light along `direction`; intensity in lux.
+    Directional,
+    /// Point light at `position`; intensity in candela.
+    Point,
+    /// Spot light at `position` along `direction`; intensity in candela.
+    Spot {
+        /// Inner cone angle (radians).
+        inner_cone_angle: f32,
+        /// Outer cone angle (radians).
+        outer_cone_angle: f32,
+    },
+}
+
+/// A punctual light in world space.
+#[derive(Clone, Debug)]
+pub struct Light {
+    /// Name, for messages.
+    pub name: String,
+    /// Type.
+    pub kind: LightKind,
+    /// Linear RGB colour.
+    pub color: Vec3,
+    /// Intensity (lux for directional, candela otherwise).
+    pub intensity: f32,
+    /// Range cut-off, `None` for infinite.
+    pub range: Option<f32>,
+    /// World-space position (unused for directional lights).
+    pub position: Vec3,
+    /// Unit world-space direction the light travels (node's -Z).
+    pub direction: Vec3,
+}
+
+/// A loaded scene.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    /// Where it came from (file path or `<built-in>`), for messages.
+    pub source: String,
+    /// World-space meshes; index = geometry id.
+    pub meshes: Vec<Mesh>,
+    /// Materials; meshes without one use an appended default.
+    pub materials: Vec<Material>,
+    /// Decoded textures, shared by every material that uses them.
+    pub textures: Vec<Arc<Texture>>,
+    /// Cameras from the file, in glTF order of their nodes.
+    pub cameras: Vec<SceneCamera>,
+    /// Lights from the file.
+    pub lights: Vec<Light>,
+    /// World-space bounds of all meshes.
+    pub bounds: Aabb,
+    /// Non-fatal problems met while loading (also printed by the CLI).
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    /// Total triangle count.
+    pub fn triangle_count(&self) -> usize {
+        self.meshes.iter().map(|m| m.indices.len()).sum()
+    }
+
+    /// The geometry the accelerators build from (geometry id = mesh index).
+    pub fn triangle_meshes(&self) -> Vec<TriangleMesh<'_>> {
+        self.meshes.iter().map(Mesh::triangle_mesh).collect()
+    }
+}

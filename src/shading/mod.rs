@@ -1,0 +1,1 @@
+//! glTF metallic-roughness shading, lights and shadow rays.

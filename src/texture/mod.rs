@@ -1,0 +1,142 @@
+//! Textures: decoded linear texel images with glTF samplers, and the filters that
+//! average them over a pixel's UV footprint (summed-area table by default).
+
+use crate::footprint::UvFootprint;
+use glam::Vec4;
+use std::sync::Arc;
+
+/// Texel storage. Values are linear; integer formats are normalised (`x / 255`,
+/// `x / 65535`). sRGB images are decoded to linear `U16` on load so the 8-bit
+/// quantisation of the encoded values is not compounded.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Texels {
+    /// 8-bit linear data (normal maps, metallic-roughness, occlusion).
+    U8(Vec<u8>),
+    /// 16-bit linear data (16-bit PNGs, and sRGB images decoded to linear).
+    U16(Vec<u16>),
+    /// Floating-point linear data.
+    F32(Vec<f32>),
+}
+
+/// A decoded image: `width * height * channels` interleaved texels, rows top to
+/// bottom (glTF UV (0,0) is the top-left corner of the first texel).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TexelImage {
+    /// Width in texels (>= 1).
+    pub width: u32,
+    /// Height in texels (>= 1).
+    pub height: u32,
+    /// Channels per texel, 1 to 4.
+    pub channels: u8,
+    /// The texel data.
+    pub texels: Texels,
+}
+
+/// glTF sampler wrap mode, per axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+pub enum WrapMode {
+    /// 10497: the texture tiles.
+    #[default]
+    Repeat,
+    /// 33648: the texture tiles, every other copy mirrored.
+    MirroredRepeat,
+    /// 33071: the edge texels extend forever.
+    ClampToEdge,
+}
+
+/// glTF magnification filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MagFilter {
+    /// 9728.
+    Nearest,
+    /// 9729.
+    Linear,
+}
+
+/// glTF minification filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MinFilter {
+    /// 9728.
+    Nearest,
+    /// 9729.
+    Linear,
+    /// 9984.
+    NearestMipmapNearest,
+    /// 9985.
+    LinearMipmapNearest,
+    /// 9986.
+    NearestMipmapLinear,
+    /// 9987.
+    LinearMipmapLinear,
+}
+
+/// glTF sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Sampler {
+    /// Wrap along U (glTF `wrapS`).
+    pub wrap_s: WrapMode,
+    /// Wrap along V (glTF `wrapT`).
+    pub wrap_t: WrapMode,
+    /// Magnification filter hint from the file.
+    pub mag_filter: Option<MagFilter>,
+    /// Minification filter hint from the file.
+    pub min_filter: Option<MinFilter>,
+}
+
+/// The colour space the image was stored in before decoding to linear.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColorSpace {
+    /// sRGB transfer function (base colour, emissive); decoded on load.
+    Srgb,
+    /// Linear data (normals, metallic-roughness, occlusion).
+    Linear,
+}
+
+/// A texture of the scene: one decoded image and its sampler.
+#[derive(Clone, Debug)]
+pub struct Texture {
+    /// Image name or URI, for messages.
+    pub name: String,
+    /// Linear texels.
+    pub image: TexelImage,
+    /// Wrap modes and filter hints.
+    pub sampler: Sampler,
+    /// How the source image was encoded.
+    pub source_color_space: ColorSpace,
+}
+
+/// Which filter turns a footprint into a texture value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum FilterKind {
+    /// The texel under the footprint's centre.
+    Nearest,
+    /// Bilinear interpolation at the centre.
+    Bilinear,
+    /// Trilinear mip-mapping.
+    Trilinear,
+    /// Summed-area table box average over the footprint (the default).
+    #[default]
+    Sat,
+    /// Elliptical weighted average (pbrt-v4's parameters), the quality anchor.
+    Ewa,
+}
+
+/// A texture made ready for one filter (tables or mip chains built once).
+pub struct PreparedTexture {
+    texture: Arc<Texture>,
+    kind: FilterKind,
+}
+
+impl PreparedTexture {
+    /// Builds whatever `kind` needs for `texture`.
+    pub fn new(texture: Arc<Texture>, kind: FilterKind) -> Self {
+        Self { texture, kind }
+    }
+
+    /// The filtered RGBA value over `footprint` (channels expanded: 1 -> LLL1,
+    /// 2 -> LLLA, 3 -> RGB1).
+    pub fn sample(&self, footprint: &UvFootprint) -> Vec4 {
+        let _ = (&self.texture, self.kind, footprint);
+        todo!("texture filters")
+    }
+}
