@@ -1,1 +1,246 @@
 //! The Embree backend of [`super::Accel`].
+//!
+//! One Embree device and scene per backend; mesh `i` becomes geometry `i`. Ray groups
+//! from [`Accel::intersect_packets`] go to the smallest Embree packet (4, 8 or 16) that
+//! holds them, with the unused lanes masked off.
+
+use super::{validate_meshes, Accel, AccelError, AccelStats, TriangleMesh, MAX_PACKET};
+use crate::embree::{
+    BuildQuality, CommittedScene, Device, EmbreeError, RayHitPacket16, RayHitPacket4,
+    RayHitPacket8, RayPacket, Scene, SceneOptions, TriangleGeometry,
+};
+use crate::ray::{Hit, Ray};
+use std::time::Instant;
+
+/// How [`EmbreeAccel`] builds and traces.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EmbreeOptions {
+    /// BVH build quality.
+    pub quality: BuildQuality,
+    /// `RTC_SCENE_FLAG_ROBUST` (no missed hits on shared edges; a little slower).
+    pub robust: bool,
+    /// Pass Embree's COHERENT flag with ray groups (for primary pixel bundles; shadow
+    /// and single rays are traced incoherent).
+    pub coherent: bool,
+    /// Embree device configuration string (`"threads=2"`, ...); unknown keys are errors.
+    pub device_config: String,
+}
+
+impl Default for EmbreeOptions {
+    fn default() -> Self {
+        Self {
+            quality: BuildQuality::Medium,
+            robust: true,
+            coherent: true,
+            device_config: String::new(),
+        }
+    }
+}
+
+/// Embree-backed [`Accel`].
+#[derive(Debug)]
+pub struct EmbreeAccel {
+    scene: CommittedScene,
+    coherent: bool,
+    stats: AccelStats,
+}
+
+impl EmbreeAccel {
+    /// Builds with [`EmbreeOptions::default`].
+    pub fn build(meshes: &[TriangleMesh<'_>]) -> Result<Self, AccelError> {
+        Self::build_with(meshes, &EmbreeOptions::default())
+    }
+
+    /// Validates the meshes (indices in range, finite positions), then builds an Embree
+    /// scene in which geometry id `i` is `meshes[i]`.
+    pub fn build_with(
+        meshes: &[TriangleMesh<'_>],
+        options: &EmbreeOptions,
+    ) -> Result<Self, AccelError> {
+        validate_meshes(meshes)?;
+        let start = Instant::now();
+        let device = Device::with_config(&options.device_config)?;
+        let scene_options =
+            SceneOptions { quality: options.quality, robust: options.robust, compact: false };
+        let mut scene = Scene::new(&device, scene_options)?;
+        let mut buffer_bytes = 0;
+        for (i, mesh) in meshes.iter().enumerate() {
+            let geometry = TriangleGeometry::new(&device, mesh.positions, mesh.indices)?;
+            buffer_bytes += 12 * geometry.vertex_count() + 4 + 12 * geometry.triangle_count();
+            let id = scene.attach(geometry)?;
+            if id as usize != i {
+                return Err(EmbreeError::invalid_argument(format!(
+                    "mesh {i} got Embree geometry id {id}"
+                ))
+                .into());
+            }
+        }
+        let scene = scene.commit()?;
+        let build_seconds = start.elapsed().as_secs_f64();
+        let stats = AccelStats {
+            backend: "embree",
+            triangles: scene.triangle_count(),
+            build_seconds,
+            memory_bytes: device.memory_in_use() + buffer_bytes,
+            sah_cost: None,
+        };
+        Ok(Self { scene, coherent: options.coherent, stats })
+    }
+
+    /// The committed Embree scene.
+    pub fn scene(&self) -> &CommittedScene {
+        &self.scene
+    }
+
+    fn intersect_groups<P: RayPacket>(&self, rays: &[Ray], hits: &mut [Option<Hit>], width: usize) {
+        let mut packet = P::new(self.coherent);
+        for (group, out) in rays.chunks(width).zip(hits.chunks_mut(width)) {
+            if group.len() < width {
+                packet.clear();
+            }
+            for (lane, ray) in group.iter().enumerate() {
+                packet.set(lane, ray);
+            }
+            self.scene.intersect_packet(&mut packet);
+            for (lane, hit) in out.iter_mut().enumerate() {
+                *hit = packet.hit(lane);
+            }
+        }
+    }
+
+    fn occluded_groups<P: RayPacket>(&self, rays: &[Ray], out: &mut [bool], width: usize) {
+        let mut packet = P::new(self.coherent);
+        for (group, out) in rays.chunks(width).zip(out.chunks_mut(width)) {
+            if group.len() < width {
+                packet.clear();
+            }
+            for (lane, ray) in group.iter().enumerate() {
+                packet.set(lane, ray);
+            }
+            self.scene.occluded_packet(&mut packet);
+            for (lane, o) in out.iter_mut().enumerate() {
+                *o = packet.occluded(lane);
+            }
+        }
+    }
+}
+
+impl Accel for EmbreeAccel {
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.scene.intersect(ray, false)
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.scene.occluded(ray, false)
+    }
+
+    fn intersect_packets(&self, rays: &[Ray], hits: &mut [Option<Hit>], width: usize) {
+        let n = rays.len().min(hits.len());
+        let (rays, hits) = (&rays[..n], &mut hits[..n]);
+        match width.clamp(1, MAX_PACKET) {
+            1 => {
+                for (r, h) in rays.iter().zip(hits.iter_mut()) {
+                    *h = self.scene.intersect(r, self.coherent);
+                }
+            }
+            w @ 2..=4 => self.intersect_groups::<RayHitPacket4>(rays, hits, w),
+            w @ 5..=8 => self.intersect_groups::<RayHitPacket8>(rays, hits, w),
+            w => self.intersect_groups::<RayHitPacket16>(rays, hits, w),
+        }
+    }
+
+    fn occluded_packets(&self, rays: &[Ray], out: &mut [bool], width: usize) {
+        let n = rays.len().min(out.len());
+        let (rays, out) = (&rays[..n], &mut out[..n]);
+        match width.clamp(1, MAX_PACKET) {
+            1 => {
+                for (r, o) in rays.iter().zip(out.iter_mut()) {
+                    *o = self.scene.occluded(r, self.coherent);
+                }
+            }
+            w @ 2..=4 => self.occluded_groups::<RayHitPacket4>(rays, out, w),
+            w @ 5..=8 => self.occluded_groups::<RayHitPacket8>(rays, out, w),
+            w => self.occluded_groups::<RayHitPacket16>(rays, out, w),
+        }
+    }
+
+    fn stats(&self) -> AccelStats {
+        self.stats.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// Two unit quads (4 triangles, 2 meshes) stacked along z.
+    fn two_quads() -> (Vec<Vec3>, Vec<[u32; 3]>, Vec<Vec3>) {
+        let quad = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
+        let lifted = quad.iter().map(|p| *p + Vec3::Z).collect();
+        (quad, vec![[0, 1, 2], [0, 2, 3]], lifted)
+    }
+
+    #[test]
+    fn geometry_ids_are_mesh_indices_and_stats_are_filled() {
+        let (low, idx, high) = two_quads();
+        let meshes = [
+            TriangleMesh { positions: &high, indices: &idx },
+            TriangleMesh { positions: &low, indices: &idx },
+        ];
+        let acc = EmbreeAccel::build(&meshes).unwrap();
+        let down = Ray::new(Vec3::new(0.7, 0.2, 5.0), -Vec3::Z);
+        let up = Ray::new(Vec3::new(0.2, 0.7, -5.0), Vec3::Z);
+        let h = acc.intersect(&down).unwrap();
+        assert_eq!((h.geom_id, h.prim_id, h.t), (0, 0, 4.0));
+        let h = acc.intersect(&up).unwrap();
+        assert_eq!((h.geom_id, h.prim_id, h.t), (1, 1, 5.0));
+        let s = acc.stats();
+        assert_eq!((s.backend, s.triangles), ("embree", 4));
+        assert!(s.memory_bytes > 2 * (4 * 12 + 4 + 2 * 12), "{s:?}");
+        assert!(s.build_seconds > 0.0);
+    }
+
+    #[test]
+    fn results_do_not_depend_on_width() {
+        let (low, idx, high) = two_quads();
+        let meshes = [
+            TriangleMesh { positions: &low, indices: &idx },
+            TriangleMesh { positions: &high, indices: &idx },
+        ];
+        let acc = EmbreeAccel::build(&meshes).unwrap();
+        let rays: Vec<Ray> = (0..37)
+            .map(|i| {
+                let x = (i % 7) as f32 * 0.2 - 0.1;
+                let y = (i / 7) as f32 * 0.2 - 0.1;
+                Ray::new(Vec3::new(x, y, 3.0), Vec3::new(0.01 * i as f32, 0.0, -1.0))
+            })
+            .collect();
+        let mut reference = vec![None; rays.len()];
+        acc.intersect_packets(&rays, &mut reference, 1);
+        assert!(reference.iter().flatten().count() > 10);
+        let mut blocked_ref = vec![false; rays.len()];
+        acc.occluded_packets(&rays, &mut blocked_ref, 1);
+        for width in [2, 3, 4, 5, 7, 8, 9, 13, 16, 40] {
+            let mut hits = vec![None; rays.len()];
+            acc.intersect_packets(&rays, &mut hits, width);
+            assert_eq!(hits, reference, "width {width}");
+            let mut blocked = vec![false; rays.len()];
+            acc.occluded_packets(&rays, &mut blocked, width);
+            assert_eq!(blocked, blocked_ref, "width {width}");
+        }
+    }
+
+    #[test]
+    fn bad_index_is_an_accel_error() {
+        let pos = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        let err = EmbreeAccel::build(&[TriangleMesh { positions: &pos, indices: &[[0, 1, 9]] }])
+            .unwrap_err();
+        assert!(matches!(err, AccelError::IndexOutOfRange { index: 9, .. }), "{err}");
+    }
+}

@@ -1,0 +1,226 @@
+//! Scenes: geometries plus a built acceleration structure.
+//!
+//! A [`Scene`] collects geometries; [`Scene::commit`] builds it and yields a
+//! [`CommittedScene`], which cannot be modified any more and may be traced from many
+//! threads at once (Embree documents concurrent queries on a committed scene as safe).
+
+use super::compat;
+use super::device::Device;
+use super::error::EmbreeError;
+use super::geometry::TriangleGeometry;
+use super::packet::RayPacket;
+use super::sys;
+use crate::ray::{Hit, Ray};
+use glam::Vec3;
+
+/// Embree's BVH build quality (`RTCBuildQuality`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BuildQuality {
+    /// Fast build (Morton codes), slower tracing.
+    Low,
+    /// Binned SAH build: Embree's default.
+    #[default]
+    Medium,
+    /// SAH with spatial splits: slowest build, fastest tracing.
+    High,
+}
+
+impl BuildQuality {
+    fn raw(self) -> sys::RTCBuildQuality {
+        match self {
+            BuildQuality::Low => sys::RTC_BUILD_QUALITY_LOW,
+            BuildQuality::Medium => sys::RTC_BUILD_QUALITY_MEDIUM,
+            BuildQuality::High => sys::RTC_BUILD_QUALITY_HIGH,
+        }
+    }
+}
+
+/// How a scene is built.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SceneOptions {
+    /// BVH build quality (scene and geometries).
+    pub quality: BuildQuality,
+    /// `RTC_SCENE_FLAG_ROBUST`: avoid optimisations that lose hits at shared edges
+    /// (watertight-ish traversal, slightly slower).
+    pub robust: bool,
+    /// `RTC_SCENE_FLAG_COMPACT`: smaller BVH, slightly slower tracing.
+    pub compact: bool,
+}
+
+/// Owner of the `RTCScene` handle and of everything Embree reads while it lives.
+struct Handle {
+    raw: sys::RTCScene,
+    /// Geometry `i` has Embree geometry id `i`.
+    geometries: Vec<TriangleGeometry>,
+    device: Device,
+}
+
+impl Drop for Handle {
+    fn drop(&mut self) {
+        // SAFETY: `raw` came from rtcNewScene and this is our only reference. It is
+        // released before the `geometries` field (and their buffers) drops.
+        unsafe { sys::rtcReleaseScene(self.raw) };
+    }
+}
+
+/// A scene being assembled; not traceable until committed.
+pub struct Scene {
+    handle: Handle,
+    options: SceneOptions,
+}
+
+impl std::fmt::Debug for Scene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Scene")
+            .field("geometries", &self.handle.geometries.len())
+            .field("options", &self.options)
+            .finish()
+    }
+}
+
+impl Scene {
+    /// An empty scene on `device`.
+    pub fn new(device: &Device, options: SceneOptions) -> Result<Self, EmbreeError> {
+        // SAFETY: the device handle is live for the call.
+        let raw = unsafe { sys::rtcNewScene(device.raw()) };
+        device.check("rtcNewScene")?;
+        if raw.is_null() {
+            return Err(EmbreeError::invalid_argument("rtcNewScene returned null"));
+        }
+        let handle = Handle { raw, geometries: Vec::new(), device: device.clone() };
+        let mut flags = sys::RTC_SCENE_FLAG_NONE;
+        if options.robust {
+            flags |= sys::RTC_SCENE_FLAG_ROBUST;
+        }
+        if options.compact {
+            flags |= sys::RTC_SCENE_FLAG_COMPACT;
+        }
+        // SAFETY: `raw` is a live, uncommitted scene; both values are valid enumerators.
+        unsafe {
+            sys::rtcSetSceneFlags(raw, flags);
+            sys::rtcSetSceneBuildQuality(raw, options.quality.raw());
+        }
+        device.check("rtcSetSceneFlags")?;
+        Ok(Self { handle, options })
+    }
+
+    /// Commits `geometry` and attaches it; returns its geometry id, which is the number
+    /// of geometries attached before it (so ids equal the caller's mesh indices).
+    ///
+    /// A geometry from another device is rejected by Embree (`RTC_ERROR_INVALID_ARGUMENT`).
+    pub fn attach(&mut self, geometry: TriangleGeometry) -> Result<u32, EmbreeError> {
+        let id = u32::try_from(self.handle.geometries.len())
+            .ok()
+            .filter(|&id| id != compat::INVALID_GEOMETRY_ID)
+            .ok_or_else(|| EmbreeError::invalid_argument("too many geometries"))?;
+        geometry.commit(self.options.quality.raw())?;
+        // SAFETY: scene and geometry handles are live; Embree checks that both belong to
+        // the same device and that `id` is unused before binding. On success the scene
+        // holds its own reference and reads the geometry's buffers, which stay alive
+        // because `geometry` moves into `self.handle.geometries`.
+        unsafe { sys::rtcAttachGeometryByID(self.handle.raw, geometry.raw(), id) };
+        self.handle.device.check("rtcAttachGeometryByID")?;
+        geometry.device().check("rtcAttachGeometryByID")?;
+        self.handle.geometries.push(geometry);
+        Ok(id)
+    }
+
+    /// Number of attached geometries.
+    pub fn geometry_count(&self) -> usize {
+        self.handle.geometries.len()
+    }
+
+    /// Builds the BVH. The committed scene is immutable and thread-safe to trace.
+    pub fn commit(self) -> Result<CommittedScene, EmbreeError> {
+        // SAFETY: the scene handle is live and owned; no other thread can reach it.
+        unsafe { sys::rtcCommitScene(self.handle.raw) };
+        self.handle.device.check("rtcCommitScene")?;
+        Ok(CommittedScene { handle: self.handle })
+    }
+}
+
+/// A built scene: immutable, traced from any number of threads.
+pub struct CommittedScene {
+    handle: Handle,
+}
+
+// SAFETY: a committed scene is never modified again (no method takes `&mut self` or
+// touches its geometries), and Embree documents rtcIntersect*/rtcOccluded* on a committed
+// scene as safe to call concurrently from multiple threads. Dropping it from another
+// thread only releases reference counts.
+unsafe impl Send for CommittedScene {}
+// SAFETY: see Send; all `&self` methods are read-only queries.
+unsafe impl Sync for CommittedScene {}
+
+impl std::fmt::Debug for CommittedScene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CommittedScene")
+            .field("geometries", &self.handle.geometries.len())
+            .field("triangles", &self.triangle_count())
+            .finish()
+    }
+}
+
+impl CommittedScene {
+    pub(crate) fn raw(&self) -> sys::RTCScene {
+        self.handle.raw
+    }
+
+    /// The device the scene was built on.
+    pub fn device(&self) -> &Device {
+        &self.handle.device
+    }
+
+    /// Number of geometries (geometry ids are `0..geometry_count()`).
+    pub fn geometry_count(&self) -> usize {
+        self.handle.geometries.len()
+    }
+
+    /// Total number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.handle.geometries.iter().map(TriangleGeometry::triangle_count).sum()
+    }
+
+    /// Bounding box `(lower, upper)` of the built scene (empty scene: lower > upper).
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let mut b = sys::RTCBounds::default();
+        // SAFETY: committed live scene; `b` is a valid, 16-byte aligned RTCBounds.
+        unsafe { sys::rtcGetSceneBounds(self.handle.raw, &mut b) };
+        (Vec3::new(b.lower_x, b.lower_y, b.lower_z), Vec3::new(b.upper_x, b.upper_y, b.upper_z))
+    }
+
+    /// Closest hit of one ray. `coherent` selects Embree's coherent-ray optimisation.
+    /// Rays Embree does not accept (non-finite origin or direction, `tnear < 0` or
+    /// `tnear > tfar`) miss.
+    pub fn intersect(&self, ray: &Ray, coherent: bool) -> Option<Hit> {
+        if !compat::traceable(ray) {
+            return None;
+        }
+        let mut rh = sys::RTCRayHit { ray: compat::ray(ray), hit: compat::empty_hit() };
+        compat::intersect1(self, &mut rh, coherent);
+        compat::hit_of(&rh)
+    }
+
+    /// Whether anything blocks `ray` within `[tnear, tfar]`; untraceable rays are not
+    /// blocked (see [`Self::intersect`]).
+    pub fn occluded(&self, ray: &Ray, coherent: bool) -> bool {
+        if !compat::traceable(ray) {
+            return false;
+        }
+        let mut r = compat::ray(ray);
+        compat::occluded1(self, &mut r, coherent);
+        r.tfar == f32::NEG_INFINITY
+    }
+
+    /// Traces the active lanes of `packet` for closest hits (read them with
+    /// [`RayPacket::hit`]).
+    pub fn intersect_packet<P: RayPacket>(&self, packet: &mut P) {
+        packet.trace_intersect(self);
+    }
+
+    /// Traces the active lanes of `packet` for occlusion (read with
+    /// [`RayPacket::occluded`]).
+    pub fn occluded_packet<P: RayPacket>(&self, packet: &mut P) {
+        packet.trace_occluded(self);
+    }
+}
