@@ -300,3 +300,52 @@ mod v4 {
 pub(crate) fn traceable(r: &Ray) -> bool {
     r.org.is_finite() && r.dir.is_finite() && r.tnear >= 0.0 && r.tnear <= r.tfar
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(embree_v3)]
+    #[test]
+    fn context_matches_rtc_init_intersect_context() {
+        let ctx = context(false);
+        assert_eq!(ctx.flags, sys::RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT);
+        assert!(ctx.filter.is_none());
+        assert!(ctx.instID.iter().all(|&id| id == INVALID_GEOMETRY_ID));
+        assert_eq!(context(true).flags, sys::RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
+    }
+
+    #[cfg(embree_v4)]
+    #[test]
+    fn arguments_match_rtc_init_arguments() {
+        let a = intersect_args(false);
+        assert_eq!(a.flags, sys::RTC_RAY_QUERY_FLAG_INCOHERENT);
+        assert_eq!(a.feature_mask, sys::RTC_FEATURE_FLAG_ALL);
+        assert!(a.context.is_null() && a.filter.is_none() && a.intersect.is_none());
+        let o = occluded_args(true);
+        assert_eq!(o.flags, sys::RTC_RAY_QUERY_FLAG_COHERENT);
+        assert_eq!(o.feature_mask, sys::RTC_FEATURE_FLAG_ALL);
+        assert!(o.context.is_null() && o.filter.is_none() && o.occluded.is_none());
+    }
+
+    #[test]
+    fn rays_pass_every_geometry_mask_and_hits_start_invalid() {
+        let r = ray(&Ray::segment(Vec3::new(1.0, 2.0, 3.0), Vec3::Z, 0.5, 9.0));
+        assert_eq!(r.mask, 0xFFFF_FFFF);
+        assert_eq!((r.org_x, r.org_y, r.org_z, r.tnear, r.tfar), (1.0, 2.0, 3.0, 0.5, 9.0));
+        let h = empty_hit();
+        assert_eq!((h.geomID, h.primID), (INVALID_GEOMETRY_ID, INVALID_GEOMETRY_ID));
+        assert!(h.instID.iter().all(|&id| id == INVALID_GEOMETRY_ID));
+        assert_eq!(hit_of(&sys::RTCRayHit { ray: r, hit: h }), None);
+    }
+
+    #[test]
+    fn only_documented_rays_are_traceable() {
+        assert!(traceable(&Ray::new(Vec3::ZERO, Vec3::X)));
+        assert!(!traceable(&Ray::new(Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0))));
+        assert!(!traceable(&Ray::new(Vec3::splat(f32::INFINITY), Vec3::X)));
+        assert!(!traceable(&Ray::segment(Vec3::ZERO, Vec3::X, -0.1, 1.0)));
+        assert!(!traceable(&Ray::INACTIVE));
+        assert!(!traceable(&Ray::segment(Vec3::ZERO, Vec3::X, 0.0, f32::NAN)));
+    }
+}
