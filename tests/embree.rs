@@ -35,11 +35,30 @@ impl Pcg {
 }
 
 /// A random mesh with shared vertices: `n` vertices in `[-1, 1]^3`, triangles joining a
-/// random vertex to two of the following ones (varied sizes, many overlaps). No triangle
+/// random vertex to two of the following 16 (varied sizes, many overlaps). No triangle
 /// appears twice: duplicates tie exactly, and which of two identical triangles a
 /// traversal reports first is unspecified.
 fn random_mesh(rng: &mut Pcg, n: u32, triangles: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let pos: Vec<Vec3> = (0..n).map(|_| rng.vec(-1.0, 1.0)).collect();
+    // A random walk reflected at the cube's faces: consecutive vertices are close, so
+    // triangles are small to medium sized (a realistic BVH) while the walk folds over
+    // itself. (Clamping would put coplanar triangles on the faces: exact ties.)
+    let reflect = |x: f32| {
+        if x > 1.0 {
+            2.0 - x
+        } else if x < -1.0 {
+            -2.0 - x
+        } else {
+            x
+        }
+    };
+    let mut p = rng.vec(-1.0, 1.0);
+    let pos: Vec<Vec3> = (0..n)
+        .map(|_| {
+            let q = p + rng.vec(-0.12, 0.12);
+            p = Vec3::new(reflect(q.x), reflect(q.y), reflect(q.z));
+            p
+        })
+        .collect();
     let mut seen = std::collections::HashSet::new();
     let mut idx = Vec::with_capacity(triangles);
     while idx.len() < triangles {
