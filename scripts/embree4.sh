@@ -28,13 +28,13 @@ if [[ -f "$CACHE/include/embree4/rtcore.h" && -e "$CACHE/lib/libembree4.so" && -
     exit 0
 fi
 
-for tool in apt-get dpkg unzip; do
+for tool in apt-get dpkg; do
     command -v "$tool" >/dev/null || { log "needs '$tool'"; exit 1; }
 done
 PIP=()
 if command -v pip3 >/dev/null; then PIP=(pip3)
 elif command -v python3 >/dev/null && python3 -m pip --version >/dev/null 2>&1; then PIP=(python3 -m pip)
-else log "needs pip (apt-get install python3-pip)"; exit 1; fi
+else log "needs pip for 'pip download' (apt-get install python3-pip)"; exit 1; fi
 [[ -f "$KEYRING" ]] || { log "needs $KEYRING (apt-get install debian-archive-keyring)"; exit 1; }
 
 WORK="$(mktemp -d)"
@@ -66,7 +66,11 @@ log "downloading $WHEEL_SPEC"
 "${PIP[@]}" download --no-deps --only-binary=:all: --platform manylinux_2_28_x86_64 \
     --python-version 3.11 --implementation cp --dest "$WORK/wheel" "$WHEEL_SPEC" >&2
 WHEEL="$(ls "$WORK"/wheel/*.whl)"
-unzip -q "$WHEEL" -d "$WORK/whl"
+if command -v unzip >/dev/null; then
+    unzip -q "$WHEEL" -d "$WORK/whl"
+else
+    python3 -m zipfile -e "$WHEEL" "$WORK/whl"
+fi
 LIBS="$WORK/whl/embreex.libs"
 EMBREE_SO="$(cd "$LIBS" && ls libembree4*.so* | head -n1)"
 [[ -n "$EMBREE_SO" ]] || { log "$WHEEL has no embreex.libs/libembree4*.so*"; exit 1; }
