@@ -2,8 +2,9 @@
 //! materials, textures with their samplers, cameras and lights.
 //!
 //! Everything here is immutable after loading and shared read-only by all threads.
-//! Loading from glTF 2.0 lives in [`load`].
+//! Loading from glTF 2.0 lives in [`load`]; [`info`] summarises a loaded scene.
 
+pub mod info;
 pub mod load;
 
 pub use load::{load, load_from_slice, LoadOptions, SceneError};
@@ -287,7 +288,9 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Decoded textures, shared by every material that uses them.
     pub textures: Vec<Arc<Texture>>,
-    /// Cameras from the file, in glTF order of their nodes.
+    /// Cameras from the file, in the order their nodes are visited; when the file has
+    /// none, one default camera that frames the scene
+    /// ([`load::framing_camera`]).
     pub cameras: Vec<SceneCamera>,
     /// Lights from the file.
     pub lights: Vec<Light>,
@@ -306,5 +309,18 @@ impl Scene {
     /// The geometry the accelerators build from (geometry id = mesh index).
     pub fn triangle_meshes(&self) -> Vec<TriangleMesh<'_>> {
         self.meshes.iter().map(Mesh::triangle_mesh).collect()
+    }
+
+    /// The camera chosen by `selector`: an index into [`Scene::cameras`] or a camera
+    /// name; `None` picks the first camera (the loader always provides one).
+    pub fn camera(&self, selector: Option<&str>) -> Option<&SceneCamera> {
+        match selector {
+            None => self.cameras.first(),
+            Some(s) => s
+                .parse::<usize>()
+                .ok()
+                .and_then(|i| self.cameras.get(i))
+                .or_else(|| self.cameras.iter().find(|c| c.name == s)),
+        }
     }
 }

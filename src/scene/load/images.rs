@@ -1,0 +1,298 @@
+//! Images (spec 3.8.3) and samplers (3.8.4): each image fetched and decoded once per
+//! colour space, all in parallel (rayon), sRGB slots converted to linear 16-bit, and
+//! the decoded size checked against the limit from the image header before any
+//! pixel is decompressed (a small PNG can declare gigapixels).
+
+use super::buffers::Buffers;
+use super::error::{Diag, SceneError};
+use super::materials::TextureKey;
+use super::srgb;
+use super::uri::{self, Resolved};
+use crate::texture::{
+    ColorSpace, MagFilter, MinFilter, Sampler, TexelImage, Texels, Texture, WrapMode,
+};
+use gltf::json::texture as gt;
+use gltf::json::validation::Checked;
+use gltf::json::Root;
+use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
+use rayon::prelude::*;
+use std::io::Cursor;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// What fetching and decoding one image gave.
+enum Outcome {
+    Decoded(TexelImage),
+    /// The image file does not exist.
+    Missing(PathBuf),
+}
+
+/// A readable label for `images[index]`: its name, else its URI, else the path.
+fn label(root: &Root, index: usize) -> String {
+    let img = &root.images[index];
+    match (&img.name, &img.uri) {
+        (Some(n), _) => format!("images[{index}] '{n}'"),
+        (None, Some(u)) if !u.starts_with("data:") => format!("images[{index}] '{u}'"),
+        _ => format!("images[{index}]"),
+    }
+}
+
+fn fetch(
+    root: &Root,
+    buffers: &Buffers<'_>,
+    index: usize,
+    base: Option<&Path>,
+    max_bytes: u64,
+    diag: &Diag,
+) -> Result<Result<Vec<u8>, PathBuf>, SceneError> {
+    let img = &root.images[index];
+    let path = format!("images[{index}]");
+    match (&img.uri, img.buffer_view) {
+        (Some(u), _) => match uri::resolve(u, base, &format!("{path}.uri"), max_bytes, diag)? {
+            Resolved::Data { bytes, .. } => Ok(Ok(bytes)),
+            Resolved::File(file) => match uri::read_file(&file, &path, max_bytes, diag) {
+                Ok(bytes) => Ok(Ok(bytes)),
+                Err(SceneError::Io { source, .. })
+                    if source.kind() == std::io::ErrorKind::NotFound =>
+                {
+                    Ok(Err(file))
+                }
+                Err(e) => Err(e),
+            },
+        },
+        (None, Some(view)) => {
+            Ok(Ok(buffers.view(root, view.value(), &format!("{path}.bufferView"), diag)?.to_vec()))
+        }
+        (None, None) => Err(diag.json(path, "image has neither uri nor bufferView")),
+    }
+}
+
+/// Names the container format of bytes the `image` crate cannot decode here.
+fn describe_unsupported(bytes: &[u8], guessed: Option<ImageFormat>) -> String {
+    if bytes.starts_with(&[0xAB, b'K', b'T', b'X', b' ', b'2', b'0', 0xBB]) {
+        "KTX2 (KHR_texture_basisu)".to_owned()
+    } else if let Some(f) = guessed {
+        format!("{f:?}")
+    } else {
+        "an unknown format".to_owned()
+    }
+}
+
+/// Decodes `bytes`; the result keeps the file's channel count and bit depth, with
+/// sRGB colour channels converted to linear 16-bit.
+fn decode(
+    bytes: &[u8],
+    color_space: ColorSpace,
+    what: &str,
+    max_bytes: u64,
+    diag: &Diag,
+) -> Result<TexelImage, SceneError> {
+    let bad = |m: String| diag.invalid(format!("{what}: {m}"));
+    let mut reader = ImageReader::new(Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| bad(format!("cannot read image: {e}")))?;
+    match reader.format() {
+        Some(ImageFormat::Png | ImageFormat::Jpeg) => {}
+        other => {
+            return Err(bad(format!(
+                "{} images are not supported (only PNG and JPEG)",
+                describe_unsupported(bytes, other)
+            )))
+        }
+    }
+    // Limits are applied after our own size check, so an oversized image gets the
+    // loader's message rather than the decoder's.
+    reader.no_limits();
+    let mut decoder = reader.into_decoder().map_err(|e| bad(format!("cannot decode: {e}")))?;
+    let (w, h) = decoder.dimensions();
+    let ct = decoder.color_type();
+    let channels = u64::from(ct.channel_count());
+    let stored_bytes_per_channel =
+        match (color_space, ct.bytes_per_pixel() as u64 / channels.max(1)) {
+            (ColorSpace::Srgb, 1) => 2,
+            (_, b) => b,
+        };
+    let decoded = u64::from(w) * u64::from(h) * u64::from(ct.bytes_per_pixel());
+    let stored = u64::from(w) * u64::from(h) * channels * stored_bytes_per_channel;
+    let need = decoded.max(stored);
+    if need > max_bytes {
+        return Err(diag.too_large(
+            format!("{what} ({w}x{h}, {} channels)", channels),
+            need,
+            max_bytes,
+        ));
+    }
+    if w == 0 || h == 0 {
+        return Err(bad(format!("image is {w}x{h}")));
+    }
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(max_bytes);
+    decoder.set_limits(limits).map_err(|e| bad(format!("cannot decode: {e}")))?;
+    let img =
+        DynamicImage::from_decoder(decoder).map_err(|e| bad(format!("cannot decode: {e}")))?;
+    Ok(convert(img, color_space))
+}
+
+fn convert(img: DynamicImage, color_space: ColorSpace) -> TexelImage {
+    let (width, height) = (img.width(), img.height());
+    let channels = img.color().channel_count();
+    let srgb = color_space == ColorSpace::Srgb;
+    let c = channels as usize;
+    let texels = match img {
+        DynamicImage::ImageLuma8(b) => eight(b.into_raw(), c, srgb),
+        DynamicImage::ImageLumaA8(b) => eight(b.into_raw(), c, srgb),
+        DynamicImage::ImageRgb8(b) => eight(b.into_raw(), c, srgb),
+        DynamicImage::ImageRgba8(b) => eight(b.into_raw(), c, srgb),
+        DynamicImage::ImageLuma16(b) => sixteen(b.into_raw(), c, srgb),
+        DynamicImage::ImageLumaA16(b) => sixteen(b.into_raw(), c, srgb),
+        DynamicImage::ImageRgb16(b) => sixteen(b.into_raw(), c, srgb),
+        DynamicImage::ImageRgba16(b) => sixteen(b.into_raw(), c, srgb),
+        other => {
+            // Float images (not produced by PNG/JPEG): RGBA f32, sRGB decoded exactly.
+            let mut data = other.into_rgba32f().into_raw();
+            if srgb {
+                for (i, v) in data.iter_mut().enumerate() {
+                    if i % 4 != 3 {
+                        *v = srgb::eotf(f64::from(*v)) as f32;
+                    }
+                }
+            }
+            return TexelImage { width, height, channels: 4, texels: Texels::F32(data) };
+        }
+    };
+    TexelImage { width, height, channels, texels }
+}
+
+fn eight(data: Vec<u8>, channels: usize, srgb: bool) -> Texels {
+    if srgb {
+        Texels::U16(srgb::decode_u8(&data, channels))
+    } else {
+        Texels::U8(data)
+    }
+}
+
+fn sixteen(data: Vec<u16>, channels: usize, srgb: bool) -> Texels {
+    if srgb {
+        Texels::U16(srgb::decode_u16(&data, channels))
+    } else {
+        Texels::U16(data)
+    }
+}
+
+/// The sampler of `samplers[index]` (default sampler for `None`).
+fn sampler(root: &Root, index: Option<usize>, diag: &Diag) -> Result<Sampler, SceneError> {
+    let Some(i) = index else { return Ok(Sampler::default()) };
+    let s = &root.samplers[i];
+    let path = format!("samplers[{i}]");
+    let wrap = |w: &Checked<gt::WrappingMode>, field: &str| match w {
+        Checked::Valid(gt::WrappingMode::Repeat) => Ok(WrapMode::Repeat),
+        Checked::Valid(gt::WrappingMode::MirroredRepeat) => Ok(WrapMode::MirroredRepeat),
+        Checked::Valid(gt::WrappingMode::ClampToEdge) => Ok(WrapMode::ClampToEdge),
+        Checked::Invalid => Err(diag.json(format!("{path}.{field}"), "not a valid wrap mode")),
+    };
+    let mag_filter = match s.mag_filter {
+        None => None,
+        Some(Checked::Valid(gt::MagFilter::Nearest)) => Some(MagFilter::Nearest),
+        Some(Checked::Valid(gt::MagFilter::Linear)) => Some(MagFilter::Linear),
+        Some(Checked::Invalid) => {
+            return Err(diag.json(format!("{path}.magFilter"), "not a valid filter"))
+        }
+    };
+    let min_filter = match s.min_filter {
+        None => None,
+        Some(Checked::Valid(f)) => Some(match f {
+            gt::MinFilter::Nearest => MinFilter::Nearest,
+            gt::MinFilter::Linear => MinFilter::Linear,
+            gt::MinFilter::NearestMipmapNearest => MinFilter::NearestMipmapNearest,
+            gt::MinFilter::LinearMipmapNearest => MinFilter::LinearMipmapNearest,
+            gt::MinFilter::NearestMipmapLinear => MinFilter::NearestMipmapLinear,
+            gt::MinFilter::LinearMipmapLinear => MinFilter::LinearMipmapLinear,
+        }),
+        Some(Checked::Invalid) => {
+            return Err(diag.json(format!("{path}.minFilter"), "not a valid filter"))
+        }
+    };
+    Ok(Sampler {
+        wrap_s: wrap(&s.wrap_s, "wrapS")?,
+        wrap_t: wrap(&s.wrap_t, "wrapT")?,
+        mag_filter,
+        min_filter,
+    })
+}
+
+/// Decodes every texture of `keys` (in parallel, each image once per colour space).
+/// Returns one entry per key: the texture, or `None` when its image file is missing
+/// (a warning naming it is recorded and the slot falls back to its factor).
+pub(crate) fn load_textures(
+    root: &Root,
+    buffers: &Buffers<'_>,
+    keys: &[TextureKey],
+    base: Option<&Path>,
+    max_bytes: u64,
+    diag: &mut Diag,
+) -> Result<Vec<Option<Arc<Texture>>>, SceneError> {
+    let mut jobs: Vec<(usize, ColorSpace)> = Vec::new();
+    for k in keys {
+        let job = (k.image, k.color_space());
+        if !jobs.contains(&job) {
+            jobs.push(job);
+        }
+    }
+    let shared: &Diag = diag;
+    let outcomes: Vec<Result<Outcome, SceneError>> = jobs
+        .par_iter()
+        .map(|&(image, cs)| {
+            let what = label(root, image);
+            Ok(match fetch(root, buffers, image, base, max_bytes, shared)? {
+                Ok(bytes) => Outcome::Decoded(decode(&bytes, cs, &what, max_bytes, shared)?),
+                Err(path) => Outcome::Missing(path),
+            })
+        })
+        .collect();
+    let mut decoded: Vec<Option<TexelImage>> = Vec::with_capacity(jobs.len());
+    for (&(image, _), outcome) in jobs.iter().zip(outcomes) {
+        match outcome? {
+            Outcome::Decoded(img) => decoded.push(Some(img)),
+            Outcome::Missing(path) => {
+                diag.warn(format!(
+                    "{} is missing ({} not found); texture slots using it fall back to their factors",
+                    label(root, image),
+                    path.display()
+                ))?;
+                decoded.push(None);
+            }
+        }
+    }
+    // Hand each decoded image to the textures that use it: moved into the last, cloned
+    // for the others (two samplers on one image).
+    let mut uses = vec![0usize; jobs.len()];
+    let job_of: Vec<usize> = keys
+        .iter()
+        .map(|k| jobs.iter().position(|&j| j == (k.image, k.color_space())).unwrap_or(0))
+        .collect();
+    for &j in &job_of {
+        uses[j] += 1;
+    }
+    let mut out = Vec::with_capacity(keys.len());
+    for (k, &j) in keys.iter().zip(&job_of) {
+        uses[j] -= 1;
+        let image = if uses[j] == 0 { decoded[j].take() } else { decoded[j].clone() };
+        let texture = match image {
+            Some(image) => Some(Arc::new(Texture {
+                name: root.images[k.image]
+                    .name
+                    .clone()
+                    .or_else(|| {
+                        root.images[k.image].uri.clone().filter(|u| !u.starts_with("data:"))
+                    })
+                    .unwrap_or_else(|| format!("images[{}]", k.image)),
+                image,
+                sampler: sampler(root, k.sampler, diag)?,
+                source_color_space: k.color_space(),
+            })),
+            None => None,
+        };
+        out.push(texture);
+    }
+    Ok(out)
+}

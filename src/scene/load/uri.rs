@@ -1,0 +1,179 @@
+//! URIs of buffers and images (glTF 2.0 spec section 3.6.1 / RFC 3986): `data:` URIs
+//! decoded in memory, relative references percent-decoded and resolved against the
+//! scene's directory.
+//!
+//! Decoding is done here rather than by the `gltf` importer, which panics on a percent
+//! escape that is not UTF-8.
+
+use super::error::{Diag, SceneError};
+use base64::Engine;
+use std::path::{Path, PathBuf};
+
+/// Where a URI's bytes are.
+pub(crate) enum Resolved {
+    /// Bytes embedded in a `data:` URI (images are recognised by their content, not
+    /// the declared media type).
+    Data {
+        /// The decoded bytes.
+        bytes: Vec<u8>,
+    },
+    /// A file on disk.
+    File(PathBuf),
+}
+
+/// Resolves `uri` (found at JSON path `json_path`) against `base`.
+pub(crate) fn resolve(
+    uri: &str,
+    base: Option<&Path>,
+    json_path: &str,
+    max_bytes: u64,
+    diag: &Diag,
+) -> Result<Resolved, SceneError> {
+    if uri.get(..5).is_some_and(|p| p.eq_ignore_ascii_case("data:")) {
+        return decode_data_uri(&uri[5..], json_path, max_bytes, diag);
+    }
+    if let Some(scheme) = scheme_of(uri) {
+        return Err(diag.json(
+            json_path,
+            format!("URI '{uri}' uses the scheme '{scheme}:'; only relative paths and data: URIs are supported"),
+        ));
+    }
+    let decoded: Vec<u8> = percent_encoding::percent_decode_str(uri).collect();
+    let decoded = String::from_utf8(decoded).map_err(|_| {
+        diag.json(json_path, format!("URI '{uri}' has percent escapes that do not decode to UTF-8"))
+    })?;
+    if decoded.contains('\0') {
+        return Err(diag.json(json_path, format!("URI '{uri}' contains a NUL character")));
+    }
+    let relative = Path::new(&decoded);
+    if relative.is_absolute() {
+        return Ok(Resolved::File(relative.to_path_buf()));
+    }
+    match base {
+        Some(dir) => Ok(Resolved::File(dir.join(relative))),
+        None => Err(diag.json(
+            json_path,
+            format!("URI '{uri}' is a relative path, but the scene was loaded from memory without a base directory"),
+        )),
+    }
+}
+
+/// The URI scheme, if `uri` has one (`scheme ":"` with scheme = ALPHA *( ALPHA / DIGIT
+/// / "+" / "-" / "." )). A single letter is treated as a Windows drive, not a scheme.
+fn scheme_of(uri: &str) -> Option<&str> {
+    let colon = uri.find(':')?;
+    let scheme = &uri[..colon];
+    let mut chars = scheme.chars();
+    let first = chars.next()?;
+    let valid = first.is_ascii_alphabetic()
+        && chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.'));
+    (valid && scheme.len() > 1).then_some(scheme)
+}
+
+/// Decodes the part of a `data:` URI after `data:` (RFC 2397).
+fn decode_data_uri(
+    rest: &str,
+    json_path: &str,
+    max_bytes: u64,
+    diag: &Diag,
+) -> Result<Resolved, SceneError> {
+    let comma = rest
+        .find(',')
+        .ok_or_else(|| diag.json(json_path, "data: URI has no ',' before its data"))?;
+    let (header, payload) = (&rest[..comma], &rest[comma + 1..]);
+    let is_base64 = header.ends_with(";base64");
+    // Base64 yields 3 bytes per 4 characters; percent-encoded data at most one per character.
+    let estimate = payload.len() as u64 / 4 * 3;
+    if estimate > max_bytes {
+        return Err(diag.too_large(format!("the data: URI at {json_path}"), estimate, max_bytes));
+    }
+    let bytes = if is_base64 {
+        let text: Vec<u8> = percent_encoding::percent_decode_str(payload)
+            .filter(|b| !b.is_ascii_whitespace())
+            .collect();
+        base64_engine()
+            .decode(&text)
+            .map_err(|e| diag.json(json_path, format!("data: URI holds invalid base64: {e}")))?
+    } else {
+        percent_encoding::percent_decode_str(payload).collect()
+    };
+    Ok(Resolved::Data { bytes })
+}
+
+/// Standard alphabet, padding optional (exporters differ).
+fn base64_engine() -> base64::engine::GeneralPurpose {
+    let config = base64::engine::GeneralPurposeConfig::new()
+        .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent)
+        .with_decode_allow_trailing_bits(true);
+    base64::engine::GeneralPurpose::new(&base64::alphabet::STANDARD, config)
+}
+
+/// Reads a whole file, refusing files larger than `max_bytes` before reading them.
+/// `what` names the reference ("buffers[0]", "images[3]") for messages.
+pub(crate) fn read_file(
+    path: &Path,
+    what: &str,
+    max_bytes: u64,
+    diag: &Diag,
+) -> Result<Vec<u8>, SceneError> {
+    let io_error = |source| SceneError::Io {
+        file: diag.file.clone(),
+        what: what.to_owned(),
+        path: path.display().to_string(),
+        source,
+    };
+    let len = std::fs::metadata(path).map_err(io_error)?.len();
+    if len > max_bytes {
+        return Err(diag.too_large(format!("{what} ('{}')", path.display()), len, max_bytes));
+    }
+    std::fs::read(path).map_err(io_error)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn diag() -> Diag {
+        Diag::new("test.gltf", false)
+    }
+
+    #[test]
+    fn percent_escapes_decode_to_utf8_paths() {
+        let r = resolve(
+            "my%20model%C3%A9.bin",
+            Some(Path::new("/d")),
+            "buffers[0].uri",
+            1 << 20,
+            &diag(),
+        );
+        match r {
+            Ok(Resolved::File(p)) => assert_eq!(p, Path::new("/d/my modelé.bin")),
+            _ => panic!("expected a file path"),
+        }
+    }
+
+    #[test]
+    fn non_utf8_escape_is_an_error_not_a_panic() {
+        let err = resolve("bad%FF.bin", Some(Path::new("/d")), "buffers[0].uri", 1 << 20, &diag())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains("buffers[0].uri") && err.contains("UTF-8"), "{err}");
+    }
+
+    #[test]
+    fn data_uri_base64_with_and_without_padding() {
+        for uri in ["data:application/octet-stream;base64,AQID", "data:;base64,AQI"] {
+            match resolve(uri, None, "p", 1 << 20, &diag()) {
+                Ok(Resolved::Data { bytes, .. }) => assert_eq!(&bytes[..2], &[1, 2]),
+                _ => panic!("expected data"),
+            }
+        }
+    }
+
+    #[test]
+    fn remote_schemes_are_refused() {
+        let e = resolve("https://example.com/a.bin", None, "buffers[0].uri", 1, &diag());
+        assert!(e.err().map(|e| e.to_string()).unwrap_or_default().contains("https"));
+    }
+}
