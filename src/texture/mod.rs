@@ -1,9 +1,14 @@
 //! Textures: decoded linear texel images with glTF samplers, and the filters that
 //! average them over a pixel's UV footprint (summed-area table by default).
 
-use crate::footprint::UvFootprint;
-use glam::Vec4;
-use std::sync::Arc;
+pub mod filter;
+pub mod level;
+pub mod mip_chain;
+mod prepared;
+pub mod sat;
+pub mod wrap;
+
+pub use prepared::{expand, PreparedTexture};
 
 /// Texel storage. Values are linear; integer formats are normalised (`x / 255`,
 /// `x / 65535`). sRGB images are decoded to linear `U16` on load so the 8-bit
@@ -119,24 +124,4 @@ pub enum FilterKind {
     Sat,
     /// Elliptical weighted average (pbrt-v4's parameters), the quality anchor.
     Ewa,
-}
-
-/// A texture made ready for one filter (tables or mip chains built once).
-pub struct PreparedTexture {
-    texture: Arc<Texture>,
-    kind: FilterKind,
-}
-
-impl PreparedTexture {
-    /// Builds whatever `kind` needs for `texture`.
-    pub fn new(texture: Arc<Texture>, kind: FilterKind) -> Self {
-        Self { texture, kind }
-    }
-
-    /// The filtered RGBA value over `footprint` (channels expanded: 1 -> LLL1,
-    /// 2 -> LLLA, 3 -> RGB1).
-    pub fn sample(&self, footprint: &UvFootprint) -> Vec4 {
-        let _ = (&self.texture, self.kind, footprint);
-        todo!("texture filters")
-    }
 }

@@ -1,0 +1,74 @@
+//! [`PreparedTexture`]: a texture with the data structure its filter needs, built once
+//! and shared read-only by all render threads.
+
+use super::filter::{
+    BilinearFilter, EwaFilter, Filter, NearestFilter, SatFilter, TexelFootprint, TrilinearFilter,
+};
+use super::level::TexelLevel;
+use super::mip_chain::MipChain;
+use super::sat::SummedAreaTable;
+use super::{FilterKind, Texture};
+use crate::footprint::UvFootprint;
+use glam::Vec4;
+use std::sync::Arc;
+
+/// A texture made ready for one filter (tables or mip chains built once).
+pub struct PreparedTexture {
+    texture: Arc<Texture>,
+    kind: FilterKind,
+    filter: Box<dyn Filter>,
+}
+
+impl PreparedTexture {
+    /// Builds whatever `kind` needs for `texture`, and nothing else: a summed-area table
+    /// for [`FilterKind::Sat`] (which also serves magnification), a mip chain for
+    /// trilinear and EWA, an `f32` copy of the image for nearest and bilinear.
+    pub fn new(texture: Arc<Texture>, kind: FilterKind) -> Self {
+        let image = &texture.image;
+        let (ws, wt) = (texture.sampler.wrap_s, texture.sampler.wrap_t);
+        let filter: Box<dyn Filter> = match kind {
+            FilterKind::Nearest => Box::new(NearestFilter::new(TexelLevel::from_image(image), ws, wt)),
+            FilterKind::Bilinear => {
+                Box::new(BilinearFilter::new(TexelLevel::from_image(image), ws, wt))
+            }
+            FilterKind::Trilinear => Box::new(TrilinearFilter::new(MipChain::new(image), ws, wt)),
+            FilterKind::Ewa => Box::new(EwaFilter::new(MipChain::new(image), ws, wt)),
+            FilterKind::Sat => Box::new(SatFilter::new(SummedAreaTable::new(image), ws, wt)),
+        };
+        Self { texture, kind, filter }
+    }
+
+    /// The filtered RGBA value over `footprint` (channels expanded: 1 -> LLL1,
+    /// 2 -> LLLA, 3 -> RGB1). The footprint is in the texture's UV space, i.e. after
+    /// `KHR_texture_transform` ([`UvFootprint::transformed`]).
+    pub fn sample(&self, footprint: &UvFootprint) -> Vec4 {
+        let image = &self.texture.image;
+        let fp = TexelFootprint::from_uv(footprint, image.width, image.height);
+        expand(self.filter.filter(&fp), image.channels)
+    }
+
+    /// The filter this texture was prepared for.
+    pub fn kind(&self) -> FilterKind {
+        self.kind
+    }
+
+    /// The source texture.
+    pub fn texture(&self) -> &Arc<Texture> {
+        &self.texture
+    }
+
+    /// Bytes of the filter's data structure per texel.
+    pub fn bytes_per_texel(&self) -> f64 {
+        self.filter.bytes_per_texel()
+    }
+}
+
+/// glTF channel expansion (spec §3.8.4 / §5.24 "images": grey, grey-alpha, RGB, RGBA).
+pub fn expand(v: [f32; 4], channels: u8) -> Vec4 {
+    match channels {
+        0 | 1 => Vec4::new(v[0], v[0], v[0], 1.0),
+        2 => Vec4::new(v[0], v[0], v[0], v[1]),
+        3 => Vec4::new(v[0], v[1], v[2], 1.0),
+        _ => Vec4::from_array(v),
+    }
+}
