@@ -1,6 +1,13 @@
 //! A pixel's footprint in UV space, from its 5-ray bundle (ray differentials,
 //! Igehy 1999), with reduced footprints when corner rays miss.
 
+mod bundle;
+pub mod jacobian;
+pub mod tangent_plane;
+pub mod validity;
+
+pub use jacobian::{triangle_dpdu_dpdv, UvMap};
+
 use crate::ray::Ray;
 use crate::scene::UvTransform;
 use glam::{Vec2, Vec3};
@@ -102,12 +109,19 @@ impl UvFootprint {
 /// `rays[0]` is the centre ray, `rays[1..5]` the corner rays in raster order;
 /// `corners[i]` is the hit of `rays[i + 1]` (same UV set as `center`), `None` on a miss.
 /// Always finite.
+///
+/// A corner is used when it hit the centre's geometry and its UV agrees with the
+/// centre's tangent-plane prediction ([`validity`]). Four good corners give the measured
+/// quad ([`BundleCase::FourCorners`]); three complete a parallelogram; two neighbours are
+/// mirrored through the centre; otherwise (one, none, or a diagonal pair) the missing
+/// corner rays are intersected with the centre's tangent plane ([`tangent_plane`]), and
+/// where that is impossible (plane parallel to the rays, ray running away from it) the
+/// corner comes from `spread` ([`BundleCase::CameraApprox`]).
 pub fn from_bundle(
     rays: &[Ray; 5],
     center: &CenterSurface,
     corners: &[Option<SurfaceSample>; 4],
     spread: CameraSpread,
 ) -> UvFootprint {
-    let _ = (rays, center, corners, spread);
-    todo!("footprint from bundle")
+    bundle::footprint(rays, center, corners, spread)
 }
