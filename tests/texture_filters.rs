@@ -1,0 +1,299 @@
+//! Every filter swept over the same footprints (pbrt-v4 `filters_test` habit): constant
+//! textures, magnification, level selection, box construction, channel expansion.
+
+use glam::{DVec2, Vec2, Vec4};
+use proptest::prelude::*;
+use satrender::footprint::{BundleCase, UvFootprint};
+use satrender::texture::filter::{bilinear, texel_box, TexelFootprint, TrilinearFilter};
+use satrender::texture::level::TexelLevel;
+use satrender::texture::mip_chain::MipChain;
+use satrender::texture::{
+    ColorSpace, FilterKind, PreparedTexture, Sampler, TexelImage, Texels, Texture, WrapMode,
+};
+use std::sync::Arc;
+
+const KINDS: [FilterKind; 5] =
+    [FilterKind::Nearest, FilterKind::Bilinear, FilterKind::Trilinear, FilterKind::Sat, FilterKind::Ewa];
+const MODES: [WrapMode; 3] = [WrapMode::Repeat, WrapMode::MirroredRepeat, WrapMode::ClampToEdge];
+
+fn texture(image: TexelImage, ws: WrapMode, wt: WrapMode) -> Arc<Texture> {
+    Arc::new(Texture {
+        name: "test".into(),
+        image,
+        sampler: Sampler { wrap_s: ws, wrap_t: wt, mag_filter: None, min_filter: None },
+        source_color_space: ColorSpace::Linear,
+    })
+}
+
+/// A footprint from a centre and two screen-space axes (parallelogram).
+fn footprint(c: Vec2, dx: Vec2, dy: Vec2) -> UvFootprint {
+    let h = |sx: f32, sy: f32| c + 0.5 * (sx * dx + sy * dy);
+    UvFootprint {
+        center: c,
+        corners: [h(-1.0, -1.0), h(1.0, -1.0), h(1.0, 1.0), h(-1.0, 1.0)],
+        case: BundleCase::FourCorners,
+    }
+}
+
+fn checker(w: u32, h: u32) -> TexelImage {
+    let d = (0..h).flat_map(|j| (0..w).map(move |i| if (i + j) % 2 == 0 { 255 } else { 0 })).collect();
+    TexelImage { width: w, height: h, channels: 1, texels: Texels::U8(d) }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// A constant texture is returned unchanged by every filter, wrap mode and format,
+    /// for point, tiny, huge, anisotropic and degenerate footprints.
+    #[test]
+    fn constant_texture_is_returned_by_every_filter(
+        w in 1u32..12, h in 1u32..12, fmt in 0u8..3,
+        cx in -3.0f32..3.0, cy in -3.0f32..3.0,
+        dx in prop::array::uniform2(-4.0f32..4.0), dy in prop::array::uniform2(-4.0f32..4.0),
+        scale in prop_oneof![Just(0.0f32), Just(1e-4f32), Just(0.05f32), Just(1.0f32), Just(40.0f32)],
+    ) {
+        let n = (w * h * 4) as usize;
+        let (texels, value) = match fmt {
+            0 => (Texels::U8([51, 102, 153, 204].repeat(n / 4)), Vec4::new(0.2, 0.4, 0.6, 0.8)),
+            1 => (Texels::U16([13107, 26214, 39321, 52428].repeat(n / 4)), Vec4::new(0.2, 0.4, 0.6, 0.8)),
+            _ => (Texels::F32([2.5, 0.0, 7.0, 1.0].repeat(n / 4)), Vec4::new(2.5, 0.0, 7.0, 1.0)),
+        };
+        let img = TexelImage { width: w, height: h, channels: 4, texels };
+        let fp = footprint(
+            Vec2::new(cx, cy),
+            Vec2::from(dx) * scale,
+            Vec2::from(dy) * scale,
+        );
+        for ws in MODES {
+            for wt in MODES {
+                let tex = texture(img.clone(), ws, wt);
+                for kind in KINDS {
+                    let got = PreparedTexture::new(tex.clone(), kind).sample(&fp);
+                    prop_assert!(
+                        (got - value).abs().max_element() < 1e-5,
+                        "{kind:?} {ws:?}/{wt:?}: {got} != {value}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn channels_expand_to_rgba() {
+    let cases: [(u8, Vec<u8>, Vec4); 4] = [
+        (1, vec![51], Vec4::new(0.2, 0.2, 0.2, 1.0)),
+        (2, vec![51, 102], Vec4::new(0.2, 0.2, 0.2, 0.4)),
+        (3, vec![51, 102, 153], Vec4::new(0.2, 0.4, 0.6, 1.0)),
+        (4, vec![51, 102, 153, 204], Vec4::new(0.2, 0.4, 0.6, 0.8)),
+    ];
+    for (c, d, want) in cases {
+        let img = TexelImage { width: 1, height: 1, channels: c, texels: Texels::U8(d) };
+        for kind in KINDS {
+            let p = PreparedTexture::new(texture(img.clone(), WrapMode::Repeat, WrapMode::Repeat), kind);
+            let got = p.sample(&UvFootprint::point(Vec2::new(0.3, 0.7)));
+            assert!((got - want).abs().max_element() < 1e-6, "{c} channels, {kind:?}: {got}");
+        }
+    }
+}
+
+#[test]
+fn nearest_returns_the_texel_under_the_centre_with_top_left_origin() {
+    // 2x2: texel (i, j) = 10 * (2j + i); UV (0,0) is the top-left of texel (0, 0).
+    let img = TexelImage { width: 2, height: 2, channels: 1, texels: Texels::F32(vec![0.0, 10.0, 20.0, 30.0]) };
+    for ws in MODES {
+        let p = PreparedTexture::new(texture(img.clone(), ws, ws), FilterKind::Nearest);
+        let at = |u: f32, v: f32| p.sample(&UvFootprint::point(Vec2::new(u, v))).x;
+        assert_eq!(at(0.25, 0.25), 0.0);
+        assert_eq!(at(0.75, 0.25), 10.0);
+        assert_eq!(at(0.25, 0.75), 20.0);
+        assert_eq!(at(0.99, 0.99), 30.0);
+    }
+    let rep = PreparedTexture::new(texture(img.clone(), WrapMode::Repeat, WrapMode::Repeat), FilterKind::Nearest);
+    assert_eq!(rep.sample(&UvFootprint::point(Vec2::new(-0.25, 1.25))).x, 10.0);
+    let mir = PreparedTexture::new(
+        texture(img.clone(), WrapMode::MirroredRepeat, WrapMode::MirroredRepeat),
+        FilterKind::Nearest,
+    );
+    assert_eq!(mir.sample(&UvFootprint::point(Vec2::new(-0.25, 1.25))).x, 20.0);
+    let cl = PreparedTexture::new(texture(img, WrapMode::ClampToEdge, WrapMode::ClampToEdge), FilterKind::Nearest);
+    assert_eq!(cl.sample(&UvFootprint::point(Vec2::new(-5.0, 9.0))).x, 20.0);
+}
+
+#[test]
+fn bilinear_interpolates_between_texel_centres() {
+    let img = TexelImage { width: 2, height: 1, channels: 1, texels: Texels::F32(vec![0.0, 8.0]) };
+    let level = TexelLevel::from_image(&img);
+    let c = WrapMode::ClampToEdge;
+    assert_eq!(bilinear(&level, 0.5, 0.5, c, c)[0], 0.0);
+    assert_eq!(bilinear(&level, 1.5, 0.5, c, c)[0], 8.0);
+    assert_eq!(bilinear(&level, 1.0, 0.5, c, c)[0], 4.0);
+    assert_eq!(bilinear(&level, 0.75, 0.1, c, c)[0], 2.0);
+    // REPEAT blends the last texel with the first across the seam.
+    let r = WrapMode::Repeat;
+    assert_eq!(bilinear(&level, 0.0, 0.5, r, r)[0], 4.0);
+    assert_eq!(bilinear(&level, 2.25, 0.5, r, r)[0], 2.0);
+}
+
+/// Under magnification the SAT filter's one-texel box is exactly bilinear filtering,
+/// in every wrap mode, at arbitrary positions.
+#[test]
+fn sat_under_magnification_equals_bilinear() {
+    let d: Vec<u8> = (0..5 * 3 * 3).map(|k| (k * 53 % 256) as u8).collect();
+    let img = TexelImage { width: 5, height: 3, channels: 3, texels: Texels::U8(d) };
+    for ws in MODES {
+        for wt in MODES {
+            let tex = texture(img.clone(), ws, wt);
+            let sat = PreparedTexture::new(tex.clone(), FilterKind::Sat);
+            let bil = PreparedTexture::new(tex, FilterKind::Bilinear);
+            for k in 0..200 {
+                let t = k as f32 * 0.618;
+                let uv = Vec2::new((t * 1.37).sin() * 2.3, (t * 0.71).cos() * 1.9);
+                let fp = footprint(uv, Vec2::new(0.05, 0.01), Vec2::new(-0.02, 0.1));
+                let (a, b) = (sat.sample(&fp), bil.sample(&fp));
+                assert!((a - b).abs().max_element() < 1e-5, "{ws:?}/{wt:?} at {uv}: {a} vs {b}");
+            }
+        }
+    }
+}
+
+#[test]
+fn sat_box_keeps_area_and_aspect_and_is_centred() {
+    // A rotated, sheared quad in texel space.
+    let fp = TexelFootprint {
+        center: DVec2::new(10.0, 20.0),
+        corners: [DVec2::new(4.0, 18.0), DVec2::new(15.0, 16.0), DVec2::new(17.0, 23.0), DVec2::new(5.0, 22.0)],
+    };
+    let b = texel_box(&fp, 0.0);
+    let (lo, hi) = fp.bounds();
+    let bb = hi - lo;
+    let size = b.size();
+    assert!((size.x * size.y - fp.area()).abs() < 1e-9);
+    assert!((size.x / size.y - bb.x / bb.y).abs() < 1e-9);
+    assert!(((b.min + b.max) * 0.5 - fp.center).length() < 1e-12);
+    // Shrinking never grows the box, and a sub-texel side is widened to one texel.
+    assert!(size.x <= bb.x && size.y <= bb.y);
+    let thin = TexelFootprint::point(DVec2::new(1.0, 1.0));
+    assert_eq!(texel_box(&thin, 1.0).size(), DVec2::ONE);
+}
+
+#[test]
+fn sat_averages_a_checkerboard_over_large_footprints() {
+    let tex = texture(checker(8, 8), WrapMode::Repeat, WrapMode::Repeat);
+    let sat = PreparedTexture::new(tex, FilterKind::Sat);
+    // An axis-aligned 4x4-texel footprint (in UV: 0.5 x 0.5) covers 8 black, 8 white.
+    let fp = footprint(Vec2::new(0.5, 0.5), Vec2::new(0.5, 0.0), Vec2::new(0.0, 0.5));
+    assert!((sat.sample(&fp).x - 0.5).abs() < 1e-6);
+    // Three texels wide, one tall, starting on a white texel: 2/3 white... centred on
+    // texel (1, 0)'s centre: covers texels 0, 1, 2 of row 0 = white, black, white.
+    let fp = footprint(Vec2::new(1.5 / 8.0, 0.5 / 8.0), Vec2::new(3.0 / 8.0, 0.0), Vec2::new(0.0, 1.0 / 8.0));
+    assert!((sat.sample(&fp).x - 2.0 / 3.0).abs() < 1e-6);
+}
+
+#[test]
+fn mip_levels_follow_the_convention_and_keep_the_mean() {
+    for (w, h) in [(7u32, 5u32), (16, 16), (1, 9), (6, 1)] {
+        let d: Vec<f32> = (0..w * h).map(|k| ((k * 7919) % 97) as f32).collect();
+        let mean = d.iter().map(|&v| f64::from(v)).sum::<f64>() / f64::from(w * h);
+        let img = TexelImage { width: w, height: h, channels: 1, texels: Texels::F32(d) };
+        let chain = MipChain::new(&img);
+        assert_eq!(chain.len() as u32, 1 + 31 - w.max(h).leading_zeros());
+        for l in 0..chain.len() {
+            let lv = chain.level(l);
+            assert_eq!((lv.width(), lv.height()), ((w >> l).max(1), (h >> l).max(1)));
+            let mut s = 0.0;
+            for j in 0..lv.height() {
+                for i in 0..lv.width() {
+                    let c = WrapMode::ClampToEdge;
+                    s += f64::from(lv.fetch(i64::from(i), i64::from(j), c, c)[0]);
+                }
+            }
+            let m = s / f64::from(lv.width() * lv.height());
+            assert!((m - mean).abs() < 1e-4 * mean.max(1.0), "{w}x{h} level {l}: {m} vs {mean}");
+        }
+    }
+}
+
+#[test]
+fn trilinear_lod_is_log2_of_the_longer_derivative() {
+    let fp = |dx: f64, dy: f64| {
+        let c = DVec2::new(8.0, 8.0);
+        let (a, b) = (DVec2::new(dx, 0.0), DVec2::new(0.0, dy));
+        TexelFootprint { center: c, corners: [c - 0.5 * (a + b), c + 0.5 * (a - b), c + 0.5 * (a + b), c - 0.5 * (a - b)] }
+    };
+    assert!((TrilinearFilter::lod(&fp(4.0, 1.0)) - 2.0).abs() < 1e-12);
+    assert!((TrilinearFilter::lod(&fp(1.0, 8.0)) - 3.0).abs() < 1e-12);
+    assert_eq!(TrilinearFilter::lod(&fp(0.0, 0.0)), f64::NEG_INFINITY);
+    // On a 1-texel checkerboard, level 1 (2x2 averages) is flat grey: a footprint of
+    // exactly 2 texels per pixel samples it; a point samples level 0.
+    let tex = texture(checker(16, 16), WrapMode::Repeat, WrapMode::Repeat);
+    let tri = PreparedTexture::new(tex, FilterKind::Trilinear);
+    let s = 2.0 / 16.0;
+    let grey = tri.sample(&footprint(Vec2::new(0.3, 0.6), Vec2::new(s, 0.0), Vec2::new(0.0, s)));
+    assert!((grey.x - 0.5).abs() < 1e-6, "{grey}");
+    let texel = tri.sample(&UvFootprint::point(Vec2::new(0.5 / 16.0, 0.5 / 16.0)));
+    assert!((texel.x - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn ewa_averages_a_checkerboard_and_is_exact_at_a_point() {
+    let tex = texture(checker(64, 64), WrapMode::Repeat, WrapMode::Repeat);
+    let ewa = PreparedTexture::new(tex, FilterKind::Ewa);
+    // Isotropic and strongly anisotropic (clamped to 8:1) footprints, both well above a
+    // texel, see the mean.
+    for (dx, dy) in [(Vec2::new(0.1, 0.0), Vec2::new(0.0, 0.1)), (Vec2::new(0.5, 0.2), Vec2::new(-0.004, 0.01))] {
+        let v = ewa.sample(&footprint(Vec2::new(0.37, 0.61), dx, dy)).x;
+        assert!((v - 0.5).abs() < 0.02, "{v}");
+    }
+    // A point footprint is bilinear at level 0: a texel centre returns the texel.
+    let v = ewa.sample(&UvFootprint::point(Vec2::new(2.5 / 64.0, 0.5 / 64.0))).x;
+    assert!((v - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn all_filters_agree_on_the_mean_of_a_large_footprint() {
+    // A smooth texture: every filter over a footprint covering whole periods returns
+    // close to the mean; SAT over exactly one period returns it exactly.
+    let (w, h) = (32u32, 32u32);
+    let d: Vec<f32> = (0..h)
+        .flat_map(|j| (0..w).map(move |i| 1.0 + (i as f32 * 0.2).sin() * (j as f32 * 0.3).cos()))
+        .collect();
+    let mean = d.iter().map(|&v| f64::from(v)).sum::<f64>() / f64::from(w * h);
+    let img = TexelImage { width: w, height: h, channels: 1, texels: Texels::F32(d) };
+    let tex = texture(img, WrapMode::Repeat, WrapMode::Repeat);
+    let fp = footprint(Vec2::new(0.5, 0.5), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0));
+    let sat = PreparedTexture::new(tex.clone(), FilterKind::Sat).sample(&fp).x;
+    assert!((f64::from(sat) - mean).abs() < 1e-6);
+    for kind in [FilterKind::Trilinear, FilterKind::Ewa] {
+        let v = PreparedTexture::new(tex.clone(), kind).sample(&fp).x;
+        assert!((f64::from(v) - mean).abs() < 0.05, "{kind:?}: {v} vs {mean}");
+    }
+}
+
+#[test]
+fn bytes_per_texel_are_reported() {
+    let img = TexelImage { width: 64, height: 64, channels: 4, texels: Texels::U8(vec![7; 64 * 64 * 4]) };
+    let tex = texture(img, WrapMode::Repeat, WrapMode::Repeat);
+    let b = |k| PreparedTexture::new(tex.clone(), k).bytes_per_texel();
+    assert!((b(FilterKind::Sat) - 16.0 * 65.0 * 65.0 / 4096.0).abs() < 1e-9);
+    assert_eq!(b(FilterKind::Nearest), 16.0);
+    assert_eq!(b(FilterKind::Bilinear), 16.0);
+    // Full pyramid: 16 * (1 + 1/4 + 1/16 + ...) for 64x64 (7 levels).
+    let pyramid: f64 = (0..7).map(|l| 16.0 * f64::from((64u32 >> l) * (64 >> l))).sum::<f64>() / 4096.0;
+    assert!((b(FilterKind::Trilinear) - pyramid).abs() < 1e-9);
+    assert!((b(FilterKind::Ewa) - pyramid).abs() < 1e-9);
+}
+
+#[test]
+fn non_finite_footprints_give_finite_values() {
+    let tex = texture(checker(4, 4), WrapMode::MirroredRepeat, WrapMode::ClampToEdge);
+    let bad = UvFootprint {
+        center: Vec2::new(f32::NAN, 0.5),
+        corners: [Vec2::new(f32::INFINITY, 0.0), Vec2::new(1e30, -1e30), Vec2::ZERO, Vec2::new(0.0, f32::NAN)],
+        case: BundleCase::CameraApprox,
+    };
+    for kind in KINDS {
+        let v = PreparedTexture::new(tex.clone(), kind).sample(&bad);
+        assert!(v.is_finite(), "{kind:?}: {v}");
+    }
+}
