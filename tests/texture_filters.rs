@@ -12,8 +12,13 @@ use satrender::texture::{
 };
 use std::sync::Arc;
 
-const KINDS: [FilterKind; 5] =
-    [FilterKind::Nearest, FilterKind::Bilinear, FilterKind::Trilinear, FilterKind::Sat, FilterKind::Ewa];
+const KINDS: [FilterKind; 5] = [
+    FilterKind::Nearest,
+    FilterKind::Bilinear,
+    FilterKind::Trilinear,
+    FilterKind::Sat,
+    FilterKind::Ewa,
+];
 const MODES: [WrapMode; 3] = [WrapMode::Repeat, WrapMode::MirroredRepeat, WrapMode::ClampToEdge];
 
 fn texture(image: TexelImage, ws: WrapMode, wt: WrapMode) -> Arc<Texture> {
@@ -36,7 +41,8 @@ fn footprint(c: Vec2, dx: Vec2, dy: Vec2) -> UvFootprint {
 }
 
 fn checker(w: u32, h: u32) -> TexelImage {
-    let d = (0..h).flat_map(|j| (0..w).map(move |i| if (i + j) % 2 == 0 { 255 } else { 0 })).collect();
+    let d =
+        (0..h).flat_map(|j| (0..w).map(move |i| if (i + j) % 2 == 0 { 255 } else { 0 })).collect();
     TexelImage { width: w, height: h, channels: 1, texels: Texels::U8(d) }
 }
 
@@ -90,7 +96,10 @@ fn channels_expand_to_rgba() {
     for (c, d, want) in cases {
         let img = TexelImage { width: 1, height: 1, channels: c, texels: Texels::U8(d) };
         for kind in KINDS {
-            let p = PreparedTexture::new(texture(img.clone(), WrapMode::Repeat, WrapMode::Repeat), kind);
+            let p = PreparedTexture::new(
+                texture(img.clone(), WrapMode::Repeat, WrapMode::Repeat),
+                kind,
+            );
             let got = p.sample(&UvFootprint::point(Vec2::new(0.3, 0.7)));
             assert!((got - want).abs().max_element() < 1e-6, "{c} channels, {kind:?}: {got}");
         }
@@ -100,7 +109,12 @@ fn channels_expand_to_rgba() {
 #[test]
 fn nearest_returns_the_texel_under_the_centre_with_top_left_origin() {
     // 2x2: texel (i, j) = 10 * (2j + i); UV (0,0) is the top-left of texel (0, 0).
-    let img = TexelImage { width: 2, height: 2, channels: 1, texels: Texels::F32(vec![0.0, 10.0, 20.0, 30.0]) };
+    let img = TexelImage {
+        width: 2,
+        height: 2,
+        channels: 1,
+        texels: Texels::F32(vec![0.0, 10.0, 20.0, 30.0]),
+    };
     for ws in MODES {
         let p = PreparedTexture::new(texture(img.clone(), ws, ws), FilterKind::Nearest);
         let at = |u: f32, v: f32| p.sample(&UvFootprint::point(Vec2::new(u, v))).x;
@@ -109,14 +123,20 @@ fn nearest_returns_the_texel_under_the_centre_with_top_left_origin() {
         assert_eq!(at(0.25, 0.75), 20.0);
         assert_eq!(at(0.99, 0.99), 30.0);
     }
-    let rep = PreparedTexture::new(texture(img.clone(), WrapMode::Repeat, WrapMode::Repeat), FilterKind::Nearest);
+    let rep = PreparedTexture::new(
+        texture(img.clone(), WrapMode::Repeat, WrapMode::Repeat),
+        FilterKind::Nearest,
+    );
     assert_eq!(rep.sample(&UvFootprint::point(Vec2::new(-0.25, 1.25))).x, 10.0);
     let mir = PreparedTexture::new(
         texture(img.clone(), WrapMode::MirroredRepeat, WrapMode::MirroredRepeat),
         FilterKind::Nearest,
     );
     assert_eq!(mir.sample(&UvFootprint::point(Vec2::new(-0.25, 1.25))).x, 20.0);
-    let cl = PreparedTexture::new(texture(img, WrapMode::ClampToEdge, WrapMode::ClampToEdge), FilterKind::Nearest);
+    let cl = PreparedTexture::new(
+        texture(img, WrapMode::ClampToEdge, WrapMode::ClampToEdge),
+        FilterKind::Nearest,
+    );
     assert_eq!(cl.sample(&UvFootprint::point(Vec2::new(-5.0, 9.0))).x, 20.0);
 }
 
@@ -162,7 +182,12 @@ fn sat_box_keeps_area_and_aspect_and_is_centred() {
     // A rotated, sheared quad in texel space.
     let fp = TexelFootprint {
         center: DVec2::new(10.0, 20.0),
-        corners: [DVec2::new(4.0, 18.0), DVec2::new(15.0, 16.0), DVec2::new(17.0, 23.0), DVec2::new(5.0, 22.0)],
+        corners: [
+            DVec2::new(4.0, 18.0),
+            DVec2::new(15.0, 16.0),
+            DVec2::new(17.0, 23.0),
+            DVec2::new(5.0, 22.0),
+        ],
     };
     let b = texel_box(&fp, 0.0);
     let (lo, hi) = fp.bounds();
@@ -186,7 +211,11 @@ fn sat_averages_a_checkerboard_over_large_footprints() {
     assert!((sat.sample(&fp).x - 0.5).abs() < 1e-6);
     // Three texels wide, one tall, starting on a white texel: 2/3 white... centred on
     // texel (1, 0)'s centre: covers texels 0, 1, 2 of row 0 = white, black, white.
-    let fp = footprint(Vec2::new(1.5 / 8.0, 0.5 / 8.0), Vec2::new(3.0 / 8.0, 0.0), Vec2::new(0.0, 1.0 / 8.0));
+    let fp = footprint(
+        Vec2::new(1.5 / 8.0, 0.5 / 8.0),
+        Vec2::new(3.0 / 8.0, 0.0),
+        Vec2::new(0.0, 1.0 / 8.0),
+    );
     assert!((sat.sample(&fp).x - 2.0 / 3.0).abs() < 1e-6);
 }
 
@@ -219,7 +248,10 @@ fn trilinear_lod_is_log2_of_the_longer_derivative() {
     let fp = |dx: f64, dy: f64| {
         let c = DVec2::new(8.0, 8.0);
         let (a, b) = (DVec2::new(dx, 0.0), DVec2::new(0.0, dy));
-        TexelFootprint { center: c, corners: [c - 0.5 * (a + b), c + 0.5 * (a - b), c + 0.5 * (a + b), c - 0.5 * (a - b)] }
+        TexelFootprint {
+            center: c,
+            corners: [c - 0.5 * (a + b), c + 0.5 * (a - b), c + 0.5 * (a + b), c - 0.5 * (a - b)],
+        }
     };
     assert!((TrilinearFilter::lod(&fp(4.0, 1.0)) - 2.0).abs() < 1e-12);
     assert!((TrilinearFilter::lod(&fp(1.0, 8.0)) - 3.0).abs() < 1e-12);
@@ -241,7 +273,9 @@ fn ewa_averages_a_checkerboard_and_is_exact_at_a_point() {
     let ewa = PreparedTexture::new(tex, FilterKind::Ewa);
     // Isotropic and strongly anisotropic (clamped to 8:1) footprints, both well above a
     // texel, see the mean.
-    for (dx, dy) in [(Vec2::new(0.1, 0.0), Vec2::new(0.0, 0.1)), (Vec2::new(0.5, 0.2), Vec2::new(-0.004, 0.01))] {
+    for (dx, dy) in
+        [(Vec2::new(0.1, 0.0), Vec2::new(0.0, 0.1)), (Vec2::new(0.5, 0.2), Vec2::new(-0.004, 0.01))]
+    {
         let v = ewa.sample(&footprint(Vec2::new(0.37, 0.61), dx, dy)).x;
         assert!((v - 0.5).abs() < 0.02, "{v}");
     }
@@ -272,14 +306,16 @@ fn all_filters_agree_on_the_mean_of_a_large_footprint() {
 
 #[test]
 fn bytes_per_texel_are_reported() {
-    let img = TexelImage { width: 64, height: 64, channels: 4, texels: Texels::U8(vec![7; 64 * 64 * 4]) };
+    let img =
+        TexelImage { width: 64, height: 64, channels: 4, texels: Texels::U8(vec![7; 64 * 64 * 4]) };
     let tex = texture(img, WrapMode::Repeat, WrapMode::Repeat);
     let b = |k| PreparedTexture::new(tex.clone(), k).bytes_per_texel();
     assert!((b(FilterKind::Sat) - 16.0 * 65.0 * 65.0 / 4096.0).abs() < 1e-9);
     assert_eq!(b(FilterKind::Nearest), 16.0);
     assert_eq!(b(FilterKind::Bilinear), 16.0);
     // Full pyramid: 16 * (1 + 1/4 + 1/16 + ...) for 64x64 (7 levels).
-    let pyramid: f64 = (0..7).map(|l| 16.0 * f64::from((64u32 >> l) * (64 >> l))).sum::<f64>() / 4096.0;
+    let pyramid: f64 =
+        (0..7).map(|l| 16.0 * f64::from((64u32 >> l) * (64 >> l))).sum::<f64>() / 4096.0;
     assert!((b(FilterKind::Trilinear) - pyramid).abs() < 1e-9);
     assert!((b(FilterKind::Ewa) - pyramid).abs() < 1e-9);
 }
@@ -289,7 +325,12 @@ fn non_finite_footprints_give_finite_values() {
     let tex = texture(checker(4, 4), WrapMode::MirroredRepeat, WrapMode::ClampToEdge);
     let bad = UvFootprint {
         center: Vec2::new(f32::NAN, 0.5),
-        corners: [Vec2::new(f32::INFINITY, 0.0), Vec2::new(1e30, -1e30), Vec2::ZERO, Vec2::new(0.0, f32::NAN)],
+        corners: [
+            Vec2::new(f32::INFINITY, 0.0),
+            Vec2::new(1e30, -1e30),
+            Vec2::ZERO,
+            Vec2::new(0.0, f32::NAN),
+        ],
         case: BundleCase::CameraApprox,
     };
     for kind in KINDS {

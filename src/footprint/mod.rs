@@ -92,15 +92,17 @@ impl UvFootprint {
         }
     }
 
-    /// Area of the corner quadrilateral in UV units (shoelace formula).
+    /// Area of the corner quadrilateral in UV units (shoelace formula, in f64 about the
+    /// centre so that footprints far from the origin keep their precision).
     pub fn area(&self) -> f32 {
-        let c = &self.corners;
+        let c = self.center.as_dvec2();
+        let k = self.corners.map(|p| p.as_dvec2() - c);
         let mut a = 0.0;
         for i in 0..4 {
-            let (p, q) = (c[i], c[(i + 1) % 4]);
+            let (p, q) = (k[i], k[(i + 1) % 4]);
             a += p.x * q.y - q.x * p.y;
         }
-        0.5 * a.abs()
+        (0.5 * a.abs()) as f32
     }
 }
 

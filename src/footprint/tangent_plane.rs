@@ -12,8 +12,11 @@ use glam::{DVec2, DVec3};
 /// Below this `|cos|` between the centre ray and the normal the plane counts as
 /// parallel to the ray and only the camera approximation is used.
 pub const PARALLEL_COS: f64 = 1e-4;
-/// Grazing clamp: corner rays meet the plane at `|cos|` of at least this, which bounds
-/// the footprint's elongation to about 1 / 0.015 (at 89.1 degrees).
+/// Grazing clamp: a reconstructed corner lies at most `m / GRAZING_COS` from the centre
+/// hit, `m` being the corner ray's distance from the centre hit measured across the
+/// ray (at the centre's distance). That is the tangent-plane offset at an incidence of
+/// `acos(1/64)` = 89.1 degrees: elongation beyond 64:1 is cut, so a ray that meets the
+/// plane almost edge-on cannot stretch the footprint over the whole texture.
 pub const GRAZING_COS: f64 = 1.0 / 64.0;
 
 /// Offset signs (raster x, raster y) of the corners in raster order (x,y), (x+1,y), (x+1,y+1), (x,y+1).
@@ -29,6 +32,8 @@ pub struct Plane<'a> {
     n: Option<DVec3>,
     /// Whether the centre ray is (near) parallel to the plane.
     parallel: bool,
+    /// Distance from the centre ray's origin to the centre hit.
+    dist: f64,
     /// Camera-approximation half-extent and axes.
     half: f64,
     ex: DVec3,
@@ -46,7 +51,12 @@ pub struct Reconstructed {
 
 impl<'a> Plane<'a> {
     /// Prepares the plane of `center` for the bundle `rays`.
-    pub fn new(rays: &[Ray; 5], center: &'a CenterSurface, map: &'a UvMap, spread: CameraSpread) -> Self {
+    pub fn new(
+        rays: &[Ray; 5],
+        center: &'a CenterSurface,
+        map: &'a UvMap,
+        spread: CameraSpread,
+    ) -> Self {
         let p = center.sample.position.as_dvec3();
         let n = unit(center.normal.as_dvec3())
             .or_else(|| unit(center.dpdu.as_dvec3().cross(center.dpdv.as_dvec3())));
@@ -59,14 +69,14 @@ impl<'a> Plane<'a> {
         let half = 0.5 * (size + dist * angle);
         let half = if half.is_finite() { half } else { 0.0 };
         let (ex, ey) = camera_axes(rays, d, dist);
-        Self { center, map, p, n, parallel, half, ex, ey }
+        Self { center, map, p, n, parallel, dist, half, ex, ey }
     }
 
     /// The UV of corner `k` (0..4) of the bundle.
     pub fn corner(&self, rays: &[Ray; 5], k: usize) -> Reconstructed {
         let world = if self.parallel { None } else { self.intersect(&rays[k + 1]) };
         let (off, camera) = match world {
-            Some(q) => (q - self.p, false),
+            Some(q) => (self.grazing_clamp(&rays[k + 1], q - self.p), false),
             None => {
                 let (sx, sy) = CORNER_SIGNS[k];
                 (self.half * (sx * self.ex + sy * self.ey), true)
@@ -82,7 +92,24 @@ impl<'a> Plane<'a> {
         Reconstructed { uv, camera }
     }
 
-    /// Where `ray` meets the plane, with the grazing clamp; `None` if it cannot.
+    /// Limits a tangent-plane offset of the corner `ray` (see [`GRAZING_COS`]).
+    fn grazing_clamp(&self, ray: &Ray, off: DVec3) -> DVec3 {
+        let across = match unit(ray.dir.as_dvec3()) {
+            Some(d) => (ray.org.as_dvec3() + d * self.dist - self.p).length(),
+            None => 0.0,
+        };
+        let limit = across / GRAZING_COS;
+        let len = off.length();
+        if !limit.is_finite() {
+            DVec3::ZERO
+        } else if len > limit {
+            off * (limit / len)
+        } else {
+            off
+        }
+    }
+
+    /// Where `ray` meets the plane; `None` if it does not (or not in front of it).
     fn intersect(&self, ray: &Ray) -> Option<DVec3> {
         let n = self.n?;
         let o = ray.org.as_dvec3();
@@ -99,7 +126,7 @@ impl<'a> Plane<'a> {
         if num <= 0.0 || cos <= 0.0 {
             return None;
         }
-        let t = num / cos.max(GRAZING_COS);
+        let t = num / cos;
         let q = o + d * t;
         q.is_finite().then_some(q)
     }

@@ -22,13 +22,15 @@ impl TexelLevel {
         let channels = usize::from(image.channels.clamp(1, 4));
         let n = width as usize * height as usize * channels;
         let data = match &image.texels {
-            Texels::U8(d) => (0..n).map(|k| d.get(k).map_or(0.0, |&v| f32::from(v) / 255.0)).collect(),
+            Texels::U8(d) => {
+                (0..n).map(|k| d.get(k).map_or(0.0, |&v| f32::from(v) / 255.0)).collect()
+            }
             Texels::U16(d) => {
                 (0..n).map(|k| d.get(k).map_or(0.0, |&v| f32::from(v) / 65535.0)).collect()
             }
-            Texels::F32(d) => (0..n)
-                .map(|k| d.get(k).copied().filter(|v| v.is_finite()).unwrap_or(0.0))
-                .collect(),
+            Texels::F32(d) => {
+                (0..n).map(|k| d.get(k).copied().filter(|v| v.is_finite()).unwrap_or(0.0)).collect()
+            }
         };
         Self { width, height, channels, data }
     }

@@ -27,7 +27,9 @@ impl PreparedTexture {
         let image = &texture.image;
         let (ws, wt) = (texture.sampler.wrap_s, texture.sampler.wrap_t);
         let filter: Box<dyn Filter> = match kind {
-            FilterKind::Nearest => Box::new(NearestFilter::new(TexelLevel::from_image(image), ws, wt)),
+            FilterKind::Nearest => {
+                Box::new(NearestFilter::new(TexelLevel::from_image(image), ws, wt))
+            }
             FilterKind::Bilinear => {
                 Box::new(BilinearFilter::new(TexelLevel::from_image(image), ws, wt))
             }

@@ -426,7 +426,14 @@ mod tests {
         let s = SummedAreaTable::new(&img(2, 1, 1, vec![0, 255]));
         let p = s.box_average(1.5, 0.5, 1.5, 0.5, WrapMode::Repeat, WrapMode::Repeat);
         assert_eq!(p[0], 1.0);
-        let n = s.box_average(f64::NAN, -1e300, f64::INFINITY, 1e300, WrapMode::Repeat, WrapMode::ClampToEdge);
+        let n = s.box_average(
+            f64::NAN,
+            -1e300,
+            f64::INFINITY,
+            1e300,
+            WrapMode::Repeat,
+            WrapMode::ClampToEdge,
+        );
         assert!(n.iter().all(|v| v.is_finite()));
     }
 }

@@ -38,7 +38,11 @@ pub fn texel_box(fp: &TexelFootprint, min_side: f64) -> TexelBox {
     let area = fp.area();
     // Shrink factor per side so the box area equals the footprint area (never grow:
     // a quad's area never exceeds its bounding box's).
-    let s = if bb_area > 0.0 && area.is_finite() { (area / bb_area).clamp(0.0, 1.0).sqrt() } else { 0.0 };
+    let s = if bb_area > 0.0 && area.is_finite() {
+        (area / bb_area).clamp(0.0, 1.0).sqrt()
+    } else {
+        0.0
+    };
     let size = (bb * s).max(DVec2::splat(min_side));
     let half = 0.5 * size;
     TexelBox { min: fp.center - half, max: fp.center + half }
