@@ -1,0 +1,168 @@
+//! Single-ray traversal: ordered closest hit and early-exit any hit.
+//!
+//! Generic over [`Kernels`] so the same loop runs with the scalar reference kernels
+//! and, monomorphised inside `#[target_feature]` functions in [`super::simd`], with
+//! AVX2 box and triangle tests. Children are visited near to far (sorted by slab entry
+//! distance); the stack keeps each entry's distance so a popped subtree farther than
+//! the current hit is skipped without touching its node.
+
+use super::node::{is_leaf, leaf_parts, ChildRef, Node8, WIDTH};
+use super::simd::Kernels;
+use super::triangle::{Best, RayPre, Tri4};
+use crate::ray::Ray;
+
+/// Slab exits are scaled by this to keep box tests conservative under rounding
+/// (Ize 2013, "Robust BVH Ray Traversal", JCGT 2(2): `1 + 2 gamma(3)`).
+pub const ROBUST_EXIT: f32 = 1.0 + 3.0 * f32::EPSILON;
+
+/// Stack capacity: at most `WIDTH - 1` entries per level, and the builder bounds the
+/// depth (SAH to depth 48, then object median: under 48 + 32 binary levels).
+pub const STACK: usize = (WIDTH - 1) * 84;
+
+/// Borrowed tree for traversal.
+#[derive(Clone, Copy)]
+pub struct Tree<'a> {
+    /// Nodes (root first; empty for an empty scene).
+    pub nodes: &'a [Node8],
+    /// Leaf blocks.
+    pub blocks: &'a [Tri4],
+}
+
+/// Scalar reference box test of one ray against the 8 children of `n`: bit `c` of the
+/// mask is set if child `c`'s box overlaps `[tnear, tfar]`; `dist[c]` is its entry.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // `c` indexes six rows of `n.bounds` in lockstep.
+pub fn node_scalar(n: &Node8, r: &RayPre, tfar: f32) -> (u32, [f32; WIDTH]) {
+    let mut mask = 0;
+    let mut dist = [0f32; WIDTH];
+    for c in 0..WIDTH {
+        let tx0 = (n.bounds[r.near[0]][c] - r.org[0]) * r.inv[0];
+        let ty0 = (n.bounds[r.near[1]][c] - r.org[1]) * r.inv[1];
+        let tz0 = (n.bounds[r.near[2]][c] - r.org[2]) * r.inv[2];
+        let tx1 = (n.bounds[r.far[0]][c] - r.org[0]) * r.inv[0];
+        let ty1 = (n.bounds[r.far[1]][c] - r.org[1]) * r.inv[1];
+        let tz1 = (n.bounds[r.far[2]][c] - r.org[2]) * r.inv[2];
+        let te = tx0.max(ty0).max(tz0).max(r.tnear);
+        let tx = tx1.min(ty1).min(tz1).min(tfar) * ROBUST_EXIT;
+        dist[c] = te;
+        if te <= tx {
+            mask |= 1 << c;
+        }
+    }
+    (mask, dist)
+}
+
+/// Whether `ray`'s interval `[tnear, tfar]` is non-empty (false for NaN bounds).
+#[inline(always)]
+pub fn ray_is_live(ray: &Ray) -> bool {
+    ray.tnear <= ray.tfar
+}
+
+/// Closest hit of `ray` (as a [`Best`]; `id` is `NO_TRIANGLE` on a miss).
+#[inline(always)]
+pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, ray: &Ray) -> Best {
+    let mut best = Best::new(ray.tfar);
+    if tree.nodes.is_empty() || !ray_is_live(ray) {
+        return best;
+    }
+    let r = RayPre::new(ray);
+    let mut stack = [(0 as ChildRef, 0f32); STACK];
+    let mut sp = 0usize;
+    let mut cur: ChildRef = 0;
+    loop {
+        if !is_leaf(cur) {
+            let n = &tree.nodes[cur as usize];
+            let (mut mask, dist) = k.node(n, &r, best.t);
+            if mask != 0 {
+                let first = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if mask == 0 {
+                    cur = n.child[first];
+                    continue;
+                }
+                // Two or more: sort the hit children by entry distance (at most 8, so
+                // insertion sort), push all but the nearest far-to-near.
+                let mut buf = [(0 as ChildRef, 0f32); WIDTH];
+                buf[0] = (n.child[first], dist[first]);
+                let mut len = 1;
+                while mask != 0 {
+                    let c = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    let e = (n.child[c], dist[c]);
+                    let mut i = len;
+                    while i > 0 && buf[i - 1].1 > e.1 {
+                        buf[i] = buf[i - 1];
+                        i -= 1;
+                    }
+                    buf[i] = e;
+                    len += 1;
+                }
+                for &e in buf[1..len].iter().rev() {
+                    stack[sp] = e;
+                    sp += 1;
+                }
+                cur = buf[0].0;
+                continue;
+            }
+        } else {
+            let (b, count) = leaf_parts(cur);
+            let before = best.id;
+            k.block(&tree.blocks[b], count, &r, &mut best);
+            if best.id != before {
+                best.block = b as u32;
+            }
+        }
+        // Pop the nearest pending subtree that can still beat the current hit.
+        loop {
+            if sp == 0 {
+                return best;
+            }
+            sp -= 1;
+            let (c, d) = stack[sp];
+            if d <= best.t * ROBUST_EXIT {
+                cur = c;
+                break;
+            }
+        }
+    }
+}
+
+/// Whether anything blocks `ray` within `(tnear, tfar)`; stops at the first hit.
+#[inline(always)]
+pub fn any_hit<K: Kernels>(k: K, tree: Tree<'_>, ray: &Ray) -> bool {
+    if tree.nodes.is_empty() || !ray_is_live(ray) {
+        return false;
+    }
+    let r = RayPre::new(ray);
+    let mut stack = [0 as ChildRef; STACK];
+    let mut sp = 0usize;
+    let mut cur: ChildRef = 0;
+    loop {
+        if !is_leaf(cur) {
+            let n = &tree.nodes[cur as usize];
+            let (mut mask, _) = k.node(n, &r, ray.tfar);
+            if mask != 0 {
+                let first = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                while mask != 0 {
+                    let c = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    stack[sp] = n.child[c];
+                    sp += 1;
+                }
+                cur = n.child[first];
+                continue;
+            }
+        } else {
+            let (b, count) = leaf_parts(cur);
+            if k.block_any(&tree.blocks[b], count, &r, ray.tfar) {
+                return true;
+            }
+        }
+        if sp == 0 {
+            return false;
+        }
+        sp -= 1;
+        cur = stack[sp];
+    }
+}
