@@ -1,1 +1,188 @@
 //! The film: beauty and AOV buffers, OpenEXR output and PNG preview.
+//!
+//! A [`Film`] covers a window (the whole image, or the `--crop` region) of a
+//! `width x height` image. [`exr`] writes it as one OpenEXR part whose data window is
+//! that region and whose display window is the full image; [`preview`] writes a
+//! tone-mapped sRGB PNG. Both write a temporary file next to the target and rename it,
+//! so a failed write never leaves a partial image behind.
+
+pub mod aov;
+pub mod exr;
+pub mod preview;
+
+pub use aov::Aov;
+
+use crate::camera::grid::PixelRect;
+use glam::{Vec2, Vec3, Vec4};
+use std::path::{Path, PathBuf};
+
+/// Depth written where nothing was hit (the largest finite value: infinities never
+/// reach the output).
+pub const BACKGROUND_DEPTH: f32 = f32::MAX;
+
+/// Everything stored for one pixel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilmPixel {
+    /// Beauty: premultiplied linear RGB and coverage.
+    pub rgba: Vec4,
+    /// Base colour x vertex colour (linear), averaged over the samples that hit.
+    pub albedo: Vec3,
+    /// World-space shading normal, averaged and renormalised; zero on background.
+    pub normal: Vec3,
+    /// Camera-space depth of the nearest sample's hit ([`BACKGROUND_DEPTH`] on background).
+    pub depth: f32,
+    /// TEXCOORD_0, averaged.
+    pub uv: Vec2,
+    /// Footprint size (sqrt of the TEXCOORD_0 footprint area, UV units), averaged.
+    pub footprint: f32,
+    /// Largest (most degraded) bundle case of the samples; -1 on background / no UVs.
+    pub case: f32,
+}
+
+impl Default for FilmPixel {
+    fn default() -> Self {
+        Self {
+            rgba: Vec4::ZERO,
+            albedo: Vec3::ZERO,
+            normal: Vec3::ZERO,
+            depth: BACKGROUND_DEPTH,
+            uv: Vec2::ZERO,
+            footprint: 0.0,
+            case: -1.0,
+        }
+    }
+}
+
+/// A window of rendered pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    /// Full image width (display window).
+    pub width: u32,
+    /// Full image height (display window).
+    pub height: u32,
+    /// The rendered region (data window).
+    pub window: PixelRect,
+    pixels: Vec<FilmPixel>,
+}
+
+impl Film {
+    /// A film for `window` of a `width x height` image, filled with background.
+    pub fn new(width: u32, height: u32, window: PixelRect) -> Self {
+        Self { width, height, window, pixels: vec![FilmPixel::default(); window.area() as usize] }
+    }
+
+    fn index(&self, x: u32, y: u32) -> Option<usize> {
+        let w = self.window;
+        (x >= w.x0 && x < w.x1 && y >= w.y0 && y < w.y1)
+            .then(|| ((y - w.y0) * w.width() + (x - w.x0)) as usize)
+    }
+
+    /// The pixel at absolute image coordinates, if inside the window.
+    pub fn get(&self, x: u32, y: u32) -> Option<&FilmPixel> {
+        self.index(x, y).map(|i| &self.pixels[i])
+    }
+
+    /// Stores a pixel at absolute image coordinates (ignored outside the window).
+    pub fn set(&mut self, x: u32, y: u32, p: FilmPixel) {
+        if let Some(i) = self.index(x, y) {
+            self.pixels[i] = p;
+        }
+    }
+
+    /// All pixels of the window, row by row.
+    pub fn pixels(&self) -> &[FilmPixel] {
+        &self.pixels
+    }
+}
+
+/// Errors while writing images.
+#[derive(Debug, thiserror::Error)]
+pub enum FilmError {
+    /// File system trouble.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The encoder refused.
+    #[error("{path}: {message}")]
+    Encode {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// Checks that `path` can be written: its directory exists and is a directory, and
+/// `path` is not itself a directory. Called before rendering so a long render does
+/// not end in a failed write.
+pub fn check_output_path(path: &Path) -> Result<(), FilmError> {
+    let io = |source| FilmError::Io { path: path.display().to_string(), source };
+    if path.file_name().is_none() || path.is_dir() {
+        return Err(io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path")));
+    }
+    let dir = parent_dir(path);
+    match std::fs::metadata(&dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => return Err(io(std::io::Error::new(std::io::ErrorKind::NotADirectory, format!("{} is not a directory", dir.display())))),
+        Err(e) => return Err(FilmError::Io { path: dir.display().to_string(), source: e }),
+    }
+    if std::fs::metadata(&dir).is_ok_and(|m| m.permissions().readonly()) {
+        return Err(io(std::io::Error::new(std::io::ErrorKind::PermissionDenied, "directory is read-only")));
+    }
+    Ok(())
+}
+
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Writes through `write` into a temporary file beside `path`, then renames it over
+/// `path`; on any failure the temporary file is removed and `path` is untouched.
+pub(crate) fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), FilmError>,
+) -> Result<(), FilmError> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+    // Keep the extension last: encoders pick formats from it.
+    let tmp = parent_dir(path).join(format!(".{name}.partial-{}.{ext}", std::process::id()));
+    let result = write(&tmp).and_then(|()| {
+        std::fs::rename(&tmp, path)
+            .map_err(|source| FilmError::Io { path: path.display().to_string(), source })
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_indexing() {
+        let mut f = Film::new(10, 8, PixelRect { x0: 2, y0: 3, x1: 5, y1: 7 });
+        assert_eq!(f.pixels().len(), 12);
+        assert!(f.get(1, 3).is_none());
+        let p = FilmPixel { depth: 2.0, ..FilmPixel::default() };
+        f.set(4, 6, p);
+        assert_eq!(f.get(4, 6), Some(&p));
+        assert_eq!(f.pixels()[11], p);
+    }
+
+    #[test]
+    fn output_checks() {
+        let dir = tempfile::tempdir().unwrap();
+        assert!(check_output_path(&dir.path().join("a.exr")).is_ok());
+        assert!(check_output_path(&dir.path().join("missing/a.exr")).is_err());
+        assert!(check_output_path(dir.path()).is_err());
+    }
+}

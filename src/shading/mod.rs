@@ -1,1 +1,16 @@
 //! glTF metallic-roughness shading, lights and shadow rays.
+//!
+//! [`material`] turns a glTF material plus filtered texture values into the shading
+//! inputs of one point, [`normal_map`] applies tangent-space normal maps, [`brdf`] is
+//! the BRDF of the glTF specification's appendix B and [`lights`] the
+//! `KHR_lights_punctual` lights (or the default rig). The renderer combines them with
+//! shadow rays.
+
+pub mod brdf;
+pub mod lights;
+pub mod material;
+pub mod normal_map;
+
+pub use brdf::MetalRoughBrdf;
+pub use lights::{incident, Incident, Lighting};
+pub use material::{evaluate, SurfaceParams};

@@ -1,0 +1,180 @@
+//! OpenEXR output through the `exr` crate: one part, beauty `R,G,B,A` plus AOVs.
+//!
+//! - Data window = the film's window (the `--crop` region), display window = the full
+//!   image, so a render-farm manager can assemble crops.
+//! - `half`: beauty and the colour-like AOVs (`Albedo`, `N`) are stored as f16 after
+//!   clamping to the finite half range (+-65504); data AOVs (`Z`, `uv`,
+//!   `footprint.size`, `bundle.case`) always stay f32, where half precision would
+//!   destroy them.
+//! - Metadata: `software`, `worldToCamera` (OpenEXR's convention: left-handed camera
+//!   space with +Z the viewing direction, row-vector matrix), and the custom
+//!   attributes `satrender.spp` (int), `satrender.renderTime` (seconds, float) plus
+//!   any extra text attributes (filter, backend, scene).
+//! - Compression: ZIP over 16 scan lines (lossless).
+
+use super::{write_atomically, Aov, Film, FilmError, FilmPixel};
+use exr::prelude::*;
+use glam::{Mat4, Vec3};
+use std::path::Path;
+
+/// What goes into the file besides the beauty.
+#[derive(Clone, Debug)]
+pub struct ExrOptions {
+    /// AOV groups to write.
+    pub aovs: Vec<Aov>,
+    /// Store beauty and colour AOVs as half floats.
+    pub half: bool,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Render time in seconds.
+    pub render_seconds: f64,
+    /// World-to-camera in glTF's convention (camera looks down -Z).
+    pub world_to_camera: Mat4,
+    /// Extra `satrender.<key>` text attributes.
+    pub extra: Vec<(String, String)>,
+}
+
+/// Software name written to the file.
+pub const SOFTWARE: &str = concat!("satrender ", env!("CARGO_PKG_VERSION"));
+
+/// Clamps to the finite half-float range (NaN becomes 0).
+fn clamp_half(v: f32) -> f32 {
+    if v.is_nan() {
+        0.0
+    } else {
+        v.clamp(-65504.0, 65504.0)
+    }
+}
+
+fn channel(name: &str, half: bool, film: &Film, get: impl Fn(&FilmPixel) -> f32) -> AnyChannel<FlatSamples> {
+    let values = film.pixels().iter().map(|p| get(p));
+    let samples = if half {
+        FlatSamples::F16(values.map(|v| f16::from_f32(clamp_half(v))).collect())
+    } else {
+        FlatSamples::F32(values.collect())
+    };
+    AnyChannel::new(name, samples)
+}
+
+/// The OpenEXR `worldToCamera` for a glTF-convention world-to-camera matrix: flip Z
+/// (OpenEXR's camera space is left-handed, looking down +Z), then lay it out
+/// row-vector style (`to_cols_array` of the column-vector matrix is exactly that).
+pub fn exr_world_to_camera(world_to_camera: Mat4) -> [f32; 16] {
+    (Mat4::from_scale(Vec3::new(1.0, 1.0, -1.0)) * world_to_camera).to_cols_array()
+}
+
+/// Writes `film` to `path` (temporary file + rename).
+pub fn write_exr(film: &Film, path: &Path, options: &ExrOptions) -> std::result::Result<(), FilmError> {
+    let w = film.window;
+    if w.area() == 0 {
+        return Err(FilmError::Encode { path: path.display().to_string(), message: "empty image".into() });
+    }
+    let h = options.half;
+    let mut list: Vec<AnyChannel<FlatSamples>> = vec![
+        channel("R", h, film, |p| p.rgba.x),
+        channel("G", h, film, |p| p.rgba.y),
+        channel("B", h, film, |p| p.rgba.z),
+        channel("A", h, film, |p| p.rgba.w),
+    ];
+    for aov in &options.aovs {
+        match aov {
+            Aov::Albedo => {
+                list.push(channel("Albedo.R", h, film, |p| p.albedo.x));
+                list.push(channel("Albedo.G", h, film, |p| p.albedo.y));
+                list.push(channel("Albedo.B", h, film, |p| p.albedo.z));
+            }
+            Aov::Normal => {
+                list.push(channel("N.X", h, film, |p| p.normal.x));
+                list.push(channel("N.Y", h, film, |p| p.normal.y));
+                list.push(channel("N.Z", h, film, |p| p.normal.z));
+            }
+            Aov::Depth => list.push(channel("Z", false, film, |p| p.depth)),
+            Aov::Uv => {
+                list.push(channel("uv.U", false, film, |p| p.uv.x));
+                list.push(channel("uv.V", false, film, |p| p.uv.y));
+            }
+            Aov::Footprint => list.push(channel("footprint.size", false, film, |p| p.footprint)),
+            Aov::BundleCase => list.push(channel("bundle.case", false, film, |p| p.case)),
+        }
+    }
+    let mut attrs = LayerAttributes::default();
+    attrs.layer_position = Vec2(w.x0 as i32, w.y0 as i32);
+    attrs.software_name = Some(Text::from(SOFTWARE));
+    attrs.world_to_camera = Some(exr_world_to_camera(options.world_to_camera));
+    attrs.other.insert(Text::from("satrender.spp"), AttributeValue::I32(options.spp.min(i32::MAX as u32) as i32));
+    attrs
+        .other
+        .insert(Text::from("satrender.renderTime"), AttributeValue::F32(options.render_seconds as f32));
+    for (k, v) in &options.extra {
+        if let (Some(key), Some(val)) =
+            (Text::new_or_none(format!("satrender.{k}")), Text::new_or_none(v))
+        {
+            attrs.other.insert(key, AttributeValue::Text(val));
+        }
+    }
+    let encoding = Encoding { compression: Compression::ZIP16, ..Encoding::default() };
+    let layer = Layer::new(
+        (w.width() as usize, w.height() as usize),
+        attrs,
+        encoding,
+        AnyChannels::sort(SmallVec::from_vec(list)),
+    );
+    let display = IntegerBounds::from_dimensions((film.width as usize, film.height as usize));
+    let image = Image::new(ImageAttributes::new(display), layer);
+    write_atomically(path, |tmp| {
+        image.write().to_file(tmp).map_err(|e| FilmError::Encode {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::grid::PixelRect;
+    use glam::Vec4;
+
+    #[test]
+    fn writes_and_reads_back_channels_and_window() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.exr");
+        let mut film = Film::new(8, 6, PixelRect { x0: 2, y0: 1, x1: 5, y1: 3 });
+        film.set(3, 2, FilmPixel { rgba: Vec4::new(1e6, 0.5, 0.25, 1.0), depth: 7.0, ..FilmPixel::default() });
+        let opts = ExrOptions {
+            aovs: vec![Aov::Depth, Aov::Normal],
+            half: true,
+            spp: 4,
+            render_seconds: 1.5,
+            world_to_camera: Mat4::IDENTITY,
+            extra: vec![("filter".into(), "sat".into())],
+        };
+        write_exr(&film, &path, &opts).unwrap();
+        let img = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .all_layers()
+            .all_attributes()
+            .from_file(&path)
+            .unwrap();
+        assert_eq!(img.attributes.display_window.size, Vec2(8, 6));
+        let layer = &img.layer_data[0];
+        assert_eq!(layer.size, Vec2(3, 2));
+        assert_eq!(layer.attributes.layer_position, Vec2(2, 1));
+        let names: Vec<String> = layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
+        assert_eq!(names, ["A", "B", "G", "N.X", "N.Y", "N.Z", "R", "Z"]);
+        let r = layer.channel_data.list.iter().find(|c| c.name == Text::from("R")).unwrap();
+        let FlatSamples::F16(r) = &r.sample_data else { panic!("half") };
+        assert_eq!(r[4].to_f32(), 65504.0, "clamped to half range");
+        let z = layer.channel_data.list.iter().find(|c| c.name == Text::from("Z")).unwrap();
+        let FlatSamples::F32(z) = &z.sample_data else { panic!("f32 depth") };
+        assert_eq!(z[4], 7.0);
+        assert!(matches!(
+            layer.attributes.other.get(&Text::from("satrender.spp")),
+            Some(AttributeValue::I32(4))
+        ));
+        // Only the final file remains.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+}

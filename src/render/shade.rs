@@ -1,0 +1,319 @@
+//! One sample: a traced bundle -> surface -> footprints -> material -> lights -> value.
+//!
+//! Alpha (glTF 2.0 specification, section 3.9.4):
+//! - `MASK`: where alpha (base colour factor x texture x COLOR_0, filtered over the
+//!   footprint) is below `alphaCutoff` the surface is not there: the centre ray
+//!   continues past it, and so does every corner ray that hit the same mesh, so the
+//!   surface behind gets a proper footprint. Shadow rays pass cut-outs too.
+//! - `BLEND`: the surface is composited over what lies behind it with its alpha
+//!   (`C = a C_front + (1 - a) C_behind`, front to back, at most [`MAX_LAYERS`]
+//!   layers); it casts a shadow of opacity alpha. AOVs come from the first surface.
+//! - Single-sided materials are back-face culled, as the specification asks
+//!   (`doubleSided: false` enables culling): rays pass through their back faces.
+//!   Double-sided back faces are shaded with flipped normals.
+
+use super::surface::{corner_sample, interpolate, SurfacePoint};
+use crate::accel::Accel;
+use crate::camera::RayBundle;
+use crate::footprint::{from_bundle, CameraSpread, SurfaceSample, UvFootprint};
+use crate::ray::{Hit, Ray};
+use crate::scene::{AlphaMode, Material, Scene};
+use crate::shading::{evaluate, incident, normal_map, Lighting, MetalRoughBrdf};
+use crate::texture::PreparedTexture;
+use glam::{Vec2, Vec3, Vec4};
+
+/// Most surfaces a camera or shadow ray passes (cut-outs, blends, culled back faces).
+pub const MAX_LAYERS: usize = 16;
+
+/// What a scene needs to be shaded; shared read-only by all threads.
+pub struct ShadeContext<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// Its accelerator.
+    pub accel: &'a dyn Accel,
+    /// One prepared texture per scene texture (same index).
+    pub textures: &'a [PreparedTexture],
+    /// Lights, ambient and background.
+    pub lighting: &'a Lighting,
+    /// Trace shadow rays (else lights are unshadowed).
+    pub shadows: bool,
+    /// Whether any material is `MASK` or `BLEND` (shadow rays then test alpha).
+    pub has_alpha: bool,
+    /// The glTF default material, for meshes whose material index is missing.
+    pub default_material: &'a Material,
+}
+
+/// The value of one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleValue {
+    /// Radiance (premultiplied by coverage; background radiance where nothing was hit).
+    pub rgb: Vec3,
+    /// Coverage: accumulated surface opacity.
+    pub alpha: f32,
+    /// AOVs of the first visible surface, `None` when the ray hit nothing.
+    pub aov: Option<SampleAov>,
+}
+
+/// Per-sample AOV values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleAov {
+    /// Base colour (linear, x vertex colour) after filtering.
+    pub albedo: Vec3,
+    /// World-space shading normal (normal-mapped, facing the camera).
+    pub normal: Vec3,
+    /// Camera-space depth of the hit.
+    pub depth: f32,
+    /// TEXCOORD_0 at the hit (zero without one).
+    pub uv: Vec2,
+    /// `sqrt` of the TEXCOORD_0 footprint's area, in UV units (0 without UVs).
+    pub footprint: f32,
+    /// The footprint's [`crate::footprint::BundleCase`] as a number, -1 without UVs.
+    pub case: f32,
+}
+
+/// Counters a tile accumulates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShadeCounters {
+    /// Extra camera rays (continuations past cut-outs, blends, culled faces).
+    pub extra_rays: u64,
+    /// Shadow rays traced.
+    pub shadow_rays: u64,
+}
+
+/// A ray starting just beyond `t` along the same line (relative offset: the same
+/// triangle is never hit twice, and no visible gap opens).
+fn continue_ray(ray: &Ray, t: f32) -> Ray {
+    Ray { tnear: t + t.abs().max(1e-6) * 1e-5, ..*ray }
+}
+
+/// Offset scale for shadow-ray origins: a few float ulps at the point's magnitude.
+fn offset_scale(p: Vec3) -> f32 {
+    2e-5 * (1.0 + p.abs().max_element())
+}
+
+impl ShadeContext<'_> {
+    fn material(&self, geom: u32) -> Option<(&crate::scene::Mesh, &Material)> {
+        let mesh = self.scene.meshes.get(geom as usize)?;
+        Some((mesh, self.scene.materials.get(mesh.material).unwrap_or(self.default_material)))
+    }
+
+    /// Filtered texture value of `tref` with the footprints of each UV set.
+    fn lookup(
+        &self,
+        fps: &[Option<UvFootprint>; 2],
+        tref: &crate::scene::TextureRef,
+    ) -> Option<Vec4> {
+        let fp = fps.get(tref.tex_coord).copied().flatten()?;
+        let tex = self.textures.get(tref.texture)?;
+        Some(tex.sample(&fp.transformed(&tref.transform)))
+    }
+
+    /// Alpha of `material` at a point whose footprints are `fps`.
+    fn alpha(&self, material: &Material, color: Vec4, fps: &[Option<UvFootprint>; 2]) -> f32 {
+        let mut a = material.base_color_factor.w * color.w;
+        if let Some(t) = &material.base_color_texture {
+            if let Some(v) = self.lookup(fps, t) {
+                a *= v.w;
+            }
+        }
+        a
+    }
+
+    /// Opacity of a surface for the visibility of what lies behind it: 1 opaque,
+    /// 0 cut out or culled, alpha for blends.
+    fn coverage(&self, material: &Material, alpha: f32) -> f32 {
+        match material.alpha_mode {
+            AlphaMode::Opaque => 1.0,
+            AlphaMode::Mask => {
+                if alpha >= material.alpha_cutoff {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            AlphaMode::Blend => alpha.clamp(0.0, 1.0),
+        }
+    }
+
+    /// Fraction of light passing from `org` along `dir` over `(0, tfar)`.
+    fn transmittance(&self, org: Vec3, dir: Vec3, tfar: f32, counters: &mut ShadeCounters) -> f32 {
+        let ray = Ray::segment(org, dir, 0.0, tfar);
+        counters.shadow_rays += 1;
+        if !self.has_alpha {
+            return if self.accel.occluded(&ray) { 0.0 } else { 1.0 };
+        }
+        let mut ray = ray;
+        let mut trans = 1.0;
+        for _ in 0..MAX_LAYERS {
+            let Some(hit) = self.accel.intersect(&ray) else { return trans };
+            let Some((mesh, material)) = self.material(hit.geom_id) else { return 0.0 };
+            if material.alpha_mode == AlphaMode::Opaque {
+                return 0.0;
+            }
+            let Some(sp) = interpolate(mesh, &hit) else { return 0.0 };
+            let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
+            trans *= 1.0 - self.coverage(material, self.alpha(material, sp.color, &fps));
+            if trans < 1e-3 {
+                return 0.0;
+            }
+            ray = continue_ray(&ray, hit.t);
+            counters.shadow_rays += 1;
+        }
+        0.0
+    }
+
+    /// Shades one bundle: `rays` and their first hits `hits`.
+    pub fn shade(
+        &self,
+        rays: &RayBundle,
+        hits: &[Option<Hit>; 5],
+        spread: CameraSpread,
+        counters: &mut ShadeCounters,
+    ) -> SampleValue {
+        let mut rays = *rays;
+        let mut hits = *hits;
+        let mut rgb = Vec3::ZERO;
+        let mut alpha = 0.0f32;
+        let mut trans = 1.0f32;
+        let mut aov = None;
+        for _ in 0..MAX_LAYERS {
+            let Some(hit) = hits[0] else {
+                rgb += trans * self.lighting.background;
+                return SampleValue { rgb, alpha, aov };
+            };
+            let surface = self.material(hit.geom_id).and_then(|(mesh, m)| {
+                interpolate(mesh, &hit).map(|sp| (mesh, m, sp))
+            });
+            let Some((mesh, material, sp)) = surface else {
+                // A hit the scene cannot describe: skip it rather than panic.
+                self.advance(&mut rays, &mut hits, hit, counters);
+                continue;
+            };
+            let front = sp.ng.dot(rays[0].dir) < 0.0;
+            if !front && !material.double_sided {
+                self.advance(&mut rays, &mut hits, hit, counters);
+                continue;
+            }
+            let fps = self.footprints(&rays, &hits, &sp, spread);
+            let params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
+            let cover = self.coverage(material, params.base_color.w);
+            if cover > 0.0 {
+                let (color, normal) = self.radiance(mesh, material, &sp, &params, &rays[0], front, counters);
+                rgb += trans * cover * color;
+                alpha += trans * cover;
+                if aov.is_none() {
+                    let fp0 = fps[0];
+                    aov = Some(SampleAov {
+                        albedo: params.base_color.truncate(),
+                        normal,
+                        depth: hit.t,
+                        uv: sp.uv[0].unwrap_or(Vec2::ZERO),
+                        footprint: fp0.map_or(0.0, |f| f.area().max(0.0).sqrt()),
+                        case: fp0.map_or(-1.0, |f| f.case as u8 as f32),
+                    });
+                }
+                trans *= 1.0 - cover;
+                if trans < 1e-3 {
+                    return SampleValue { rgb, alpha: alpha.min(1.0), aov };
+                }
+            }
+            self.advance(&mut rays, &mut hits, hit, counters);
+        }
+        SampleValue { rgb, alpha: alpha.min(1.0), aov }
+    }
+
+    /// Moves the centre ray past `hit`, and every corner ray that hit the same mesh
+    /// past its own hit, then re-traces them.
+    fn advance(
+        &self,
+        rays: &mut RayBundle,
+        hits: &mut [Option<Hit>; 5],
+        hit: Hit,
+        counters: &mut ShadeCounters,
+    ) {
+        for k in 0..5 {
+            if let Some(h) = hits[k] {
+                if k == 0 || h.geom_id == hit.geom_id {
+                    rays[k] = continue_ray(&rays[k], h.t);
+                    hits[k] = self.accel.intersect(&rays[k]);
+                    counters.extra_rays += 1;
+                }
+            }
+        }
+    }
+
+    /// The footprint of each UV set the mesh has.
+    fn footprints(
+        &self,
+        rays: &RayBundle,
+        hits: &[Option<Hit>; 5],
+        sp: &SurfacePoint,
+        spread: CameraSpread,
+    ) -> [Option<UvFootprint>; 2] {
+        std::array::from_fn(|set| {
+            let center = sp.center_surface(set)?;
+            let corners: [Option<SurfaceSample>; 4] = std::array::from_fn(|k| {
+                let h = hits[k + 1]?;
+                let mesh = self.scene.meshes.get(h.geom_id as usize)?;
+                corner_sample(mesh, &h, set)
+            });
+            let fp = from_bundle(rays, &center, &corners, spread);
+            let finite = fp.center.is_finite() && fp.corners.iter().all(|c| c.is_finite());
+            Some(if finite { fp } else { UvFootprint::point(center.sample.uv) })
+        })
+    }
+
+    /// Outgoing radiance towards the camera and the shading normal used.
+    #[allow(clippy::too_many_arguments)]
+    fn radiance(
+        &self,
+        _mesh: &crate::scene::Mesh,
+        material: &Material,
+        sp: &SurfacePoint,
+        params: &crate::shading::SurfaceParams,
+        ray: &Ray,
+        front: bool,
+        counters: &mut ShadeCounters,
+    ) -> (Vec3, Vec3) {
+        let v = (-ray.dir).normalize_or(Vec3::Z);
+        let mut n = sp.n;
+        if let (Some(ts), Some(t)) = (
+            params.normal_ts,
+            material.normal_texture.as_ref().and_then(|t| sp.tangent_for(t.tex_coord)),
+        ) {
+            n = normal_map::perturb(n, t, ts);
+        }
+        let (ng, mut n) = if front { (sp.ng, n) } else { (-sp.ng, -n) };
+        // Interpolated or mapped normals can face away from the viewer at
+        // silhouettes; bend them back to just above the horizon.
+        let nv = n.dot(v);
+        if nv < 1e-3 {
+            n = (n + v * (1e-3 - nv)).normalize_or(ng);
+        }
+        let brdf = MetalRoughBrdf::new(params.base_color.truncate(), params.metallic, params.roughness);
+        let mut color = params.emissive
+            + self.lighting.ambient * params.occlusion * brdf.ambient_albedo(n.dot(v));
+        let eps = offset_scale(sp.position);
+        for light in &self.lighting.lights {
+            let Some(inc) = incident(light, sp.position) else { continue };
+            let l = inc.to_light;
+            let n_l = n.dot(l);
+            if n_l <= 0.0 || ng.dot(l) <= 0.0 {
+                continue;
+            }
+            let f = brdf.eval(n, v, l);
+            if f == Vec3::ZERO {
+                continue;
+            }
+            let vis = if self.shadows {
+                let org = sp.position + ng * eps;
+                let tfar = if inc.distance.is_finite() { inc.distance * (1.0 - 1e-4) } else { f32::INFINITY };
+                self.transmittance(org, l, tfar, counters)
+            } else {
+                1.0
+            };
+            color += f * inc.irradiance * (n_l * vis);
+        }
+        (color, n)
+    }
+}

@@ -1,0 +1,217 @@
+//! Interpolating a mesh's vertex attributes at a hit (barycentrics from [`Hit`]).
+
+use crate::footprint::{CenterSurface, SurfaceSample};
+use crate::ray::Hit;
+use crate::scene::Mesh;
+use glam::{Vec2, Vec3, Vec4};
+
+/// Everything the shader needs about one hit point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// Geometry id.
+    pub geom_id: u32,
+    /// Triangle id.
+    pub prim_id: u32,
+    /// World-space position (interpolated from the vertices, not `org + t dir`,
+    /// which loses precision far from the origin).
+    pub position: Vec3,
+    /// Unit geometric normal of the triangle (counter-clockwise front).
+    pub ng: Vec3,
+    /// Unit interpolated shading normal (`ng` where the normals degenerate).
+    pub n: Vec3,
+    /// Interpolated tangent with handedness, when the mesh has tangents.
+    pub tangent: Option<Vec4>,
+    /// TEXCOORD_0 and TEXCOORD_1 at the hit.
+    pub uv: [Option<Vec2>; 2],
+    /// Per UV set: the triangle's `dP/du`, `dP/dv` (zero when the UV mapping is degenerate).
+    pub dpduv: [Option<(Vec3, Vec3)>; 2],
+    /// COLOR_0 (white without one).
+    pub color: Vec4,
+}
+
+/// The triangle's vertex indices, or `None` for an id the mesh does not have
+/// (a backend bug or a stale id must not panic).
+fn triangle(mesh: &Mesh, prim_id: u32) -> Option<[usize; 3]> {
+    let t = mesh.indices.get(prim_id as usize)?;
+    let t = [t[0] as usize, t[1] as usize, t[2] as usize];
+    (t.iter().all(|&i| i < mesh.positions.len())).then_some(t)
+}
+
+fn lerp3<T>(a: [T; 3], w: [f32; 3]) -> T
+where
+    T: std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T> + Copy,
+{
+    a[0] * w[0] + a[1] * w[1] + a[2] * w[2]
+}
+
+fn attr<T: Copy>(values: &[T], t: [usize; 3]) -> Option<[T; 3]> {
+    Some([*values.get(t[0])?, *values.get(t[1])?, *values.get(t[2])?])
+}
+
+fn weights(hit: &Hit) -> [f32; 3] {
+    [1.0 - hit.u - hit.v, hit.u, hit.v]
+}
+
+/// `dP/du`, `dP/dv` of a triangle from its positions and UVs (pbrt-v4,
+/// `Triangle::InteractionFromIntersection`); zero vectors when the UVs are degenerate.
+pub fn uv_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> (Vec3, Vec3) {
+    let duv02 = uv[0] - uv[2];
+    let duv12 = uv[1] - uv[2];
+    let dp02 = p[0] - p[2];
+    let dp12 = p[1] - p[2];
+    let det = duv02.x * duv12.y - duv02.y * duv12.x;
+    let scale = duv02.abs().max(duv12.abs()).max_element();
+    if !(det.abs() > 1e-12 * scale * scale) {
+        return (Vec3::ZERO, Vec3::ZERO);
+    }
+    let inv = 1.0 / det;
+    let dpdu = (dp02 * duv12.y - dp12 * duv02.y) * inv;
+    let dpdv = (dp12 * duv02.x - dp02 * duv12.x) * inv;
+    if dpdu.is_finite() && dpdv.is_finite() {
+        (dpdu, dpdv)
+    } else {
+        (Vec3::ZERO, Vec3::ZERO)
+    }
+}
+
+/// Interpolates `mesh` at `hit`; `None` when the hit's triangle is not in the mesh.
+pub fn interpolate(mesh: &Mesh, hit: &Hit) -> Option<SurfacePoint> {
+    let t = triangle(mesh, hit.prim_id)?;
+    let w = weights(hit);
+    let p = [mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]];
+    let position = lerp3(p, w);
+    let ng = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+    let ng = if ng == Vec3::ZERO { hit.ng.normalize_or(Vec3::Z) } else { ng };
+    let n = attr(&mesh.normals, t)
+        .map(|n| lerp3(n, w).normalize_or_zero())
+        .filter(|n| *n != Vec3::ZERO && n.is_finite())
+        .unwrap_or(ng);
+    let tangent = mesh.tangents.as_ref().and_then(|ts| attr(ts, t)).map(|ts| {
+        let v = lerp3([ts[0].truncate(), ts[1].truncate(), ts[2].truncate()], w);
+        v.extend(if ts[0].w < 0.0 { -1.0 } else { 1.0 })
+    });
+    let mut uv = [None; 2];
+    let mut dpduv = [None; 2];
+    for set in 0..2 {
+        if let Some(tc) = mesh.texcoords[set].as_ref().and_then(|tc| attr(tc, t)) {
+            uv[set] = Some(lerp3(tc, w));
+            dpduv[set] = Some(uv_derivatives(p, tc));
+        }
+    }
+    let color = mesh.colors.as_ref().and_then(|c| attr(c, t)).map_or(Vec4::ONE, |c| lerp3(c, w));
+    Some(SurfacePoint {
+        geom_id: hit.geom_id,
+        prim_id: hit.prim_id,
+        position,
+        ng,
+        n,
+        tangent,
+        uv,
+        dpduv,
+        color,
+    })
+}
+
+/// The footprint view of a corner ray's hit for UV set `set`: `None` when the triangle
+/// or UV set is missing.
+pub fn corner_sample(mesh: &Mesh, hit: &Hit, set: usize) -> Option<SurfaceSample> {
+    let t = triangle(mesh, hit.prim_id)?;
+    let w = weights(hit);
+    let tc = attr(mesh.texcoords.get(set)?.as_ref()?, t)?;
+    let p = [mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]];
+    Some(SurfaceSample {
+        geom_id: hit.geom_id,
+        prim_id: hit.prim_id,
+        position: lerp3(p, w),
+        uv: lerp3(tc, w),
+    })
+}
+
+impl SurfacePoint {
+    /// The centre-hit description the footprint needs, for UV set `set`.
+    pub fn center_surface(&self, set: usize) -> Option<CenterSurface> {
+        let uv = self.uv[set]?;
+        let (dpdu, dpdv) = self.dpduv[set]?;
+        Some(CenterSurface {
+            sample: SurfaceSample {
+                geom_id: self.geom_id,
+                prim_id: self.prim_id,
+                position: self.position,
+                uv,
+            },
+            normal: self.ng,
+            dpdu,
+            dpdv,
+        })
+    }
+
+    /// A tangent for normal mapping: the mesh's, else one built from `dP/du` of UV set
+    /// `set` with handedness from the UV orientation (glTF's bitangent points towards
+    /// decreasing v, the image's "up").
+    pub fn tangent_for(&self, set: usize) -> Option<Vec4> {
+        if self.tangent.is_some() {
+            return self.tangent;
+        }
+        let (dpdu, dpdv) = self.dpduv.get(set).copied().flatten()?;
+        if dpdu == Vec3::ZERO {
+            return None;
+        }
+        let w = if self.n.cross(dpdu).dot(dpdv) > 0.0 { -1.0 } else { 1.0 };
+        Some(dpdu.extend(w))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad() -> Mesh {
+        Mesh {
+            name: "quad".into(),
+            positions: vec![
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(2.0, 0.0, 0.0),
+                Vec3::new(2.0, 2.0, 0.0),
+                Vec3::new(0.0, 2.0, 0.0),
+            ],
+            normals: vec![Vec3::Z; 4],
+            texcoords: [
+                Some(vec![
+                    Vec2::new(0.0, 1.0),
+                    Vec2::new(1.0, 1.0),
+                    Vec2::new(1.0, 0.0),
+                    Vec2::new(0.0, 0.0),
+                ]),
+                None,
+            ],
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+            ..Mesh::default()
+        }
+    }
+
+    #[test]
+    fn interpolates_position_uv_and_derivatives() {
+        let m = quad();
+        let hit = Hit { t: 1.0, geom_id: 0, prim_id: 0, u: 0.25, v: 0.5, ng: Vec3::Z };
+        let s = interpolate(&m, &hit).unwrap();
+        assert_eq!(s.position, Vec3::new(1.5, 1.0, 0.0));
+        assert_eq!(s.uv[0], Some(Vec2::new(0.75, 0.5)));
+        assert_eq!(s.ng, Vec3::Z);
+        let (dpdu, dpdv) = s.dpduv[0].unwrap();
+        assert_eq!((dpdu, dpdv), (Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, -2.0, 0.0)));
+        assert_eq!(s.uv[1], None);
+        // v runs down the image: the fallback tangent is right-handed.
+        assert_eq!(s.tangent_for(0), Some(Vec4::new(2.0, 0.0, 0.0, 1.0)));
+        let c = corner_sample(&m, &hit, 0).unwrap();
+        assert_eq!((c.position, c.uv), (s.position, Vec2::new(0.75, 0.5)));
+        assert!(corner_sample(&m, &hit, 1).is_none());
+        let bad = Hit { prim_id: 7, ..hit };
+        assert!(interpolate(&m, &bad).is_none());
+    }
+
+    #[test]
+    fn degenerate_uvs_give_zero_derivatives() {
+        let p = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        assert_eq!(uv_derivatives(p, [Vec2::ONE; 3]), (Vec3::ZERO, Vec3::ZERO));
+    }
+}

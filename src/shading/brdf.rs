@@ -1,0 +1,139 @@
+//! The glTF metallic-roughness BRDF (glTF 2.0 specification, appendix B).
+//!
+//! `f = f_diffuse + f_specular` with
+//! - `c_diff = lerp(baseColor, black, metallic)`, `F0 = lerp(0.04, baseColor, metallic)`,
+//!   `alpha = roughness^2` (B.2, B.3.5),
+//! - Schlick Fresnel `F = F0 + (1 - F0) (1 - |V.H|)^5` (B.3.3),
+//! - `f_diffuse = (1 - F) c_diff / pi` (B.3.5, the fresnel_mix of the metal/dielectric
+//!   blend folded into one expression),
+//! - `f_specular = F D V` with the Trowbridge-Reitz (GGX) distribution
+//!   `D = alpha^2 / (pi ((N.H)^2 (alpha^2 - 1) + 1)^2)` and the height-correlated Smith
+//!   joint visibility `V = 1 / ((|N.L| + sqrt(alpha^2 + (1 - alpha^2)(N.L)^2))
+//!   (|N.V| + sqrt(alpha^2 + (1 - alpha^2)(N.V)^2)))` (B.3.2), which already contains
+//!   the `1 / (4 |N.L| |N.V|)` of the microfacet model.
+
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// Smallest `alpha` used: a perfect mirror lit by a punctual light would need a delta
+/// distribution, so roughness 0 is evaluated as this (finite) very sharp lobe.
+const MIN_ALPHA: f32 = 1e-3;
+
+/// The BRDF of one shading point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MetalRoughBrdf {
+    /// Diffuse colour `c_diff`.
+    pub c_diff: Vec3,
+    /// Specular reflectance at normal incidence `F0`.
+    pub f0: Vec3,
+    /// Perceptual roughness (clamped to `[0, 1]`).
+    pub roughness: f32,
+    /// `alpha = roughness^2`, at least `MIN_ALPHA`.
+    pub alpha: f32,
+}
+
+impl MetalRoughBrdf {
+    /// The BRDF for a linear base colour, metalness and perceptual roughness.
+    pub fn new(base_color: Vec3, metallic: f32, roughness: f32) -> Self {
+        let metallic = clamp01(metallic);
+        let roughness = clamp01(roughness);
+        let base = base_color.max(Vec3::ZERO);
+        Self {
+            c_diff: base.lerp(Vec3::ZERO, metallic),
+            f0: Vec3::splat(0.04).lerp(base, metallic),
+            roughness,
+            alpha: (roughness * roughness).max(MIN_ALPHA),
+        }
+    }
+
+    /// `f(l, v)` for unit normal `n`, unit direction to the viewer `v` and to the
+    /// light `l` (zero when either is below the surface).
+    pub fn eval(&self, n: Vec3, v: Vec3, l: Vec3) -> Vec3 {
+        let n_l = n.dot(l);
+        let n_v = n.dot(v);
+        if n_l <= 0.0 || n_v <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let h = (l + v).normalize_or_zero();
+        if h == Vec3::ZERO {
+            return Vec3::ZERO;
+        }
+        let n_h = n.dot(h).max(0.0);
+        let v_h = v.dot(h).abs();
+        let f = self.f0 + (Vec3::ONE - self.f0) * (1.0 - v_h).powi(5);
+        let a2 = self.alpha * self.alpha;
+        let d_den = n_h * n_h * (a2 - 1.0) + 1.0;
+        let d = a2 / (PI * d_den * d_den);
+        let vis = 1.0
+            / ((n_l + (a2 + (1.0 - a2) * n_l * n_l).sqrt())
+                * (n_v + (a2 + (1.0 - a2) * n_v * n_v).sqrt()));
+        (Vec3::ONE - f) * self.c_diff / PI + f * (d * vis)
+    }
+
+    /// Directional albedo under uniform white light: `c_diff` plus the specular
+    /// lobe's split-sum environment term, from Karis's analytic fit
+    /// ("Physically Based Shading on Mobile", Unreal Engine blog, 2014,
+    /// `EnvBRDFApprox`). Used for the constant-sky ambient term.
+    pub fn ambient_albedo(&self, n_dot_v: f32) -> Vec3 {
+        let n_v = clamp01(n_dot_v);
+        let r = self.roughness;
+        let (c0, c1) = ([-1.0, -0.0275, -0.572, 0.022], [1.0, 0.0425, 1.04, -0.04]);
+        let rr: [f32; 4] = std::array::from_fn(|i| r * c0[i] + c1[i]);
+        let a004 = (rr[0] * rr[0]).min((-9.28 * n_v).exp2()) * rr[0] + rr[1];
+        let (a, b) = (-1.04 * a004 + rr[2], 1.04 * a004 + rr[3]);
+        self.c_diff + self.f0 * a + Vec3::splat(b)
+    }
+}
+
+fn clamp01(x: f32) -> f32 {
+    if x.is_nan() {
+        0.0
+    } else {
+        x.clamp(0.0, 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rough_dielectric_is_nearly_lambertian() {
+        let b = MetalRoughBrdf::new(Vec3::splat(0.5), 0.0, 1.0);
+        let n = Vec3::Z;
+        let f = b.eval(n, Vec3::Z, Vec3::new(0.6, 0.0, 0.8));
+        // Diffuse part (1-F) 0.5/pi ~ 0.153 plus a small broad specular.
+        assert!(f.x > 0.15 && f.x < 0.18, "{f}");
+    }
+
+    #[test]
+    fn white_furnace_energy_is_at_most_one() {
+        // Integrate f cos over the hemisphere for a rough white metal: <= 1.
+        let b = MetalRoughBrdf::new(Vec3::ONE, 1.0, 0.5);
+        let v = Vec3::new(0.5, 0.0, 0.866).normalize();
+        let n = 256;
+        let mut sum = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let ct = (i as f32 + 0.5) / n as f32;
+                let phi = (j as f32 + 0.5) / n as f32 * 2.0 * PI;
+                let st = (1.0 - ct * ct).sqrt();
+                let l = Vec3::new(st * phi.cos(), st * phi.sin(), ct);
+                sum += b.eval(Vec3::Z, v, l).x * ct;
+            }
+        }
+        let e = sum * 2.0 * PI / (n * n) as f32;
+        assert!(e > 0.8 && e <= 1.0, "{e}");
+        // Karis's fit is coarse (it was fitted to UE4's IBL LUT, which uses a
+        // different Smith term): it underestimates this case by about 0.18.
+        let approx = b.ambient_albedo(v.z).x;
+        assert!(approx < e && e - approx < 0.2, "{approx} vs {e}");
+    }
+
+    #[test]
+    fn below_horizon_is_black_and_mirror_is_finite() {
+        let b = MetalRoughBrdf::new(Vec3::ONE, 1.0, 0.0);
+        assert_eq!(b.eval(Vec3::Z, Vec3::Z, -Vec3::Z), Vec3::ZERO);
+        assert!(b.eval(Vec3::Z, Vec3::Z, Vec3::Z).is_finite());
+    }
+}

@@ -1,0 +1,109 @@
+//! A glTF material at one point: factors x vertex colour x filtered textures
+//! (glTF 2.0 specification, section 3.9).
+
+use crate::scene::{Material, TextureRef};
+use glam::{Vec3, Vec4};
+
+/// The shading inputs of one point after every texture lookup.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceParams {
+    /// Linear base colour and alpha: factor x COLOR_0 x texture.
+    pub base_color: Vec4,
+    /// Metalness: factor x texture B.
+    pub metallic: f32,
+    /// Perceptual roughness: factor x texture G.
+    pub roughness: f32,
+    /// Tangent-space normal from the normal map, already scaled by `normalTexture.scale`
+    /// (`(2t - 1) * (scale, scale, 1)`, spec 3.9.3), not normalised; `None` without a map.
+    pub normal_ts: Option<Vec3>,
+    /// Ambient occlusion, `1 + strength * (texture R - 1)` (spec 3.9.3); 1 without a map.
+    pub occlusion: f32,
+    /// Emitted radiance: factor x strength x texture.
+    pub emissive: Vec3,
+}
+
+/// Evaluates `material` with vertex colour `vertex_color`; `sample` returns a texture's
+/// filtered value (footprint already chosen for its UV set and transform), or `None`
+/// when it cannot be read (the mesh lacks the UV set), in which case the texture is
+/// ignored.
+pub fn evaluate(
+    material: &Material,
+    vertex_color: Vec4,
+    mut sample: impl FnMut(&TextureRef) -> Option<Vec4>,
+) -> SurfaceParams {
+    let mut look = |t: &Option<TextureRef>| t.as_ref().and_then(&mut sample);
+    let mut base_color = material.base_color_factor * vertex_color;
+    if let Some(t) = look(&material.base_color_texture) {
+        base_color *= t;
+    }
+    let mut metallic = material.metallic_factor;
+    let mut roughness = material.roughness_factor;
+    if let Some(t) = look(&material.metallic_roughness_texture) {
+        roughness *= t.y;
+        metallic *= t.z;
+    }
+    let normal_ts = look(&material.normal_texture).map(|t| {
+        let s = material.normal_scale;
+        (t.truncate() * 2.0 - Vec3::ONE) * Vec3::new(s, s, 1.0)
+    });
+    let occlusion = look(&material.occlusion_texture)
+        .map_or(1.0, |t| 1.0 + material.occlusion_strength * (t.x - 1.0));
+    let mut emissive = material.emissive_factor * material.emissive_strength;
+    if emissive != Vec3::ZERO {
+        if let Some(t) = look(&material.emissive_texture) {
+            emissive *= t.truncate();
+        }
+    }
+    SurfaceParams { base_color, metallic, roughness, normal_ts, occlusion, emissive }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::UvTransform;
+
+    fn tref(i: usize) -> Option<TextureRef> {
+        Some(TextureRef { texture: i, tex_coord: 0, transform: UvTransform::default() })
+    }
+
+    #[test]
+    fn factors_multiply_textures_and_vertex_colour() {
+        let m = Material {
+            base_color_factor: Vec4::new(0.5, 1.0, 1.0, 1.0),
+            base_color_texture: tref(0),
+            metallic_roughness_texture: tref(1),
+            metallic_factor: 0.5,
+            roughness_factor: 0.8,
+            normal_texture: tref(2),
+            normal_scale: 2.0,
+            occlusion_texture: tref(3),
+            occlusion_strength: 0.5,
+            emissive_factor: Vec3::ONE,
+            emissive_strength: 4.0,
+            emissive_texture: tref(4),
+            ..Material::default()
+        };
+        let texels = [
+            Vec4::new(0.5, 0.25, 1.0, 0.5),
+            Vec4::new(0.0, 0.5, 0.5, 1.0),
+            Vec4::new(0.75, 0.5, 1.0, 1.0),
+            Vec4::new(0.2, 0.0, 0.0, 1.0),
+            Vec4::new(0.5, 0.0, 1.0, 1.0),
+        ];
+        let p = evaluate(&m, Vec4::new(1.0, 1.0, 0.5, 1.0), |t| Some(texels[t.texture]));
+        assert_eq!(p.base_color, Vec4::new(0.25, 0.25, 0.5, 0.5));
+        assert_eq!((p.metallic, p.roughness), (0.25, 0.4));
+        assert_eq!(p.normal_ts, Some(Vec3::new(1.0, 0.0, 1.0)));
+        assert!((p.occlusion - 0.6).abs() < 1e-6);
+        assert_eq!(p.emissive, Vec3::new(2.0, 0.0, 4.0));
+    }
+
+    #[test]
+    fn unreadable_textures_are_ignored() {
+        let m = Material { base_color_texture: tref(0), ..Material::default() };
+        let p = evaluate(&m, Vec4::ONE, |_| None);
+        assert_eq!(p.base_color, Vec4::ONE);
+        assert_eq!(p.normal_ts, None);
+        assert_eq!(p.occlusion, 1.0);
+    }
+}
