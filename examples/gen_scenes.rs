@@ -294,7 +294,12 @@ fn checker_plane() -> Vec<u8> {
     let tex = b.texture("checker", &checker(64, 8, 0, 255), REPEAT, REPEAT);
     let mat = b.material("checker", tex, 1.0);
     let plane = b.mesh_node("plane", &floor(-200.0, 200.0, -2000.0, 4.0, 2.0), mat);
-    let cam = b.camera_node("camera", perspective(50.0), Vec3::new(0.0, 1.5, 3.0), Vec3::new(0.0, 0.0, -8.0));
+    let cam = b.camera_node(
+        "camera",
+        perspective(50.0),
+        Vec3::new(0.0, 1.5, 3.0),
+        Vec3::new(0.0, 0.0, -8.0),
+    );
     b.glb(&[plane, cam])
 }
 

@@ -89,8 +89,16 @@ pub struct TracedTile {
 }
 
 enum Storage {
-    Grid { corner_rays: Vec<Ray>, corner_hits: Vec<Option<Hit>>, center_rays: Vec<Ray>, center_hits: Vec<Option<Hit>> },
-    PerPixel { rays: Vec<Ray>, hits: Vec<Option<Hit>> },
+    Grid {
+        corner_rays: Vec<Ray>,
+        corner_hits: Vec<Option<Hit>>,
+        center_rays: Vec<Ray>,
+        center_hits: Vec<Option<Hit>>,
+    },
+    PerPixel {
+        rays: Vec<Ray>,
+        hits: Vec<Option<Hit>>,
+    },
 }
 
 /// Slot of grid point `(i, j)` in a 4x4-block layout with `blocks_x` blocks per row.
@@ -147,7 +155,11 @@ impl TracedTile {
                 }
                 let mut hits = vec![None; rays.len()];
                 accel.intersect_packets(&rays, &mut hits, 5);
-                Self { rect, storage: Storage::PerPixel { rays, hits }, rays_traced: rect.area() * 5 }
+                Self {
+                    rect,
+                    storage: Storage::PerPixel { rays, hits },
+                    rays_traced: rect.area() * 5,
+                }
             }
         }
     }

@@ -195,10 +195,9 @@ impl Camera {
     /// rays have unit direction, so `t` is depth too. `[tnear, tfar]` is the glTF
     /// near/far range.
     pub fn ray(&self, p: Vec2) -> Ray {
-        let ndc = Vec2::new(
-            2.0 * p.x / self.width as f32 - 1.0,
-            1.0 - 2.0 * p.y / self.height as f32,
-        ) * self.half;
+        let ndc =
+            Vec2::new(2.0 * p.x / self.width as f32 - 1.0, 1.0 - 2.0 * p.y / self.height as f32)
+                * self.half;
         match self.model {
             CameraModel::Perspective { .. } => {
                 let dir = self.forward + self.right * ndc.x + self.up * ndc.y;

@@ -136,11 +136,18 @@ fn parse_crop(s: &str) -> std::result::Result<PixelRect, String> {
 }
 
 /// Picks the camera: `--camera` by index or name, else the first in the file.
-fn pick_camera<'s>(scene: &'s Scene, which: Option<&str>) -> Result<Option<&'s scene::SceneCamera>> {
+fn pick_camera<'s>(
+    scene: &'s Scene,
+    which: Option<&str>,
+) -> Result<Option<&'s scene::SceneCamera>> {
     let Some(which) = which else { return Ok(scene.cameras.first()) };
     if let Ok(i) = which.parse::<usize>() {
         return scene.cameras.get(i).map(Some).ok_or_else(|| {
-            anyhow!("camera {i} does not exist ({} cameras in {})", scene.cameras.len(), scene.source)
+            anyhow!(
+                "camera {i} does not exist ({} cameras in {})",
+                scene.cameras.len(),
+                scene.source
+            )
         });
     }
     scene.cameras.iter().find(|c| c.name == which).map(Some).ok_or_else(|| {
@@ -185,16 +192,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
     for w in &scene.warnings {
         say(0, &format!("satrender: warning: {w}"));
     }
-    say(1, &format!(
-        "loaded {} in {:.2} s: {} meshes, {} triangles, {} textures, {} cameras, {} lights",
-        scene.source,
-        t_load.elapsed().as_secs_f64(),
-        scene.meshes.len(),
-        scene.triangle_count(),
-        scene.textures.len(),
-        scene.cameras.len(),
-        scene.lights.len()
-    ));
+    say(
+        1,
+        &format!(
+            "loaded {} in {:.2} s: {} meshes, {} triangles, {} textures, {} cameras, {} lights",
+            scene.source,
+            t_load.elapsed().as_secs_f64(),
+            scene.meshes.len(),
+            scene.triangle_count(),
+            scene.textures.len(),
+            scene.cameras.len(),
+            scene.lights.len()
+        ),
+    );
 
     let scene_camera = pick_camera(&scene, args.camera.as_deref())?;
     let aspect = scene_camera.and_then(camera_aspect).unwrap_or(16.0 / 9.0);
@@ -229,7 +239,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         say(1, &format!("{} built in {:.2} s", backend.name(), t_build.elapsed().as_secs_f64()));
         let t_tex = Instant::now();
         let renderer = Renderer::new(&scene, accel.as_ref(), filter);
-        say(1, &format!("textures prepared for {filter:?} in {:.2} s", t_tex.elapsed().as_secs_f64()));
+        say(
+            1,
+            &format!("textures prepared for {filter:?} in {:.2} s", t_tex.elapsed().as_secs_f64()),
+        );
         if renderer.lighting().is_default {
             say(1, "no lights in the file: default sun and sky");
         }
@@ -249,10 +262,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
     })?;
 
     if stats.nonfinite > 0 {
-        say(0, &format!(
-            "satrender: warning: {} samples had NaN or infinite radiance (written as 0)",
-            stats.nonfinite
-        ));
+        say(
+            0,
+            &format!(
+                "satrender: warning: {} samples had NaN or infinite radiance (written as 0)",
+                stats.nonfinite
+            ),
+        );
     }
     let mut extra = vec![
         ("filter".to_string(), format!("{filter:?}").to_lowercase()),

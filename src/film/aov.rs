@@ -60,12 +60,21 @@ impl Aov {
                 "all" => out.extend(Aov::ALL),
                 "none" => {}
                 _ => out.push(Aov::parse(item).ok_or_else(|| {
-                    format!("unknown AOV '{item}' (expected albedo, N, Z, uv, footprint, case or all)")
+                    format!(
+                        "unknown AOV '{item}' (expected albedo, N, Z, uv, footprint, case or all)"
+                    )
                 })?),
             }
         }
         let mut seen = Vec::new();
-        out.retain(|a| if seen.contains(a) { false } else { seen.push(*a); true });
+        out.retain(|a| {
+            if seen.contains(a) {
+                false
+            } else {
+                seen.push(*a);
+                true
+            }
+        });
         Ok(out)
     }
 }
@@ -76,7 +85,10 @@ mod tests {
 
     #[test]
     fn parses_lists() {
-        assert_eq!(Aov::parse_list("N, z,albedo,N").unwrap(), vec![Aov::Normal, Aov::Depth, Aov::Albedo]);
+        assert_eq!(
+            Aov::parse_list("N, z,albedo,N").unwrap(),
+            vec![Aov::Normal, Aov::Depth, Aov::Albedo]
+        );
         assert_eq!(Aov::parse_list("all").unwrap().len(), 6);
         assert!(Aov::parse_list("").unwrap().is_empty());
         assert!(Aov::parse_list("bogus").unwrap_err().contains("bogus"));

@@ -46,7 +46,12 @@ fn clamp_half(v: f32) -> f32 {
     }
 }
 
-fn channel(name: &str, half: bool, film: &Film, get: impl Fn(&FilmPixel) -> f32) -> AnyChannel<FlatSamples> {
+fn channel(
+    name: &str,
+    half: bool,
+    film: &Film,
+    get: impl Fn(&FilmPixel) -> f32,
+) -> AnyChannel<FlatSamples> {
     let values = film.pixels().iter().map(|p| get(p));
     let samples = if half {
         FlatSamples::F16(values.map(|v| f16::from_f32(clamp_half(v))).collect())
@@ -64,10 +69,17 @@ pub fn exr_world_to_camera(world_to_camera: Mat4) -> [f32; 16] {
 }
 
 /// Writes `film` to `path` (temporary file + rename).
-pub fn write_exr(film: &Film, path: &Path, options: &ExrOptions) -> std::result::Result<(), FilmError> {
+pub fn write_exr(
+    film: &Film,
+    path: &Path,
+    options: &ExrOptions,
+) -> std::result::Result<(), FilmError> {
     let w = film.window;
     if w.area() == 0 {
-        return Err(FilmError::Encode { path: path.display().to_string(), message: "empty image".into() });
+        return Err(FilmError::Encode {
+            path: path.display().to_string(),
+            message: "empty image".into(),
+        });
     }
     let h = options.half;
     let mut list: Vec<AnyChannel<FlatSamples>> = vec![
@@ -101,10 +113,14 @@ pub fn write_exr(film: &Film, path: &Path, options: &ExrOptions) -> std::result:
     attrs.layer_position = Vec2(w.x0 as i32, w.y0 as i32);
     attrs.software_name = Some(Text::from(SOFTWARE));
     attrs.world_to_camera = Some(exr_world_to_camera(options.world_to_camera));
-    attrs.other.insert(Text::from("satrender.spp"), AttributeValue::I32(options.spp.min(i32::MAX as u32) as i32));
-    attrs
-        .other
-        .insert(Text::from("satrender.renderTime"), AttributeValue::F32(options.render_seconds as f32));
+    attrs.other.insert(
+        Text::from("satrender.spp"),
+        AttributeValue::I32(options.spp.min(i32::MAX as u32) as i32),
+    );
+    attrs.other.insert(
+        Text::from("satrender.renderTime"),
+        AttributeValue::F32(options.render_seconds as f32),
+    );
     for (k, v) in &options.extra {
         if let (Some(key), Some(val)) =
             (Text::new_or_none(format!("satrender.{k}")), Text::new_or_none(v))
@@ -140,7 +156,11 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.exr");
         let mut film = Film::new(8, 6, PixelRect { x0: 2, y0: 1, x1: 5, y1: 3 });
-        film.set(3, 2, FilmPixel { rgba: Vec4::new(1e6, 0.5, 0.25, 1.0), depth: 7.0, ..FilmPixel::default() });
+        film.set(
+            3,
+            2,
+            FilmPixel { rgba: Vec4::new(1e6, 0.5, 0.25, 1.0), depth: 7.0, ..FilmPixel::default() },
+        );
         let opts = ExrOptions {
             aovs: vec![Aov::Depth, Aov::Normal],
             half: true,
@@ -162,7 +182,8 @@ mod tests {
         let layer = &img.layer_data[0];
         assert_eq!(layer.size, Vec2(3, 2));
         assert_eq!(layer.attributes.layer_position, Vec2(2, 1));
-        let names: Vec<String> = layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
+        let names: Vec<String> =
+            layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
         assert_eq!(names, ["A", "B", "G", "N.X", "N.Y", "N.Z", "R", "Z"]);
         let r = layer.channel_data.list.iter().find(|c| c.name == Text::from("R")).unwrap();
         let FlatSamples::F16(r) = &r.sample_data else { panic!("half") };

@@ -127,11 +127,19 @@ pub fn check_output_path(path: &Path) -> Result<(), FilmError> {
     let dir = parent_dir(path);
     match std::fs::metadata(&dir) {
         Ok(m) if m.is_dir() => {}
-        Ok(_) => return Err(io(std::io::Error::new(std::io::ErrorKind::NotADirectory, format!("{} is not a directory", dir.display())))),
+        Ok(_) => {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::NotADirectory,
+                format!("{} is not a directory", dir.display()),
+            )))
+        }
         Err(e) => return Err(FilmError::Io { path: dir.display().to_string(), source: e }),
     }
     if std::fs::metadata(&dir).is_ok_and(|m| m.permissions().readonly()) {
-        return Err(io(std::io::Error::new(std::io::ErrorKind::PermissionDenied, "directory is read-only")));
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::PermissionDenied,
+            "directory is read-only",
+        )));
     }
     Ok(())
 }

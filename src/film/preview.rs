@@ -12,8 +12,10 @@ use std::path::Path;
 
 /// Hill's ACES input matrix (rows as in the HLSL source; glam is column-major).
 fn aces_input() -> Mat3 {
-    Mat3::from_cols_array(&[0.59719, 0.35458, 0.04823, 0.07600, 0.90834, 0.01566, 0.02840, 0.13383, 0.83777])
-        .transpose()
+    Mat3::from_cols_array(&[
+        0.59719, 0.35458, 0.04823, 0.07600, 0.90834, 0.01566, 0.02840, 0.13383, 0.83777,
+    ])
+    .transpose()
 }
 
 /// Hill's ACES output matrix.
@@ -59,7 +61,8 @@ pub fn write_png(film: &Film, path: &Path, exposure: f32) -> Result<(), FilmErro
         buf.extend_from_slice(&display_pixel(p.rgba.truncate(), exposure));
     }
     let encode_err = |e: String| FilmError::Encode { path: path.display().to_string(), message: e };
-    let img = image::RgbImage::from_raw(w, h, buf).ok_or_else(|| encode_err("bad image size".into()))?;
+    let img =
+        image::RgbImage::from_raw(w, h, buf).ok_or_else(|| encode_err("bad image size".into()))?;
     write_atomically(path, |tmp| {
         img.save_with_format(tmp, image::ImageFormat::Png).map_err(|e| encode_err(e.to_string()))
     })

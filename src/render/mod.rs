@@ -146,11 +146,8 @@ pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RenderEr
 impl<'a> Renderer<'a> {
     /// Prepares every texture of `scene` for `filter` (in parallel on the current pool).
     pub fn new(scene: &'a Scene, accel: &'a dyn Accel, filter: FilterKind) -> Self {
-        let textures = scene
-            .textures
-            .par_iter()
-            .map(|t| PreparedTexture::new(t.clone(), filter))
-            .collect();
+        let textures =
+            scene.textures.par_iter().map(|t| PreparedTexture::new(t.clone(), filter)).collect();
         Self {
             scene,
             accel,

@@ -181,9 +181,9 @@ impl ShadeContext<'_> {
                 rgb += trans * self.lighting.background;
                 return SampleValue { rgb, alpha, aov };
             };
-            let surface = self.material(hit.geom_id).and_then(|(mesh, m)| {
-                interpolate(mesh, &hit).map(|sp| (mesh, m, sp))
-            });
+            let surface = self
+                .material(hit.geom_id)
+                .and_then(|(mesh, m)| interpolate(mesh, &hit).map(|sp| (mesh, m, sp)));
             let Some((mesh, material, sp)) = surface else {
                 // A hit the scene cannot describe: skip it rather than panic.
                 self.advance(&mut rays, &mut hits, hit, counters);
@@ -198,7 +198,8 @@ impl ShadeContext<'_> {
             let params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
-                let (color, normal) = self.radiance(mesh, material, &sp, &params, &rays[0], front, counters);
+                let (color, normal) =
+                    self.radiance(mesh, material, &sp, &params, &rays[0], front, counters);
                 rgb += trans * cover * color;
                 alpha += trans * cover;
                 if aov.is_none() {
@@ -290,7 +291,8 @@ impl ShadeContext<'_> {
         if nv < 1e-3 {
             n = (n + v * (1e-3 - nv)).normalize_or(ng);
         }
-        let brdf = MetalRoughBrdf::new(params.base_color.truncate(), params.metallic, params.roughness);
+        let brdf =
+            MetalRoughBrdf::new(params.base_color.truncate(), params.metallic, params.roughness);
         let mut color = params.emissive
             + self.lighting.ambient * params.occlusion * brdf.ambient_albedo(n.dot(v));
         let eps = offset_scale(sp.position);
@@ -307,7 +309,11 @@ impl ShadeContext<'_> {
             }
             let vis = if self.shadows {
                 let org = sp.position + ng * eps;
-                let tfar = if inc.distance.is_finite() { inc.distance * (1.0 - 1e-4) } else { f32::INFINITY };
+                let tfar = if inc.distance.is_finite() {
+                    inc.distance * (1.0 - 1e-4)
+                } else {
+                    f32::INFINITY
+                };
                 self.transmittance(org, l, tfar, counters)
             } else {
                 1.0

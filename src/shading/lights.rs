@@ -52,8 +52,11 @@ pub fn incident(light: &Light, p: Vec3) -> Option<Incident> {
             (l, dist, e)
         }
     };
-    (irradiance.max_element() > 0.0 && to_light.is_finite())
-        .then_some(Incident { to_light, distance, irradiance })
+    (irradiance.max_element() > 0.0 && to_light.is_finite()).then_some(Incident {
+        to_light,
+        distance,
+        irradiance,
+    })
 }
 
 /// All light of a scene: punctual lights, a constant ambient sky and the background.
@@ -144,14 +147,14 @@ mod tests {
         assert!((i.irradiance.x - (1.0 - 0.5f32.powi(4))).abs() < 1e-6);
         l.range = Some(5.0);
         assert!(incident(&l, Vec3::ZERO).is_none());
-        let spot =
-            light(LightKind::Spot { inner_cone_angle: 0.2, outer_cone_angle: 0.4 });
+        let spot = light(LightKind::Spot { inner_cone_angle: 0.2, outer_cone_angle: 0.4 });
         // On the axis: full intensity; outside the outer cone: nothing.
         assert!((incident(&spot, Vec3::ZERO).unwrap().irradiance.x - 1.0).abs() < 1e-6);
         assert!(incident(&spot, Vec3::new(10.0, 0.0, 0.0)).is_none());
         // Between the cones: partial.
         let p = Vec3::new(10.0 * 0.3f32.tan(), 0.0, 0.0);
-        let e = incident(&spot, p).unwrap().irradiance.x * p.distance_squared(spot.position) / 100.0;
+        let e =
+            incident(&spot, p).unwrap().irradiance.x * p.distance_squared(spot.position) / 100.0;
         assert!(e > 0.05 && e < 0.95, "{e}");
     }
 
