@@ -6,6 +6,7 @@
 //! BVH over its meshes; [`camera`] makes a [`camera`] bundle per pixel; [`footprint`]
 //! turns the bundle's hits into a UV footprint; [`texture`] filters over it;
 //! [`shading`] evaluates glTF PBR with shadow rays; [`film`] writes EXR and PNG.
+//! [`metrics`] compares images.
 #![warn(missing_docs)]
 
 pub mod accel;
@@ -14,6 +15,7 @@ pub mod camera;
 pub mod embree;
 pub mod film;
 pub mod footprint;
+pub mod metrics;
 pub mod ray;
 pub mod render;
 pub mod scene;

@@ -1,13 +1,82 @@
-//! `satrender diff`.
+//! `satrender diff`: how far a test image is from a reference.
 
-use clap::Args;
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use satrender::metrics::compare::CompareOptions;
+use satrender::metrics::heatmap::{write_heatmap, HeatmapKind};
+use satrender::metrics::{compare, read_beauty, ImageMetrics};
+use std::path::PathBuf;
 
 /// Arguments of `satrender diff`.
 #[derive(Args, Debug)]
-pub struct DiffArgs {}
+pub struct DiffArgs {
+    /// The reference image (OpenEXR; its R, G, B[, A] channels are compared).
+    pub reference: PathBuf,
+    /// The test image, compared against the reference.
+    pub test: PathBuf,
+    /// Write a heat map of the per-pixel error to this PNG.
+    #[arg(long, value_name = "PNG")]
+    pub heatmap: Option<PathBuf>,
+    /// Which error the heat map shows.
+    #[arg(long, value_enum, default_value_t = HeatmapArg::Flip)]
+    pub heatmap_metric: HeatmapArg,
+    /// Print the metrics as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Exposure in stops applied before tone mapping for FLIP.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub exposure: f32,
+}
+
+/// `--heatmap-metric` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum HeatmapArg {
+    /// LDR-FLIP error (0..1, perceptual).
+    Flip,
+    /// RMS colour error, normalised to the largest error.
+    Abs,
+}
 
 /// Runs `satrender diff`.
 pub fn run(args: DiffArgs) -> anyhow::Result<()> {
-    let _ = args;
-    anyhow::bail!("'diff' is not built yet")
+    anyhow::ensure!(args.exposure.is_finite(), "--exposure must be finite");
+    let reference = read_beauty(&args.reference)?;
+    let test = read_beauty(&args.test)?;
+    let options = CompareOptions { exposure: args.exposure, ..CompareOptions::default() };
+    let comparison = compare(&reference, &test, &options)?;
+    if let Some(path) = &args.heatmap {
+        let kind = match args.heatmap_metric {
+            HeatmapArg::Flip => HeatmapKind::Flip,
+            HeatmapArg::Abs => HeatmapKind::Abs,
+        };
+        write_heatmap(&comparison, kind, path)?;
+    }
+    let m = &comparison.metrics;
+    if args.json {
+        // serde_json writes the infinite PSNR of identical images as `null`.
+        println!("{}", serde_json::to_string_pretty(m).context("serialising the metrics")?);
+    } else {
+        print_table(m);
+    }
+    if m.nonfinite_samples > 0 {
+        eprintln!(
+            "satrender: warning: {} NaN/infinite samples were read as 0",
+            m.nonfinite_samples
+        );
+    }
+    Ok(())
+}
+
+fn print_table(m: &ImageMetrics) {
+    println!("reference  {}", m.reference);
+    println!("test       {}", m.test);
+    println!("size       {}x{}", m.width, m.height);
+    println!("RMSE       {:.6}", m.rmse);
+    println!("PSNR       {:.3} dB", m.psnr_db);
+    println!("relMSE     {:.6}", m.rel_mse);
+    println!("FLIP       {:.6}", m.flip_mean);
+    println!("max |err|  {:.6}", m.max_abs_error);
+    if let Some(a) = m.alpha_rmse {
+        println!("alpha RMSE {a:.6}");
+    }
 }
