@@ -199,6 +199,8 @@ macro_rules! corpus_tests {
 
 corpus_tests! {
     // container
+    baseline_glb,
+    baseline_gltf,
     empty_file,
     header_only_8_bytes,
     wrong_magic,
@@ -334,15 +336,18 @@ fn every_case_has_a_test_and_the_corpus_is_large_enough() {
     eprintln!("corpus: {} cases, {} files, {} bytes", all.len(), files, bytes);
 }
 
-/// Writes every case's files under `$SATRENDER_CORPUS_DUMP/<case>/` (seeds for the
-/// fuzzer: `fuzz/seed.sh`). Ignored unless asked for.
+/// Writes every case's files under `$SATRENDER_CORPUS_DUMP/<case>/` (fuzzer seeds,
+/// the valgrind script's scene); `SATRENDER_CORPUS_ONLY=a,b` picks cases. Ignored
+/// unless asked for.
 #[test]
 #[ignore = "writes files; run with SATRENDER_CORPUS_DUMP=dir -- --ignored dump_corpus"]
 fn dump_corpus() {
     let Some(root) = std::env::var_os("SATRENDER_CORPUS_DUMP") else {
         panic!("set SATRENDER_CORPUS_DUMP to the directory to write into");
     };
-    for case in corpus::all() {
+    let only = std::env::var("SATRENDER_CORPUS_ONLY").unwrap_or_default();
+    let wanted = |name: &str| only.is_empty() || only.split(',').any(|n| n == name);
+    for case in corpus::all().into_iter().filter(|c| wanted(c.name)) {
         let dir = Path::new(&root).join(case.name);
         write_case(&case, &dir);
     }

@@ -24,6 +24,16 @@ pub fn cases() -> Vec<Case> {
     let total = |body: usize| (12 + body) as u32;
 
     let mut cases = vec![
+        Case::clean(
+            "baseline_glb",
+            "control: the valid textured quad as .glb (the harness must pass it)",
+            base.glb_files("baseline"),
+        ),
+        Case::clean(
+            "baseline_gltf",
+            "control: the valid textured quad as .gltf + .bin + .png",
+            base.gltf_files("baseline"),
+        ),
         Case::error(
             "empty_file",
             "a .glb of zero bytes",

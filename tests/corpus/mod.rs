@@ -159,10 +159,15 @@ pub fn all() -> Vec<Case> {
     cases
 }
 
-/// The case called `name` (the corpus is built once per test binary).
-pub fn by_name(name: &str) -> &'static Case {
+/// The whole corpus, built once per test binary.
+pub fn cached() -> &'static [Case] {
     static CORPUS: OnceLock<Vec<Case>> = OnceLock::new();
-    match CORPUS.get_or_init(all).iter().find(|c| c.name == name) {
+    CORPUS.get_or_init(all)
+}
+
+/// The case called `name`.
+pub fn by_name(name: &str) -> &'static Case {
+    match cached().iter().find(|c| c.name == name) {
         Some(c) => c,
         None => panic!("no corpus case named {name}"),
     }

@@ -97,8 +97,17 @@ pub fn command(args: &[&str], cwd: &Path) -> Command {
     cmd
 }
 
-/// Runs `cmd` to completion or until `timeout`, capturing output.
-pub fn run(mut cmd: Command, timeout: Duration) -> Outcome {
+/// A started child whose output is being collected.
+pub struct Running {
+    description: String,
+    child: std::process::Child,
+    start: Instant,
+    out: std::thread::JoinHandle<String>,
+    err: std::thread::JoinHandle<String>,
+}
+
+/// Starts `cmd` with captured output.
+pub fn spawn(mut cmd: Command) -> Running {
     let description = format!("{cmd:?}");
     cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
     let start = Instant::now();
@@ -120,33 +129,62 @@ pub fn run(mut cmd: Command, timeout: Duration) -> Outcome {
     };
     let out = reader(child.stdout.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
     let err = reader(child.stderr.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
-    let mut timed_out = false;
-    let status: ExitStatus = loop {
-        match child.try_wait() {
-            Ok(Some(s)) => break s,
-            Ok(None) if start.elapsed() > timeout => {
-                timed_out = true;
-                let _ = child.kill();
-                match child.wait() {
-                    Ok(s) => break s,
-                    Err(e) => panic!("waiting for {description}: {e}"),
-                }
-            }
-            Ok(None) => std::thread::sleep(Duration::from_millis(10)),
-            Err(e) => panic!("waiting for {description}: {e}"),
-        }
-    };
-    let elapsed = start.elapsed();
-    use std::os::unix::process::ExitStatusExt;
-    Outcome {
-        command: description,
-        code: status.code(),
-        signal: status.signal(),
-        timed_out,
-        elapsed,
-        stdout: out.join().unwrap_or_default(),
-        stderr: err.join().unwrap_or_default(),
+    Running { description, child, start, out, err }
+}
+
+impl Running {
+    /// The child's process id (`prlimit` execs the binary, so it is satrender's).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
     }
+
+    /// Whether the child is still running.
+    pub fn alive(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(None))
+    }
+
+    /// Sends `signal` (a name `kill` understands: TERM, INT, KILL) to the child.
+    pub fn signal(&self, signal: &str) {
+        let status =
+            Command::new("kill").arg(format!("-{signal}")).arg(self.pid().to_string()).status();
+        assert!(matches!(status, Ok(s) if s.success()), "kill -{signal} {} failed", self.pid());
+    }
+
+    /// Waits for the child (killing it after `timeout`) and collects what it did.
+    pub fn finish(mut self, timeout: Duration) -> Outcome {
+        let mut timed_out = false;
+        let status: ExitStatus = loop {
+            match self.child.try_wait() {
+                Ok(Some(s)) => break s,
+                Ok(None) if self.start.elapsed() > timeout => {
+                    timed_out = true;
+                    let _ = self.child.kill();
+                    match self.child.wait() {
+                        Ok(s) => break s,
+                        Err(e) => panic!("waiting for {}: {e}", self.description),
+                    }
+                }
+                Ok(None) => std::thread::sleep(Duration::from_millis(10)),
+                Err(e) => panic!("waiting for {}: {e}", self.description),
+            }
+        };
+        let elapsed = self.start.elapsed();
+        use std::os::unix::process::ExitStatusExt;
+        Outcome {
+            command: self.description,
+            code: status.code(),
+            signal: status.signal(),
+            timed_out,
+            elapsed,
+            stdout: self.out.join().unwrap_or_default(),
+            stderr: self.err.join().unwrap_or_default(),
+        }
+    }
+}
+
+/// Runs `cmd` to completion or until `timeout`, capturing output.
+pub fn run(cmd: Command, timeout: Duration) -> Outcome {
+    spawn(cmd).finish(timeout)
 }
 
 /// Runs `satrender args...` in `cwd` with the memory limit and `timeout`.
