@@ -1035,3 +1035,93 @@ fn garbage_never_panics() {
         }
     }
 }
+
+#[test]
+fn material_index_past_the_materials_is_an_error() {
+    // Two primitives: the first without material (a default is appended at index 1),
+    // the second naming material 1, which the file does not have.
+    let mut b = Builder::new();
+    let pos = b.floats(&QUAD, "VEC3");
+    let mut rest = one_primitive(json!({"POSITION": pos}), None, Some(6));
+    rest["meshes"][0]["primitives"] = json!([
+        {"attributes": {"POSITION": pos}, "mode": 6},
+        {"attributes": {"POSITION": pos}, "mode": 6, "material": 1},
+    ]);
+    rest["materials"] = json!([{"name": "only"}]);
+    assert_mentions(
+        &error_of(load_glb(&b.glb(rest))),
+        &["meshes[0].primitives[1].material", "material 1 does not exist"],
+    );
+}
+
+#[test]
+fn huge_declared_count_fails_without_allocating() {
+    let mut b = Builder::new();
+    let pos = b.floats(&QUAD, "VEC3");
+    b.accessors[pos]["count"] = json!(80_000_000u64);
+    let err = error_of(load_glb(&b.glb(one_primitive(json!({"POSITION": pos}), None, None))));
+    assert_mentions(&err, &["accessors[0]", "80000000 elements"]);
+    b.accessors[pos]["count"] = json!(u64::MAX / 2);
+    assert!(matches!(
+        load_glb(&b.glb(one_primitive(json!({"POSITION": pos}), None, None))),
+        Err(SceneError::TooLarge { .. })
+    ));
+}
+
+/// JSON pointers of every number in `v`.
+fn number_pointers(v: &Value, at: String, out: &mut Vec<String>) {
+    match v {
+        Value::Number(_) => out.push(at),
+        Value::Array(a) => {
+            a.iter().enumerate().for_each(|(i, x)| number_pointers(x, format!("{at}/{i}"), out))
+        }
+        Value::Object(o) => {
+            o.iter().for_each(|(k, x)| number_pointers(x, format!("{at}/{k}"), out))
+        }
+        _ => {}
+    }
+}
+
+#[test]
+fn every_number_replaced_by_a_hostile_value_never_panics() {
+    let img = image::RgbaImage::from_pixel(2, 2, image::Rgba([9, 9, 9, 9]));
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut b = Builder::new();
+    let pos = b.floats(&QUAD, "VEC3");
+    let uv = b.floats(&[0., 1., 1., 1., 1., 0., 0., 0.], "VEC2");
+    let idx = b.indices_u16(&[0, 1, 2, 0, 2, 3]);
+    let img_view = b.view(&png, None);
+    let mut rest = one_primitive(json!({"POSITION": pos, "TEXCOORD_0": uv}), Some(idx), None);
+    rest["meshes"][0]["primitives"][0]["material"] = json!(0);
+    rest["materials"] = json!([{"normalTexture": {"index": 0, "scale": 1.0}, "pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 0}}}]);
+    rest["textures"] = json!([{"source": 0, "sampler": 0}]);
+    rest["samplers"] = json!([{"wrapS": 33071, "wrapT": 10497}]);
+    rest["images"] = json!([{"bufferView": img_view}]);
+    rest["cameras"] = json!([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}]);
+    rest["nodes"] = json!([{"mesh": 0, "children": [1], "translation": [1, 2, 3]}, {"camera": 0}]);
+    let doc = b.document(rest);
+    let mut pointers = Vec::new();
+    number_pointers(&doc, String::new(), &mut pointers);
+    assert!(pointers.len() > 40, "{}", pointers.len());
+    let hostile = [
+        json!(-1),
+        json!(0),
+        json!(3),
+        json!(4_294_967_295u64),
+        json!(1e300),
+        json!(18_446_744_073_709_551_615u64),
+    ];
+    let mut loaded = 0;
+    for p in &pointers {
+        for h in &hostile {
+            let mut d = doc.clone();
+            if let Some(slot) = d.pointer_mut(p) {
+                *slot = h.clone();
+            }
+            loaded += usize::from(load_glb(&glb(&d, &b.bin)).is_ok());
+        }
+    }
+    assert!(loaded > 0, "some replacements are harmless");
+}

@@ -207,6 +207,7 @@ fn read_strided<T>(
             ))
         }
     }
+    out.reserve(count as usize * components);
     for i in 0..count as usize {
         let start = offset as usize + i * stride as usize;
         for c in 0..components {
@@ -314,8 +315,10 @@ impl AccessorSource<'_> {
         let path = format!("accessors[{index}]");
         let csize = layout.ct.size();
         let elem = layout.components * csize;
+        // Reserved only once the byte range is known to exist (in `read_strided`), so a
+        // huge declared count cannot allocate before it is refused.
         let n = layout.count as usize * layout.components;
-        let mut out = Vec::with_capacity(n);
+        let mut out = Vec::new();
         match acc.buffer_view {
             Some(view) => {
                 let bytes = self.buffers.view(
@@ -390,7 +393,7 @@ impl AccessorSource<'_> {
             &format!("{path}.indices.bufferView"),
             diag,
         )?;
-        let mut targets = Vec::with_capacity(count as usize);
+        let mut targets = Vec::new();
         read_strided(
             ibytes,
             sparse.indices.byte_offset.0,
@@ -410,7 +413,7 @@ impl AccessorSource<'_> {
         )?;
         let csize = layout.ct.size();
         let elem = (layout.components * csize) as u64;
-        let mut values = Vec::with_capacity(count as usize * layout.components);
+        let mut values = Vec::new();
         read_strided(
             vbytes,
             sparse.values.byte_offset.0,

@@ -112,8 +112,9 @@ fn decode(
             (ColorSpace::Srgb, 1) => 2,
             (_, b) => b,
         };
-    let decoded = u64::from(w) * u64::from(h) * u64::from(ct.bytes_per_pixel());
-    let stored = u64::from(w) * u64::from(h) * channels * stored_bytes_per_channel;
+    let texels = u64::from(w).saturating_mul(u64::from(h));
+    let decoded = texels.saturating_mul(u64::from(ct.bytes_per_pixel()));
+    let stored = texels.saturating_mul(channels * stored_bytes_per_channel);
     let need = decoded.max(stored);
     if need > max_bytes {
         return Err(diag.too_large(

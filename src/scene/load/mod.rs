@@ -112,7 +112,8 @@ pub fn load_from_slice(
         })?;
         for (k, prim) in gltf_mesh.primitives.iter().enumerate() {
             let material = match prim.material.map(|i| i.value()) {
-                Some(i) if i < materials.len() => i,
+                // Compared with the file's count: a default material may follow them.
+                Some(i) if i < root.materials.len() => i,
                 Some(i) => {
                     return Err(diag.json(
                         format!("meshes[{m}].primitives[{k}].material"),

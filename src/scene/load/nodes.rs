@@ -124,6 +124,12 @@ pub(crate) fn walk(
             ));
         }
         let world = parent * local_transform(root, index, diag)?;
+        if !world.is_finite() {
+            return Err(diag.json(
+                format!("nodes[{index}]"),
+                "world transform overflows (NaN or infinite after composing the parents)",
+            ));
+        }
         out.push(Placed { node: index, world });
         if let Some(children) = &root.nodes[index].children {
             for (k, c) in children.iter().enumerate().rev() {

@@ -47,6 +47,14 @@ pub(crate) fn generate(mesh: &mut Mesh, set: usize) -> bool {
     let Some(uvs) = mesh.texcoords.get(set).and_then(|t| t.as_ref()) else {
         return false;
     };
+    // MikkTSpace has no defined behaviour for NaN input; such meshes keep no tangents.
+    let finite = mesh.indices.iter().flatten().all(|&v| {
+        let v = v as usize;
+        mesh.positions[v].is_finite() && mesh.normals[v].is_finite() && uvs[v].is_finite()
+    });
+    if !finite {
+        return false;
+    }
     let mut corners =
         Corners { mesh, uvs, tangents: vec![[1.0, 0.0, 0.0, 1.0]; mesh.indices.len() * 3] };
     if !mikktspace::generate_tangents(&mut corners) {
