@@ -1125,3 +1125,15 @@ fn every_number_replaced_by_a_hostile_value_never_panics() {
     }
     assert!(loaded > 0, "some replacements are harmless");
 }
+
+#[test]
+fn quantized_attribute_without_the_extension_is_refused() {
+    let mut b = Builder::new();
+    let view = b.view(&encode(&[0, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0, 1, 0, 0], 5121), Some(4));
+    let pos = b.accessor(json!({"bufferView": view, "componentType": 5121, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}));
+    let err = error_of(load_glb(&b.glb(one_primitive(json!({"POSITION": pos}), None, Some(6)))));
+    assert_mentions(
+        &err,
+        &["meshes[0].primitives[0].attributes.POSITION", "KHR_mesh_quantization", "extensionsUsed"],
+    );
+}

@@ -23,9 +23,6 @@ pub(crate) struct GeometryStats {
     pub skipped_primitives: usize,
     /// Trailing indices of triangle lists that did not make a whole triangle.
     pub leftover_indices: usize,
-    /// Primitives whose quantized attributes were used without KHR_mesh_quantization
-    /// in extensionsUsed.
-    pub undeclared_quantization: usize,
     /// Meshes whose normal map needed tangents that could not be generated.
     pub tangent_failures: usize,
 }
@@ -91,10 +88,18 @@ pub(crate) fn build(
         return Ok(None);
     };
 
-    let mut quantized = false;
-    let mut read = |semantic: Semantic, index: usize, name: &str| -> Result<Floats, SceneError> {
-        let (f, q) = src.floats(index, semantic, &format!("{path}.attributes.{name}"), diag)?;
-        quantized |= q;
+    let read = |semantic: Semantic, index: usize, name: &str| -> Result<Floats, SceneError> {
+        let from = format!("{path}.attributes.{name}");
+        let (f, quantized) = src.floats(index, semantic, &from, diag)?;
+        if quantized && !quantization_declared {
+            return Err(diag.json(
+                from,
+                format!(
+                    "accessor {index} stores {name} as integers, which needs KHR_mesh_quantization, \
+                     but the file does not list it in extensionsUsed"
+                ),
+            ));
+        }
         Ok(f)
     };
     let positions_local = vec3s(&read(Semantic::Position, pos_index, "POSITION")?);
@@ -138,9 +143,6 @@ pub(crate) fn build(
         }
         None => None,
     };
-    if quantized && !quantization_declared {
-        stats.undeclared_quantization += 1;
-    }
 
     let indices: Vec<u32> = match prim.indices {
         Some(i) => {
@@ -251,10 +253,15 @@ fn fill_missing_normals(mesh: &mut Mesh) {
     }
 }
 
-/// Drops vertices no kept triangle uses, when some of them are not finite (the
-/// accelerators refuse any non-finite vertex, used or not).
+/// Drops vertices no kept triangle uses: those of dropped triangles may be NaN (the
+/// accelerators refuse any non-finite vertex, used or not), and unused ones would
+/// widen the scene bounds.
 fn compact(mesh: &mut Mesh) {
-    if mesh.positions.iter().all(|p| p.is_finite()) {
+    let mut used = vec![false; mesh.positions.len()];
+    for &v in mesh.indices.iter().flatten() {
+        used[v as usize] = true;
+    }
+    if used.iter().all(|&u| u) {
         return;
     }
     let mut remap = vec![u32::MAX; mesh.positions.len()];

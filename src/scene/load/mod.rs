@@ -147,12 +147,8 @@ pub fn load_from_slice(
     report(&stats, &mut diag)?;
 
     let mut bounds = Aabb::EMPTY;
-    for mesh in &meshes {
-        for t in &mesh.indices {
-            for &i in t {
-                bounds.grow(mesh.positions[i as usize]);
-            }
-        }
+    for p in meshes.iter().flat_map(|m| &m.positions) {
+        bounds.grow(*p);
     }
     let mut cameras = cameras::cameras(&root, &placed, &diag)?;
     if cameras.is_empty() {
@@ -192,12 +188,6 @@ fn report(stats: &GeometryStats, diag: &mut Diag) -> Result<(), SceneError> {
         diag.warn(format!(
             "ignored {} trailing indices of triangle lists whose length is not a multiple of 3",
             stats.leftover_indices
-        ))?;
-    }
-    if stats.undeclared_quantization > 0 {
-        diag.warn(format!(
-            "{} primitives use quantized attributes without declaring KHR_mesh_quantization in extensionsUsed",
-            stats.undeclared_quantization
         ))?;
     }
     if stats.tangent_failures > 0 {
