@@ -1137,3 +1137,52 @@ fn quantized_attribute_without_the_extension_is_refused() {
         &["meshes[0].primitives[0].attributes.POSITION", "KHR_mesh_quantization", "extensionsUsed"],
     );
 }
+
+#[test]
+fn index_widths_and_vertex_colours() {
+    for (ct, bytes) in [
+        (5121u32, vec![0u8, 1, 2, 0, 2, 3]),
+        (5125u32, [0u32, 1, 2, 0, 2, 3].iter().flat_map(|v| v.to_le_bytes()).collect()),
+    ] {
+        let mut b = Builder::new();
+        let pos = b.floats(&QUAD, "VEC3");
+        let iview = b.view(&bytes, None);
+        let idx = b.accessor(
+            json!({"bufferView": iview, "componentType": ct, "count": 6, "type": "SCALAR"}),
+        );
+        // COLOR_0 as normalized unsigned bytes, RGB (alpha becomes 1), padded to 4 bytes.
+        let cview = b.view(&[255, 0, 51, 0, 0, 255, 0, 0, 0, 0, 255, 0, 255, 255, 255, 0], Some(4));
+        let col = b.accessor(json!({"bufferView": cview, "componentType": 5121, "normalized": true, "count": 4, "type": "VEC3"}));
+        let s = load_glb(&b.glb(one_primitive(
+            json!({"POSITION": pos, "COLOR_0": col}),
+            Some(idx),
+            None,
+        )))
+        .unwrap_or_else(|e| panic!("ct {ct}: {e}"));
+        assert_eq!(s.meshes[0].indices, vec![[0, 1, 2], [0, 2, 3]], "ct {ct}");
+        let c = s.meshes[0].colors.as_ref().unwrap_or_else(|| panic!("colours"));
+        assert_eq!(c[0], Vec4::new(1.0, 0.0, 0.2, 1.0));
+        assert_eq!(c[3], Vec4::ONE);
+    }
+}
+
+#[test]
+fn sixteen_bit_png_in_srgb_and_linear_slots() {
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(2, 1, vec![0, 40000])
+        .unwrap_or_default();
+    let mut png = Vec::new();
+    image::DynamicImage::ImageLuma16(img)
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let s = load_glb(&textured_quad(&png, json!({"occlusionTexture": {"index": 0}})))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let m = &s.materials[0];
+    let base = &s.textures[m.base_color_texture.as_ref().map_or(99, |r| r.texture)];
+    let occl = &s.textures[m.occlusion_texture.as_ref().map_or(99, |r| r.texture)];
+    assert_eq!((base.image.channels, occl.image.channels), (1, 1));
+    assert_eq!(occl.image.texels, Texels::U16(vec![0, 40000]));
+    // sRGB EOTF of 40000/65535 = 0.61036 -> ((0.61036 + 0.055) / 1.055)^2.4 = 0.33077 -> 21677.
+    let want = (((40000.0f64 / 65535.0 + 0.055) / 1.055).powf(2.4) * 65535.0).round() as u16;
+    assert_eq!(base.image.texels, Texels::U16(vec![0, want]));
+    assert_eq!(want, 21677);
+}
