@@ -372,3 +372,107 @@ proptest! {
         prop_assert!(fp.area().is_finite(), "{fp:?}");
     }
 }
+
+/// A unit sphere with the usual longitude/latitude UVs (u = phi / 2pi, v = theta / pi),
+/// seen from +x so that the u = 0 / 1 seam runs down the middle of the image.
+mod sphere {
+    use super::*;
+    use std::f64::consts::{PI, TAU};
+
+    pub struct View {
+        eye: DVec3,
+        fwd: DVec3,
+        right: DVec3,
+        up: DVec3,
+        size: f64,
+        tan: f64,
+    }
+
+    impl View {
+        pub fn new() -> Self {
+            let eye = DVec3::new(4.0, 0.013, 0.5);
+            let fwd = (-eye).normalize();
+            let right = fwd.cross(DVec3::Z).normalize();
+            let up = right.cross(fwd);
+            Self { eye, fwd, right, up, size: 200.0, tan: (15f64).to_radians().tan() }
+        }
+
+        fn dir(&self, x: f64, y: f64) -> DVec3 {
+            let sx = (2.0 * x / self.size - 1.0) * self.tan;
+            let sy = (1.0 - 2.0 * y / self.size) * self.tan;
+            self.fwd + sx * self.right + sy * self.up
+        }
+
+        fn hit(&self, x: f64, y: f64) -> Option<DVec3> {
+            let d = self.dir(x, y);
+            let (b, c) = (self.eye.dot(d), self.eye.length_squared() - 1.0);
+            let disc = b * b - d.length_squared() * c;
+            (disc >= 0.0).then(|| self.eye + d * ((-b - disc.sqrt()) / d.length_squared()))
+        }
+
+        fn uv(p: DVec3) -> DVec2 {
+            DVec2::new(p.y.atan2(p.x).rem_euclid(TAU) / TAU, p.z.clamp(-1.0, 1.0).acos() / PI)
+        }
+
+        fn sample(p: DVec3) -> SurfaceSample {
+            SurfaceSample {
+                geom_id: 0,
+                prim_id: 0,
+                position: p.as_vec3(),
+                uv: Self::uv(p).as_vec2(),
+            }
+        }
+
+        /// The footprint of pixel (px, py), or `None` if the centre misses.
+        pub fn footprint(&self, px: f64, py: f64) -> Option<(UvFootprint, [Option<DVec2>; 4])> {
+            let pts = [(0.5, 0.5), (0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+            let rays = pts
+                .map(|(dx, dy)| Ray::new(self.eye.as_vec3(), self.dir(px + dx, py + dy).as_vec3()));
+            let p = self.hit(px + 0.5, py + 0.5)?;
+            let (phi, theta) = (p.y.atan2(p.x), p.z.clamp(-1.0, 1.0).acos());
+            // Analytic dp/du, dp/dv of the parametrisation.
+            let dpdu = TAU * DVec3::new(-theta.sin() * phi.sin(), theta.sin() * phi.cos(), 0.0);
+            let dpdv =
+                PI * DVec3::new(theta.cos() * phi.cos(), theta.cos() * phi.sin(), -theta.sin());
+            let center = CenterSurface {
+                sample: Self::sample(p),
+                normal: p.normalize().as_vec3(),
+                dpdu: dpdu.as_vec3(),
+                dpdv: dpdv.as_vec3(),
+            };
+            let hits = [1, 2, 3, 4].map(|k| self.hit(px + pts[k].0, py + pts[k].1));
+            let corners = hits.map(|h| h.map(Self::sample));
+            let fp = from_bundle(&rays, &center, &corners, SPREAD);
+            Some((fp, hits.map(|h| h.map(Self::uv))))
+        }
+    }
+}
+
+use glam::DVec2;
+
+#[test]
+fn curved_surfaces_keep_their_corners_and_the_uv_seam_is_rejected() {
+    let view = sphere::View::new();
+    let (mut four, mut seam_pixels) = (0, 0);
+    for py in (20..180).step_by(7) {
+        for px in 20..180 {
+            let Some((fp, uvs)) = view.footprint(f64::from(px), f64::from(py)) else { continue };
+            let Some(uvs) = uvs.into_iter().collect::<Option<Vec<_>>>() else { continue };
+            let c = fp.center.as_dvec2();
+            if c.y < 0.25 || c.y > 0.75 {
+                continue; // stay away from the poles, where u is singular
+            }
+            let straddles = uvs.iter().any(|u| (u.x - c.x).abs() > 0.5);
+            let size = fp.corners.iter().map(|k| (*k - fp.center).length()).fold(0.0, f32::max);
+            if straddles {
+                seam_pixels += 1;
+                assert_ne!(fp.case, BundleCase::FourCorners, "pixel ({px}, {py}) spans the seam");
+                assert!(size < 0.05, "seam footprint exploded at ({px}, {py}): {fp:?}");
+            } else {
+                four += 1;
+                assert_eq!(fp.case, BundleCase::FourCorners, "pixel ({px}, {py}): {fp:?}");
+            }
+        }
+    }
+    assert!(seam_pixels >= 5 && four > 500, "{seam_pixels} seam pixels, {four} others");
+}

@@ -1,5 +1,10 @@
 //! A pixel's footprint in UV space, from its 5-ray bundle (ray differentials,
 //! Igehy 1999), with reduced footprints when corner rays miss.
+//!
+//! Layout: [`jacobian`] (a triangle's dp/du, dp/dv and their least-squares inverse),
+//! [`validity`] (which corner hits may be used), [`tangent_plane`] (missing corners from
+//! the centre hit's tangent plane or the camera spread), and `bundle` (the case logic
+//! behind [`from_bundle`]).
 
 mod bundle;
 pub mod jacobian;

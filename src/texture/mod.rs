@@ -1,5 +1,14 @@
 //! Textures: decoded linear texel images with glTF samplers, and the filters that
 //! average them over a pixel's UV footprint (summed-area table by default).
+//!
+//! Layout: [`wrap`] (glTF wrap modes on texel indices), [`sat`] (exact summed-area
+//! tables and O(1) wrapped box queries), [`level`] (an image level as `f32` texels),
+//! [`mip_chain`] (the pyramid and its level convention), [`filter`] (nearest, bilinear,
+//! trilinear, EWA and SAT behind one [`filter::Filter`] trait), and `prepared`
+//! ([`PreparedTexture`]: builds what one [`FilterKind`] needs, expands channels).
+//!
+//! Conventions: glTF UV (0,0) is the top-left corner of the image; texel `(i, j)` covers
+//! `[i, i+1) x [j, j+1)` of texel space, which is `uv * (W, H)`.
 
 pub mod filter;
 pub mod level;

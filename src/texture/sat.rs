@@ -235,6 +235,17 @@ impl AxisTerms {
     }
 }
 
+/// The table element type for `texels` texels of this data: `u32` holds every prefix
+/// of 8-bit data while `255 * texels < 2^32` (up to 16,843,009 texels: 4096 x 4096 and
+/// a little beyond).
+pub fn storage_for(data: &Texels, texels: usize) -> SatStorage {
+    match data {
+        Texels::U8(_) if 255 * (texels as u128) < (1u128 << 32) => SatStorage::U32,
+        Texels::U8(_) | Texels::U16(_) => SatStorage::U64,
+        Texels::F32(_) => SatStorage::F64,
+    }
+}
+
 /// Coordinates far beyond any texture are clamped (and NaN taken as 0) so that the
 /// arithmetic stays finite; at 2^40 texels f64 still resolves 1/4096 of a texel.
 fn sanitize(x: f64) -> f64 {
@@ -261,7 +272,7 @@ impl SummedAreaTable {
             Texels::U8(d) => {
                 let get = |k: usize| d.get(k).copied().unwrap_or(0);
                 let scale = 1.0 / 255.0;
-                if 255 * (texels as u64) < (1u64 << 32) {
+                if storage_for(&image.texels, texels) == SatStorage::U32 {
                     (scale, Table::U32(build(wu, hu, c, |k| u32::from(get(k)))))
                 } else {
                     (scale, Table::U64(build(wu, hu, c, |k| u64::from(get(k)))))
@@ -412,6 +423,18 @@ mod tests {
         // 4x1 RGBA8: 4 bytes * 4 channels * (5 * 2) cells / 4 texels.
         let s = SummedAreaTable::new(&img(4, 1, 4, vec![0; 16]));
         assert!((s.bytes_per_texel() - 40.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn u32_tables_stop_where_8_bit_prefixes_could_overflow() {
+        let u8s = Texels::U8(Vec::new());
+        assert_eq!(storage_for(&u8s, 4096 * 4096), SatStorage::U32);
+        // 255 * 16_843_009 = 2^32 - 1 still fits; one texel more may not.
+        assert_eq!(storage_for(&u8s, 16_843_009), SatStorage::U32);
+        assert_eq!(storage_for(&u8s, 16_843_010), SatStorage::U64);
+        assert_eq!(storage_for(&u8s, 8192 * 8192), SatStorage::U64);
+        assert_eq!(storage_for(&Texels::U16(Vec::new()), 1), SatStorage::U64);
+        assert_eq!(storage_for(&Texels::F32(Vec::new()), 1), SatStorage::F64);
     }
 
     #[test]

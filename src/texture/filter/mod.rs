@@ -4,12 +4,14 @@
 
 mod bilinear;
 mod ewa;
+mod kind;
 mod mipmap;
 mod nearest;
 mod sat;
 
 pub use bilinear::{bilinear, BilinearFilter};
 pub use ewa::EwaFilter;
+pub use kind::UnknownFilter;
 pub use mipmap::TrilinearFilter;
 pub use nearest::NearestFilter;
 pub use sat::{texel_box, SatFilter, TexelBox};
