@@ -4,7 +4,7 @@
 use glam::Vec3;
 use satrender::accel::brute::BruteForce;
 use satrender::accel::bvh::node::{Node8, WIDTH};
-use satrender::accel::bvh::packet::Packet;
+use satrender::accel::bvh::packet::{Frustum, Packet};
 use satrender::accel::bvh::simd::{self, Isa};
 use satrender::accel::bvh::triangle::{Best, RayPre, Tri4};
 use satrender::accel::bvh::Bvh;
@@ -221,6 +221,7 @@ fn simd_kernels_equal_scalar_kernels() {
     let mut node_hits = 0;
     let mut tri_hits = 0;
     let mut box_hits = 0;
+    let mut frustum_kept = 0;
     for _ in 0..3000 {
         // A node with a random number of random (sometimes flat) children.
         let mut n = Node8::empty();
@@ -299,10 +300,31 @@ fn simd_kernels_equal_scalar_kernels() {
                 isa.name()
             );
         }
+        // The group (frustum) test: equal across kernels, and conservative: every child
+        // some active ray hits on its own is kept for the group.
+        if active != 0 {
+            let f = Frustum::new(&p, active);
+            let want = simd::frustum_kernel(Isa::Scalar, &n, &f, tfar);
+            for &isa in &isas {
+                assert_eq!(want, simd::frustum_kernel(isa, &n, &f, tfar), "{} frustum", isa.name());
+            }
+            for (l, r) in rays.iter().enumerate() {
+                if active & (1 << l) != 0 {
+                    let own = simd::node_kernel(Isa::Scalar, &n, &RayPre::new(r), tfar);
+                    assert_eq!(own.0 & !want.0, 0, "frustum dropped a child ray {l} hits");
+                    for c in 0..WIDTH {
+                        if own.0 & (1 << c) != 0 {
+                            assert!(want.1[c] <= own.1[c], "frustum entry not a lower bound");
+                        }
+                    }
+                    frustum_kept += own.0.count_ones();
+                }
+            }
+        }
     }
     assert!(
-        node_hits > 500 && tri_hits > 300 && box_hits > 1000,
-        "weak test: {node_hits} {tri_hits} {box_hits}"
+        node_hits > 500 && tri_hits > 300 && box_hits > 1000 && frustum_kept > 1000,
+        "weak test: {node_hits} {tri_hits} {box_hits} {frustum_kept}"
     );
 }
 

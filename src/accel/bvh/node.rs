@@ -57,6 +57,9 @@ pub struct Node8 {
     pub bounds: [[f32; WIDTH]; 6],
     /// Child references.
     pub child: [ChildRef; WIDTH],
+    /// Bit `c` set when slot `c` holds a child (group tests, whose interval bounds can
+    /// pass inverted boxes, mask with it).
+    pub valid: u32,
 }
 
 impl Node8 {
@@ -66,7 +69,7 @@ impl Node8 {
         for row in &mut bounds[HI_X..] {
             *row = [f32::NEG_INFINITY; WIDTH];
         }
-        Self { bounds, child: [EMPTY; WIDTH] }
+        Self { bounds, child: [EMPTY; WIDTH], valid: 0 }
     }
 
     /// Stores child `c` with box `lo..hi`.
@@ -76,6 +79,7 @@ impl Node8 {
             self.bounds[HI_X + a][c] = hi[a];
         }
         self.child[c] = r;
+        self.valid |= 1 << c;
     }
 
     /// Box of child `c`.

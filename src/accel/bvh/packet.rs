@@ -1,16 +1,23 @@
 //! Group traversal for up to 16 coherent rays (a pixel's 5-ray bundle, a 4x4 block of
-//! the shared-corner grid): one walk of the tree for the whole group, each node's
-//! children tested against all active rays at once (SIMD over rays in
-//! [`super::simd`]), a child visited when any ray hits it and only with the rays that
-//! do (Wald, Slusallek, Benthin, Wagner 2001 "Interactive rendering with coherent ray
-//! tracing"; Wald, Benthin, Boulos 2008 "Getting rid of packets" for wide nodes).
+//! the shared-corner grid): one walk of the tree for the whole group.
 //!
-//! Leaves run the single-ray triangle kernel for each ray of the leaf's mask, so every
-//! ray's answer is the same `(t, id)` minimum the single-ray path finds.
+//! Inner nodes are culled for the whole group at once with a conservative interval
+//! (frustum) test: per axis, the group's origins and reciprocal directions are bounded
+//! by intervals and the slab distances by interval arithmetic, so one 8-wide test
+//! decides each node for all rays (Reshetov, Soupikov, Hurley 2005 "Multi-level ray
+//! tracing algorithm"; Wald, Boulos, Shirley 2007 "Ray tracing deformable scenes using
+//! dynamic bounding volume hierarchies", interval culling; Embree's frustum culling of
+//! coherent packets). At a leaf, each ray is tested against the leaf's box (16 rays per
+//! SIMD instruction in [`super::simd`]) and the survivors run the single-ray triangle
+//! kernel, so every ray's answer is the same `(t, id)` minimum the single-ray path finds.
+//!
+//! The interval bound is exact under rounding: `round` is monotone and the extremes of
+//! `(b - o) * inv` over a box of `(o, inv)` sit at its corners, so the rounded corner
+//! products bound every ray's rounded slab distance.
 
 use super::node::{is_leaf, leaf_parts, ChildRef, WIDTH};
 use super::simd::Kernels;
-use super::traverse::{Tree, ROBUST_EXIT, STACK};
+use super::traverse::{Stack, Tree, ROBUST_EXIT};
 use super::triangle::{safe_rcp, Best, RayPre};
 use crate::accel::MAX_PACKET;
 use crate::ray::Ray;
@@ -83,19 +90,199 @@ pub fn packet_box_scalar(p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -
     (mask, dmin)
 }
 
-/// Drops the lanes of `mask` whose current `tfar` is already nearer than `d`.
+/// Interval bounds of a group's rays, per axis, for [`frustum_scalar`].
+#[derive(Clone, Copy, Debug)]
+pub struct Frustum {
+    /// Row of the node bounds holding each axis's near plane (for the group's sign).
+    pub near: [usize; 3],
+    /// Row holding the far plane.
+    pub far: [usize; 3],
+    /// Origin bound that minimises the near distance (`max o` for positive directions).
+    pub o_near: [f32; 3],
+    /// Origin bound that maximises the far distance.
+    pub o_far: [f32; 3],
+    /// Smallest and largest reciprocal direction.
+    pub imin: [f32; 3],
+    /// See `imin`.
+    pub imax: [f32; 3],
+    /// Axes whose direction signs differ within the group: they do not cull.
+    pub mixed: [bool; 3],
+    /// Smallest `tnear` of the group.
+    pub tnear: f32,
+}
+
+impl Frustum {
+    /// Bounds the rays of `active` in `p` (at least one).
+    pub fn new(p: &Packet, active: Mask) -> Self {
+        let mut f = Frustum {
+            near: [0, 1, 2],
+            far: [3, 4, 5],
+            o_near: [0.0; 3],
+            o_far: [0.0; 3],
+            imin: [f32::INFINITY; 3],
+            imax: [f32::NEG_INFINITY; 3],
+            mixed: [false; 3],
+            tnear: f32::INFINITY,
+        };
+        let mut omin = [f32::INFINITY; 3];
+        let mut omax = [f32::NEG_INFINITY; 3];
+        let mut m = active;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            for a in 0..3 {
+                omin[a] = omin[a].min(p.o[a][l]);
+                omax[a] = omax[a].max(p.o[a][l]);
+                f.imin[a] = f.imin[a].min(p.inv[a][l]);
+                f.imax[a] = f.imax[a].max(p.inv[a][l]);
+            }
+            f.tnear = f.tnear.min(p.tnear[l]);
+        }
+        for a in 0..3 {
+            if f.imin[a] >= 0.0 {
+                // (lo - o) * inv is smallest at o = max o; (hi - o) * inv largest at min o.
+                (f.near[a], f.far[a], f.o_near[a], f.o_far[a]) = (a, a + 3, omax[a], omin[a]);
+            } else if f.imax[a] < 0.0 {
+                (f.near[a], f.far[a], f.o_near[a], f.o_far[a]) = (a + 3, a, omin[a], omax[a]);
+            } else {
+                f.mixed[a] = true;
+            }
+        }
+        f
+    }
+}
+
+/// Scalar reference of the group test of the 8 children of `n`: bit `c` is set when
+/// child `c` may be hit by some ray with `t <= tfar`; `dist[c]` is a lower bound of
+/// every ray's entry distance.
 #[inline(always)]
-fn still_open(p: &Packet, mut mask: Mask, d: f32) -> Mask {
+#[allow(clippy::needless_range_loop)] // `c` indexes six rows of `n.bounds` in lockstep.
+pub fn frustum_scalar(n: &super::node::Node8, f: &Frustum, tfar: f32) -> (u32, [f32; WIDTH]) {
+    let mut mask = 0;
+    let mut dist = [0f32; WIDTH];
+    for c in 0..WIDTH {
+        let mut te = f.tnear;
+        let mut tx = tfar;
+        for a in 0..3 {
+            if f.mixed[a] {
+                continue;
+            }
+            let dn = n.bounds[f.near[a]][c] - f.o_near[a];
+            let df = n.bounds[f.far[a]][c] - f.o_far[a];
+            te = te.max((dn * f.imin[a]).min(dn * f.imax[a]));
+            tx = tx.min((df * f.imin[a]).max(df * f.imax[a]));
+        }
+        dist[c] = te;
+        if te <= tx * ROBUST_EXIT {
+            mask |= 1 << c;
+        }
+    }
+    (mask & n.valid, dist)
+}
+
+/// Largest current `tfar` among the lanes of `mask`.
+#[inline(always)]
+fn max_tfar(p: &Packet, mask: Mask) -> f32 {
+    let mut t = f32::NEG_INFINITY;
     let mut m = mask;
     while m != 0 {
         let l = m.trailing_zeros() as usize;
         m &= m - 1;
-        // Also drops the lane if `d` is NaN.
-        if d.is_nan() || d > p.tfar[l] * ROBUST_EXIT {
-            mask &= !(1 << l);
+        t = t.max(p.tfar[l]);
+    }
+    t
+}
+
+/// A pending subtree: its reference, the parent node and slot (for the leaf box) and
+/// the group's entry bound.
+#[derive(Clone, Copy)]
+struct Entry {
+    r: ChildRef,
+    parent: u32,
+    slot: u32,
+    dist: f32,
+}
+
+const NO_ENTRY: Entry = Entry { r: 0, parent: 0, slot: 0, dist: 0.0 };
+
+/// Walks the tree for the group, calling `leaf(block, count, lanes)` with the rays whose
+/// own box test passes the leaf's box; `leaf` returns the lanes still active.
+#[inline(always)]
+fn walk<K: Kernels>(
+    k: K,
+    tree: Tree<'_>,
+    p: &mut Packet,
+    mut active: Mask,
+    closest: bool,
+    mut leaf: impl FnMut(&mut Packet, usize, usize, Mask) -> Mask,
+) {
+    let f = Frustum::new(p, active);
+    let mut tfar = max_tfar(p, active);
+    let mut stack = Stack::new(NO_ENTRY);
+    let mut cur = Entry { r: 0, ..NO_ENTRY };
+    loop {
+        if !is_leaf(cur.r) {
+            let n = &tree.nodes[cur.r as usize];
+            let (mut mask, dist) = k.frustum(n, &f, tfar);
+            if mask != 0 {
+                let mk = |c: usize| Entry {
+                    r: n.child[c],
+                    parent: cur.r,
+                    slot: c as u32,
+                    dist: dist[c],
+                };
+                let first = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if mask == 0 {
+                    cur = mk(first);
+                    continue;
+                }
+                let mut buf = [NO_ENTRY; WIDTH];
+                buf[0] = mk(first);
+                let mut len = 1;
+                while mask != 0 {
+                    let c = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    let e = mk(c);
+                    let mut i = len;
+                    // Any-hit order does not matter; near first still finds blockers sooner.
+                    while i > 0 && buf[i - 1].dist > e.dist {
+                        buf[i] = buf[i - 1];
+                        i -= 1;
+                    }
+                    buf[i] = e;
+                    len += 1;
+                }
+                for &e in buf[1..len].iter().rev() {
+                    stack.push(e);
+                }
+                cur = buf[0];
+                continue;
+            }
+        } else {
+            let (lo, hi) = tree.nodes[cur.parent as usize].child_box(cur.slot as usize);
+            let (lanes, _) = k.packet_box(p, lo, hi, active);
+            if lanes != 0 {
+                let (b, count) = leaf_parts(cur.r);
+                active = leaf(p, b, count, lanes) | (active & !lanes);
+                if active == 0 {
+                    return;
+                }
+                if closest {
+                    tfar = max_tfar(p, active);
+                }
+            }
+        }
+        loop {
+            let Some(e) = stack.pop() else {
+                return;
+            };
+            cur = e;
+            if cur.dist <= tfar * ROBUST_EXIT {
+                break;
+            }
         }
     }
-    mask
 }
 
 /// Closest hits of up to 16 rays; `best[l]` receives lane `l`'s result.
@@ -110,68 +297,22 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
         return;
     }
     let mut pre = [None; MAX_PACKET];
-    let mut stack = [(0 as ChildRef, 0 as Mask, 0f32); STACK];
-    let mut sp = 0usize;
-    let (mut cur, mut mask) = (0 as ChildRef, active);
-    loop {
-        if !is_leaf(cur) {
-            let node = &tree.nodes[cur as usize];
-            let mut buf = [(0 as ChildRef, 0 as Mask, 0f32); WIDTH];
-            let mut len = 0;
-            for c in 0..WIDTH {
-                let r = node.child[c];
-                if r == super::node::EMPTY {
-                    break;
-                }
-                let (lo, hi) = node.child_box(c);
-                let (m, d) = k.packet_box(&p, lo, hi, mask);
-                if m != 0 {
-                    let mut i = len;
-                    while i > 0 && buf[i - 1].2 > d {
-                        buf[i] = buf[i - 1];
-                        i -= 1;
-                    }
-                    buf[i] = (r, m, d);
-                    len += 1;
-                }
-            }
-            if len > 0 {
-                for &e in buf[1..len].iter().rev() {
-                    stack[sp] = e;
-                    sp += 1;
-                }
-                (cur, mask) = (buf[0].0, buf[0].1);
-                continue;
-            }
-        } else {
-            let (b, count) = leaf_parts(cur);
-            let blk = &tree.blocks[b];
-            let mut m = mask;
-            while m != 0 {
-                let l = m.trailing_zeros() as usize;
-                m &= m - 1;
-                let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
-                let before = best[l].id;
-                k.block(blk, count, r, &mut best[l]);
-                if best[l].id != before {
-                    best[l].block = b as u32;
-                }
+    walk(k, tree, &mut p, active, true, |p, b, count, lanes| {
+        let blk = &tree.blocks[b];
+        let mut m = lanes;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
+            let before = best[l].id;
+            k.block(blk, count, r, &mut best[l]);
+            if best[l].id != before {
+                best[l].block = b as u32;
                 p.tfar[l] = best[l].t;
             }
         }
-        loop {
-            if sp == 0 {
-                return;
-            }
-            sp -= 1;
-            let (c, m, d) = stack[sp];
-            let m = still_open(&p, m, d);
-            if m != 0 {
-                (cur, mask) = (c, m);
-                break;
-            }
-        }
-    }
+        lanes
+    });
 }
 
 /// Occlusion of up to 16 rays; `out[l]` is set for each blocked lane.
@@ -179,68 +320,26 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
 pub fn any_hit<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], out: &mut [bool]) {
     let n = rays.len().min(MAX_PACKET);
     out[..n].fill(false);
-    let (mut p, mut active) = Packet::new(&rays[..n]);
+    let (mut p, active) = Packet::new(&rays[..n]);
     if tree.nodes.is_empty() || active == 0 {
         return;
     }
     let mut pre = [None; MAX_PACKET];
-    let mut stack = [(0 as ChildRef, 0 as Mask); STACK];
-    let mut sp = 0usize;
-    let (mut cur, mut mask) = (0 as ChildRef, active);
-    loop {
-        if !is_leaf(cur) {
-            let node = &tree.nodes[cur as usize];
-            let mut first = None;
-            for c in 0..WIDTH {
-                let r = node.child[c];
-                if r == super::node::EMPTY {
-                    break;
-                }
-                let (lo, hi) = node.child_box(c);
-                let (m, _) = k.packet_box(&p, lo, hi, mask);
-                if m != 0 {
-                    if first.is_none() {
-                        first = Some((r, m));
-                    } else {
-                        stack[sp] = (r, m);
-                        sp += 1;
-                    }
-                }
-            }
-            if let Some(f) = first {
-                (cur, mask) = f;
-                continue;
-            }
-        } else {
-            let (b, count) = leaf_parts(cur);
-            let blk = &tree.blocks[b];
-            let mut m = mask;
-            while m != 0 {
-                let l = m.trailing_zeros() as usize;
-                m &= m - 1;
-                let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
-                if k.block_any(blk, count, r, rays[l].tfar) {
-                    out[l] = true;
-                    active &= !(1 << l);
-                    // A finished ray fails every later box test.
-                    p.tfar[l] = f32::NEG_INFINITY;
-                }
-            }
-            if active == 0 {
-                return;
+    walk(k, tree, &mut p, active, false, |p, b, count, lanes| {
+        let blk = &tree.blocks[b];
+        let mut still = lanes;
+        let mut m = lanes;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
+            if k.block_any(blk, count, r, rays[l].tfar) {
+                out[l] = true;
+                still &= !(1 << l);
+                // A finished ray fails every later box test.
+                p.tfar[l] = f32::NEG_INFINITY;
             }
         }
-        loop {
-            if sp == 0 {
-                return;
-            }
-            sp -= 1;
-            let (c, m) = stack[sp];
-            let m = m & active;
-            if m != 0 {
-                (cur, mask) = (c, m);
-                break;
-            }
-        }
-    }
+        still
+    });
 }

@@ -20,7 +20,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use super::node::{Node8, WIDTH};
-use super::packet::{self, packet_box_scalar, Mask, Packet};
+use super::packet::{self, frustum_scalar, packet_box_scalar, Frustum, Mask, Packet};
 use super::traverse::{self, node_scalar, Tree, ROBUST_EXIT};
 use super::triangle::{intersect_lane, Best, LaneHit, RayPre, Tri4};
 use crate::ray::Ray;
@@ -33,6 +33,8 @@ pub trait Kernels: Copy {
     fn block(self, b: &Tri4, count: usize, r: &RayPre, best: &mut Best);
     /// Whether one of the first `count` triangles of `b` is hit at `tnear < t < tfar`.
     fn block_any(self, b: &Tri4, count: usize, r: &RayPre, tfar: f32) -> bool;
+    /// A group's interval bounds against the 8 children of `n` (see [`frustum_scalar`]).
+    fn frustum(self, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32; WIDTH]);
     /// A packet's `active` rays against one box (see [`packet_box_scalar`]).
     fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32);
 }
@@ -59,6 +61,11 @@ impl Kernels for Scalar {
     #[inline(always)]
     fn block_any(self, b: &Tri4, count: usize, r: &RayPre, tfar: f32) -> bool {
         (0..count).any(|l| intersect_lane(b, l, r, tfar).is_some_and(|h| h.t < tfar))
+    }
+
+    #[inline(always)]
+    fn frustum(self, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32; WIDTH]) {
+        frustum_scalar(n, f, tfar)
     }
 
     #[inline(always)]
@@ -160,6 +167,17 @@ pub fn node_kernel(isa: Isa, n: &Node8, r: &RayPre, tfar: f32) -> (u32, [f32; WI
         #[cfg(target_arch = "x86_64")]
         Some(x86::Token::Avx512(k)) => k.node(n, r, tfar),
         _ => Scalar.node(n, r, tfar),
+    }
+}
+
+/// Runs the group (frustum) node kernel of `isa` on its own (for tests).
+pub fn frustum_kernel(isa: Isa, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32; WIDTH]) {
+    match x86::token(isa) {
+        #[cfg(target_arch = "x86_64")]
+        Some(x86::Token::Avx2(k)) => k.frustum(n, f, tfar),
+        #[cfg(target_arch = "x86_64")]
+        Some(x86::Token::Avx512(k)) => k.frustum(n, f, tfar),
+        _ => Scalar.frustum(n, f, tfar),
     }
 }
 
@@ -329,6 +347,11 @@ mod x86 {
             (0..4).any(|l| mask & (1 << l) != 0 && t[l] < tfar)
         }
         #[inline(always)]
+        fn frustum(self, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32; WIDTH]) {
+            // SAFETY: the token proves AVX2 is available.
+            unsafe { frustum_avx2(n, f, tfar) }
+        }
+        #[inline(always)]
         fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32) {
             // SAFETY: the token proves AVX2 is available.
             unsafe { packet_box_avx2(p, lo, hi, active) }
@@ -347,6 +370,10 @@ mod x86 {
         #[inline(always)]
         fn block_any(self, b: &Tri4, count: usize, r: &RayPre, tfar: f32) -> bool {
             Avx2Token(()).block_any(b, count, r, tfar)
+        }
+        #[inline(always)]
+        fn frustum(self, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32; WIDTH]) {
+            Avx2Token(()).frustum(n, f, tfar)
         }
         #[inline(always)]
         fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32) {
@@ -399,6 +426,50 @@ mod x86 {
             _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(te, tx)) as u32
         };
         (mask, dist)
+    }
+
+    /// A group's interval bounds against 8 child boxes (the AVX2 form of
+    /// [`frustum_scalar`], same operations).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn frustum_avx2(n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32; WIDTH]) {
+        let mut dist = [0f32; WIDTH];
+        // SAFETY: AVX2 is available (caller contract); every load reads one whole
+        // [f32; 8] row of `n.bounds` and the store writes all of `dist`.
+        let mask = unsafe {
+            let mut te = _mm256_set1_ps(f.tnear);
+            let mut tx = _mm256_set1_ps(tfar);
+            for a in 0..3 {
+                if f.mixed[a] {
+                    continue;
+                }
+                let imin = _mm256_set1_ps(f.imin[a]);
+                let imax = _mm256_set1_ps(f.imax[a]);
+                let dn = _mm256_sub_ps(
+                    _mm256_loadu_ps(n.bounds[f.near[a]].as_ptr()),
+                    _mm256_set1_ps(f.o_near[a]),
+                );
+                let df = _mm256_sub_ps(
+                    _mm256_loadu_ps(n.bounds[f.far[a]].as_ptr()),
+                    _mm256_set1_ps(f.o_far[a]),
+                );
+                te = _mm256_max_ps(
+                    te,
+                    _mm256_min_ps(_mm256_mul_ps(dn, imin), _mm256_mul_ps(dn, imax)),
+                );
+                tx = _mm256_min_ps(
+                    tx,
+                    _mm256_max_ps(_mm256_mul_ps(df, imin), _mm256_mul_ps(df, imax)),
+                );
+            }
+            let tx = _mm256_mul_ps(tx, _mm256_set1_ps(ROBUST_EXIT));
+            _mm256_storeu_ps(dist.as_mut_ptr(), te);
+            _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(te, tx)) as u32
+        };
+        (mask & n.valid, dist)
     }
 
     /// One ray against the 4 lanes of a triangle block, the watertight test of

@@ -15,9 +15,50 @@ use crate::ray::Ray;
 /// (Ize 2013, "Robust BVH Ray Traversal", JCGT 2(2): `1 + 2 gamma(3)`).
 pub const ROBUST_EXIT: f32 = 1.0 + 3.0 * f32::EPSILON;
 
-/// Stack capacity: at most `WIDTH - 1` entries per level, and the builder bounds the
-/// depth (SAH to depth 48, then object median: under 48 + 32 binary levels).
-pub const STACK: usize = (WIDTH - 1) * 84;
+/// Traversal stack: a small inline array (cheap to set up per ray) that spills to the
+/// heap in the rare deep case. Depth is bounded anyway (at most `WIDTH - 1` entries
+/// per level; the builder switches to median splits past binary depth 48).
+pub struct Stack<T: Copy> {
+    inline: [T; INLINE],
+    len: usize,
+    spill: Vec<T>,
+}
+
+/// Inline stack entries.
+const INLINE: usize = 64;
+
+impl<T: Copy> Stack<T> {
+    /// An empty stack; `fill` initialises the inline slots.
+    #[inline(always)]
+    pub fn new(fill: T) -> Self {
+        Self { inline: [fill; INLINE], len: 0, spill: Vec::new() }
+    }
+
+    /// Pushes `v`.
+    #[inline(always)]
+    pub fn push(&mut self, v: T) {
+        if self.len < INLINE {
+            self.inline[self.len] = v;
+        } else {
+            self.spill.push(v);
+        }
+        self.len += 1;
+    }
+
+    /// Pops the top entry.
+    #[inline(always)]
+    pub fn pop(&mut self) -> Option<T> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        if self.len < INLINE {
+            Some(self.inline[self.len])
+        } else {
+            self.spill.pop()
+        }
+    }
+}
 
 /// Borrowed tree for traversal.
 #[derive(Clone, Copy)]
@@ -66,8 +107,7 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, ray: &Ray) -> Best {
         return best;
     }
     let r = RayPre::new(ray);
-    let mut stack = [(0 as ChildRef, 0f32); STACK];
-    let mut sp = 0usize;
+    let mut stack = Stack::new((0 as ChildRef, 0f32));
     let mut cur: ChildRef = 0;
     loop {
         if !is_leaf(cur) {
@@ -98,8 +138,7 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, ray: &Ray) -> Best {
                     len += 1;
                 }
                 for &e in buf[1..len].iter().rev() {
-                    stack[sp] = e;
-                    sp += 1;
+                    stack.push(e);
                 }
                 cur = buf[0].0;
                 continue;
@@ -114,11 +153,9 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, ray: &Ray) -> Best {
         }
         // Pop the nearest pending subtree that can still beat the current hit.
         loop {
-            if sp == 0 {
+            let Some((c, d)) = stack.pop() else {
                 return best;
-            }
-            sp -= 1;
-            let (c, d) = stack[sp];
+            };
             if d <= best.t * ROBUST_EXIT {
                 cur = c;
                 break;
@@ -134,8 +171,7 @@ pub fn any_hit<K: Kernels>(k: K, tree: Tree<'_>, ray: &Ray) -> bool {
         return false;
     }
     let r = RayPre::new(ray);
-    let mut stack = [0 as ChildRef; STACK];
-    let mut sp = 0usize;
+    let mut stack = Stack::new(0 as ChildRef);
     let mut cur: ChildRef = 0;
     loop {
         if !is_leaf(cur) {
@@ -147,8 +183,7 @@ pub fn any_hit<K: Kernels>(k: K, tree: Tree<'_>, ray: &Ray) -> bool {
                 while mask != 0 {
                     let c = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
-                    stack[sp] = n.child[c];
-                    sp += 1;
+                    stack.push(n.child[c]);
                 }
                 cur = n.child[first];
                 continue;
@@ -159,10 +194,9 @@ pub fn any_hit<K: Kernels>(k: K, tree: Tree<'_>, ray: &Ray) -> bool {
                 return true;
             }
         }
-        if sp == 0 {
-            return false;
+        match stack.pop() {
+            Some(c) => cur = c,
+            None => return false,
         }
-        sp -= 1;
-        cur = stack[sp];
     }
 }
