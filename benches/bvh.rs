@@ -20,6 +20,8 @@ const RES: usize = 384;
 
 struct Scene {
     name: &'static str,
+    /// Camera distance in bounding-sphere radii.
+    distance: f32,
     meshes: Vec<(Vec<Vec3>, Vec<[u32; 3]>)>,
 }
 
@@ -69,7 +71,7 @@ fn load_helmet() -> Scene {
     for node in scene.expect("a scene").nodes() {
         walk(node, Mat4::IDENTITY, &buffers, &mut meshes);
     }
-    Scene { name: "DamagedHelmet", meshes }
+    Scene { name: "DamagedHelmet", distance: 1.6, meshes }
 }
 
 /// A bumpy sphere of `2 * nu * nv` triangles (1.5 M with the defaults).
@@ -93,7 +95,7 @@ fn generated_sphere() -> Scene {
             idx.push([a, a + w + 1, a + w]);
         }
     }
-    Scene { name: "Sphere1.5M", meshes: vec![(pos, idx)] }
+    Scene { name: "Sphere1.5M", distance: 1.25, meshes: vec![(pos, idx)] }
 }
 
 fn bounds(s: &Scene) -> (Vec3, f32) {
@@ -117,9 +119,9 @@ struct Pinhole {
 }
 
 impl Pinhole {
-    fn fit(s: &Scene) -> Self {
+    fn fit(s: &Scene, distance: f32) -> Self {
         let (c, r) = bounds(s);
-        let eye = c + Vec3::new(0.35, 0.25, 1.0).normalize() * 2.4 * r;
+        let eye = c + Vec3::new(0.35, 0.25, 1.0).normalize() * distance * r;
         let fwd = (c - eye).normalize();
         let right = fwd.cross(Vec3::Y).normalize();
         let up = right.cross(fwd);
@@ -238,7 +240,7 @@ fn bench_scene(c: &mut Criterion, scene: &Scene) {
     let bv = bvh::bvh::Bvh::build(&mut btris);
     eprintln!("[{}] bvh 0.13 build {:.3} s", scene.name, t0.elapsed().as_secs_f64());
 
-    let cam = Pinhole::fit(scene);
+    let cam = Pinhole::fit(scene, scene.distance);
     let single = scanline(&cam);
     let block = blocks(&cam);
     let bundle = bundles(&cam);
@@ -336,10 +338,14 @@ fn bench_scene(c: &mut Criterion, scene: &Scene) {
 
 fn benches(c: &mut Criterion) {
     // One thread, as the comparison asks (our build is parallel; tracing is serial here).
-    let helmet = load_helmet();
-    bench_scene(c, &helmet);
-    let sphere = generated_sphere();
-    bench_scene(c, &sphere);
+    // SATRENDER_BENCH_SCENES=helmet|sphere limits the run to one scene.
+    let only = std::env::var("SATRENDER_BENCH_SCENES").unwrap_or_default();
+    if only.is_empty() || only.contains("helmet") {
+        bench_scene(c, &load_helmet());
+    }
+    if only.is_empty() || only.contains("sphere") {
+        bench_scene(c, &generated_sphere());
+    }
 }
 
 criterion_group!(bvh_benches, benches);

@@ -7,9 +7,10 @@
 //! decides each node for all rays (Reshetov, Soupikov, Hurley 2005 "Multi-level ray
 //! tracing algorithm"; Wald, Boulos, Shirley 2007 "Ray tracing deformable scenes using
 //! dynamic bounding volume hierarchies", interval culling; Embree's frustum culling of
-//! coherent packets). At a leaf, each ray is tested against the leaf's box (16 rays per
-//! SIMD instruction in [`super::simd`]) and the survivors run the single-ray triangle
-//! kernel, so every ray's answer is the same `(t, id)` minimum the single-ray path finds.
+//! coherent packets). Children that survive are tested per ray (16 rays per SIMD
+//! instruction in [`super::simd`]), so each subtree is entered only with the rays whose
+//! own box test passes; at a leaf those rays run the single-ray triangle kernel, so
+//! every ray's answer is the same `(t, id)` minimum the single-ray path finds.
 //!
 //! The interval bound is exact under rounding: `round` is monotone and the extremes of
 //! `(b - o) * inv` over a box of `(o, inv)` sit at its corners, so the rounded corner
@@ -193,66 +194,72 @@ fn max_tfar(p: &Packet, mask: Mask) -> f32 {
     t
 }
 
-/// A pending subtree: its reference, the parent node and slot (for the leaf box) and
-/// the group's entry bound.
+/// A pending subtree: its reference, the rays whose own box test hit it, and the
+/// smallest entry distance among them.
 #[derive(Clone, Copy)]
 struct Entry {
     r: ChildRef,
-    parent: u32,
-    slot: u32,
+    lanes: Mask,
     dist: f32,
 }
 
-const NO_ENTRY: Entry = Entry { r: 0, parent: 0, slot: 0, dist: 0.0 };
+const NO_ENTRY: Entry = Entry { r: 0, lanes: 0, dist: 0.0 };
 
-/// Walks the tree for the group, calling `leaf(block, count, lanes)` with the rays whose
-/// own box test passes the leaf's box; `leaf` returns the lanes still active.
+/// Drops the lanes of `lanes` whose current `tfar` is already nearer than `d`.
+#[inline(always)]
+fn still_open(p: &Packet, lanes: Mask, d: f32) -> Mask {
+    let mut keep = lanes;
+    let mut m = lanes;
+    while m != 0 {
+        let l = m.trailing_zeros() as usize;
+        m &= m - 1;
+        if d.is_nan() || d > p.tfar[l] * ROBUST_EXIT {
+            keep &= !(1 << l);
+        }
+    }
+    keep
+}
+
+/// Walks the tree for the group. At each node the frustum test culls children for the
+/// whole group with one 8-wide test; each surviving child is then tested per ray (16
+/// rays per instruction), so a subtree is entered only with the rays that really hit
+/// its box. `leaf(packet, block, count, lanes)` returns the lanes still active (any-hit
+/// rays drop out when blocked).
 #[inline(always)]
 fn walk<K: Kernels>(
     k: K,
     tree: Tree<'_>,
     p: &mut Packet,
     mut active: Mask,
-    closest: bool,
     mut leaf: impl FnMut(&mut Packet, usize, usize, Mask) -> Mask,
 ) {
     let f = Frustum::new(p, active);
-    let mut tfar = max_tfar(p, active);
     let mut stack = Stack::new(NO_ENTRY);
-    let mut cur = Entry { r: 0, ..NO_ENTRY };
+    let mut cur = Entry { r: 0, lanes: active, dist: 0.0 };
     loop {
         if !is_leaf(cur.r) {
             let n = &tree.nodes[cur.r as usize];
-            let (mut mask, dist) = k.frustum(n, &f, tfar);
-            if mask != 0 {
-                let mk = |c: usize| Entry {
-                    r: n.child[c],
-                    parent: cur.r,
-                    slot: c as u32,
-                    dist: dist[c],
-                };
-                let first = mask.trailing_zeros() as usize;
+            let (mut mask, _) = k.frustum(n, &f, max_tfar(p, cur.lanes));
+            let mut buf = [NO_ENTRY; WIDTH];
+            let mut len = 0;
+            while mask != 0 {
+                let c = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
-                if mask == 0 {
-                    cur = mk(first);
+                let (lo, hi) = n.child_box(c);
+                let (lanes, dist) = k.packet_box(p, lo, hi, cur.lanes);
+                if lanes == 0 {
                     continue;
                 }
-                let mut buf = [NO_ENTRY; WIDTH];
-                buf[0] = mk(first);
-                let mut len = 1;
-                while mask != 0 {
-                    let c = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    let e = mk(c);
-                    let mut i = len;
-                    // Any-hit order does not matter; near first still finds blockers sooner.
-                    while i > 0 && buf[i - 1].dist > e.dist {
-                        buf[i] = buf[i - 1];
-                        i -= 1;
-                    }
-                    buf[i] = e;
-                    len += 1;
+                let e = Entry { r: n.child[c], lanes, dist };
+                let mut i = len;
+                while i > 0 && buf[i - 1].dist > e.dist {
+                    buf[i] = buf[i - 1];
+                    i -= 1;
                 }
+                buf[i] = e;
+                len += 1;
+            }
+            if len > 0 {
                 for &e in buf[1..len].iter().rev() {
                     stack.push(e);
                 }
@@ -260,25 +267,19 @@ fn walk<K: Kernels>(
                 continue;
             }
         } else {
-            let (lo, hi) = tree.nodes[cur.parent as usize].child_box(cur.slot as usize);
-            let (lanes, _) = k.packet_box(p, lo, hi, active);
-            if lanes != 0 {
-                let (b, count) = leaf_parts(cur.r);
-                active = leaf(p, b, count, lanes) | (active & !lanes);
-                if active == 0 {
-                    return;
-                }
-                if closest {
-                    tfar = max_tfar(p, active);
-                }
+            let (b, count) = leaf_parts(cur.r);
+            active = leaf(p, b, count, cur.lanes) | (active & !cur.lanes);
+            if active == 0 {
+                return;
             }
         }
         loop {
             let Some(e) = stack.pop() else {
                 return;
             };
-            cur = e;
-            if cur.dist <= tfar * ROBUST_EXIT {
+            let lanes = still_open(p, e.lanes & active, e.dist);
+            if lanes != 0 {
+                cur = Entry { lanes, ..e };
                 break;
             }
         }
@@ -297,7 +298,7 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
         return;
     }
     let mut pre = [None; MAX_PACKET];
-    walk(k, tree, &mut p, active, true, |p, b, count, lanes| {
+    walk(k, tree, &mut p, active, |p, b, count, lanes| {
         let blk = &tree.blocks[b];
         let mut m = lanes;
         while m != 0 {
@@ -325,7 +326,7 @@ pub fn any_hit<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], out: &mut [bool])
         return;
     }
     let mut pre = [None; MAX_PACKET];
-    walk(k, tree, &mut p, active, false, |p, b, count, lanes| {
+    walk(k, tree, &mut p, active, |p, b, count, lanes| {
         let blk = &tree.blocks[b];
         let mut still = lanes;
         let mut m = lanes;
