@@ -420,3 +420,101 @@ fn many_identical_triangles_build_shallow_and_tie_break_by_id() {
     bvh.intersect_packets(&[ray; 16], &mut hits, 16);
     assert!(hits.iter().all(|x| *x == Some(h)));
 }
+
+/// Agreement with Embree (robust mode) on primary rays: the same (geometry, primitive)
+/// for at least 99.99% of rays, and every disagreement an edge tie (both backends hit
+/// at the same distance, or one ray grazes an edge within float precision).
+#[cfg(feature = "embree")]
+mod embree_agreement {
+    use super::*;
+    use satrender::accel::embree_backend::EmbreeAccel;
+    use std::path::PathBuf;
+
+    fn models_dir() -> PathBuf {
+        std::env::var_os("SATRENDER_MODELS")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/models"))
+    }
+
+    fn near_edge(h: &Hit) -> bool {
+        h.u.min(h.v).min(1.0 - h.u - h.v) < 1e-3
+    }
+
+    /// Traces a pinhole view of `meshes` with both backends; returns (rays, agreeing).
+    fn compare(meshes: &[TriangleMesh<'_>], res: usize) -> (usize, usize) {
+        let bvh = Bvh::build(meshes).expect("bvh");
+        let emb = EmbreeAccel::build(meshes).expect("embree");
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for m in meshes {
+            for &p in m.positions {
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        let (c, r) = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
+        let eye = c + Vec3::new(0.3, 0.2, 1.0).normalize() * 1.6 * r;
+        let fwd = (c - eye).normalize();
+        let right = fwd.cross(Vec3::Y).normalize();
+        let up = right.cross(fwd);
+        let mut rays = Vec::new();
+        for y in 0..res {
+            for x in 0..res {
+                let px = (x as f32 + 0.5) / res as f32 * 2.0 - 1.0;
+                let py = (y as f32 + 0.5) / res as f32 * 2.0 - 1.0;
+                rays.push(Ray::new(eye, fwd + (right * px - up * py) * 0.5));
+            }
+        }
+        let mut ours = vec![None; rays.len()];
+        bvh.intersect_packets(&rays, &mut ours, 16);
+        let mut theirs = vec![None; rays.len()];
+        emb.intersect_packets(&rays, &mut theirs, 16);
+        let mut agree = 0;
+        let mut hits = 0;
+        for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+            match (a, b) {
+                (None, None) => agree += 1,
+                (Some(a), Some(b)) if (a.geom_id, a.prim_id) == (b.geom_id, b.prim_id) => {
+                    assert!((a.t - b.t).abs() <= 1e-4 * a.t.abs().max(1.0), "ray {i}: {a:?} {b:?}");
+                    agree += 1;
+                    hits += 1;
+                }
+                (Some(a), Some(b)) => {
+                    let tie = (a.t - b.t).abs() <= 1e-4 * a.t.abs().max(1.0)
+                        && (near_edge(a) || near_edge(b));
+                    assert!(tie, "ray {i}: not an edge tie: bvh {a:?} embree {b:?}");
+                }
+                (Some(h), None) | (None, Some(h)) => {
+                    assert!(near_edge(h), "ray {i}: one backend missed a non-edge hit {h:?}");
+                }
+            }
+        }
+        assert!(hits > rays.len() / 10, "too few hits ({hits}) to mean anything");
+        (rays.len(), agree)
+    }
+
+    #[test]
+    fn bvh_and_embree_agree_on_damaged_helmet() {
+        let path = models_dir().join("DamagedHelmet/glTF-Binary/DamagedHelmet.glb");
+        assert!(
+            path.exists(),
+            "DamagedHelmet not found at {} (set SATRENDER_MODELS)",
+            path.display()
+        );
+        let scene = satrender::scene::load::load(&path, &Default::default()).expect("load");
+        let meshes = scene.triangle_meshes();
+        let (n, agree) = compare(&meshes, 300);
+        eprintln!("DamagedHelmet: {agree} of {n} rays agree");
+        assert!(agree as f64 >= 0.9999 * n as f64, "{agree} of {n}");
+    }
+
+    #[test]
+    fn bvh_and_embree_agree_on_grids_and_soups() {
+        let mut rng = Rng(11);
+        let owned =
+            vec![grid(40, 0.0, &mut rng), soup(&mut rng, 3000, 0.05), grid(8, 0.5, &mut rng)];
+        let (n, agree) = compare(&views(&owned), 256);
+        eprintln!("grids and soups: {agree} of {n} rays agree");
+        assert!(agree as f64 >= 0.9999 * n as f64, "{agree} of {n}");
+    }
+}
