@@ -197,9 +197,11 @@ fn floor(x0: f32, x1: f32, z0: f32, z1: f32, tile: f32) -> MeshData {
     }
 }
 
-/// A vertical quad in the plane `z = 0` facing +Z, from `(x0, y0)` to `(x1, y1)`, with
-/// UV (u0, v0) at the top-left and (u1, v1) at the bottom-right (glTF UV: v down).
-fn wall(x0: f32, y0: f32, x1: f32, y1: f32, u0: f32, v0: f32, u1: f32, v1: f32) -> MeshData {
+/// A vertical quad in the plane `z = 0` facing +Z, from `lo` to `hi` (x, y), with the
+/// given UVs at its top-left and bottom-right corners (glTF UV: v down).
+fn wall(lo: [f32; 2], hi: [f32; 2], uv_top_left: [f32; 2], uv_bottom_right: [f32; 2]) -> MeshData {
+    let ([x0, y0], [x1, y1]) = (lo, hi);
+    let ([u0, v0], [u1, v1]) = (uv_top_left, uv_bottom_right);
     MeshData {
         positions: vec![[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]],
         normals: vec![[0.0, 0.0, 1.0]; 4],
@@ -327,7 +329,11 @@ fn wrap_modes() -> Vec<u8> {
         let tex = b.texture(name, &img, wrap, wrap);
         let mat = b.material(name, tex, 1.0);
         let x0 = -3.3 + 2.2 * k as f32;
-        roots.push(b.mesh_node(name, &wall(x0, -1.0, x0 + 2.0, 1.0, -1.0, -1.0, 2.0, 2.0), mat));
+        roots.push(b.mesh_node(
+            name,
+            &wall([x0, -1.0], [x0 + 2.0, 1.0], [-1.0, -1.0], [2.0, 2.0]),
+            mat,
+        ));
     }
     let ortho = json!({ "type": "orthographic",
         "orthographic": { "xmag": 3.5, "ymag": 1.2, "znear": 0.1, "zfar": 100.0 } });

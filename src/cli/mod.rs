@@ -20,7 +20,7 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Render a glTF scene (or the built-in default scene) to OpenEXR.
-    Render(render::RenderArgs),
+    Render(Box<render::RenderArgs>),
     /// Print what a glTF scene contains.
     Info(info::InfoArgs),
     /// Benchmark ray-bundle throughput of every backend and strategy.
@@ -33,7 +33,7 @@ enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(a) => render::run(a),
+        Command::Render(a) => render::run(*a),
         Command::Info(a) => info::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Diff(a) => diff::run(a),

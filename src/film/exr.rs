@@ -52,7 +52,7 @@ fn channel(
     film: &Film,
     get: impl Fn(&FilmPixel) -> f32,
 ) -> AnyChannel<FlatSamples> {
-    let values = film.pixels().iter().map(|p| get(p));
+    let values = film.pixels().iter().map(get);
     let samples = if half {
         FlatSamples::F16(values.map(|v| f16::from_f32(clamp_half(v))).collect())
     } else {
@@ -109,10 +109,12 @@ pub fn write_exr(
             Aov::BundleCase => list.push(channel("bundle.case", false, film, |p| p.case)),
         }
     }
-    let mut attrs = LayerAttributes::default();
-    attrs.layer_position = Vec2(w.x0 as i32, w.y0 as i32);
-    attrs.software_name = Some(Text::from(SOFTWARE));
-    attrs.world_to_camera = Some(exr_world_to_camera(options.world_to_camera));
+    let mut attrs = LayerAttributes {
+        layer_position: Vec2(w.x0 as i32, w.y0 as i32),
+        software_name: Some(Text::from(SOFTWARE)),
+        world_to_camera: Some(exr_world_to_camera(options.world_to_camera)),
+        ..LayerAttributes::default()
+    };
     attrs.other.insert(
         Text::from("satrender.spp"),
         AttributeValue::I32(options.spp.min(i32::MAX as u32) as i32),
@@ -185,10 +187,10 @@ mod tests {
         let names: Vec<String> =
             layer.channel_data.list.iter().map(|c| c.name.to_string()).collect();
         assert_eq!(names, ["A", "B", "G", "N.X", "N.Y", "N.Z", "R", "Z"]);
-        let r = layer.channel_data.list.iter().find(|c| c.name == Text::from("R")).unwrap();
+        let r = layer.channel_data.list.iter().find(|c| c.name == *"R").unwrap();
         let FlatSamples::F16(r) = &r.sample_data else { panic!("half") };
         assert_eq!(r[4].to_f32(), 65504.0, "clamped to half range");
-        let z = layer.channel_data.list.iter().find(|c| c.name == Text::from("Z")).unwrap();
+        let z = layer.channel_data.list.iter().find(|c| c.name == *"Z").unwrap();
         let FlatSamples::F32(z) = &z.sample_data else { panic!("f32 depth") };
         assert_eq!(z[4], 7.0);
         assert!(matches!(

@@ -129,7 +129,7 @@ pub fn check_output_path(path: &Path) -> Result<(), FilmError> {
         Ok(m) if m.is_dir() => {}
         Ok(_) => {
             return Err(io(std::io::Error::new(
-                std::io::ErrorKind::NotADirectory,
+                std::io::ErrorKind::InvalidInput,
                 format!("{} is not a directory", dir.display()),
             )))
         }

@@ -3,7 +3,7 @@
 //! Tone map: the ACES fit by Stephen Hill (the `ACESFitted` of his BakingLab
 //! `ACES.hlsl`, MIT licence, 2016): linear sRGB -> ACES AP1-ish input matrix (which
 //! also holds the RRT's saturation), the rational fit of the RRT + ODT curve
-//! `(x (x + 0.0245786) - 0.000090537) / (x (0.983729 x + 0.4329510) + 0.238081)`,
+//! `(x (x + 0.0245786) - 0.000090537) / (x (0.983729 x + 0.432_951) + 0.238081)`,
 //! and the output matrix back to linear sRGB, then the sRGB OETF (IEC 61966-2-1).
 
 use super::{write_atomically, Film, FilmError};
@@ -28,7 +28,7 @@ fn aces_output() -> Mat3 {
 
 fn rrt_odt_fit(v: Vec3) -> Vec3 {
     let a = v * (v + 0.0245786) - 0.000090537;
-    let b = v * (0.983729 * v + 0.4329510) + 0.238081;
+    let b = v * (0.983729 * v + 0.432_951) + 0.238081;
     a / b
 }
 

@@ -61,7 +61,7 @@ pub fn uv_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> (Vec3, Vec3) {
     let dp12 = p[1] - p[2];
     let det = duv02.x * duv12.y - duv02.y * duv12.x;
     let scale = duv02.abs().max(duv12.abs()).max_element();
-    if !(det.abs() > 1e-12 * scale * scale) {
+    if det.abs() <= 1e-12 * scale * scale || det.is_nan() {
         return (Vec3::ZERO, Vec3::ZERO);
     }
     let inv = 1.0 / det;

@@ -1,0 +1,140 @@
+//! Renders of the generated scenes in `scenes/` at low resolution, with checks on
+//! values: SAT averages distant checkers to their mean where nearest aliases, SAT's
+//! error against a 256-sample nearest reference is well under nearest's, and wrap
+//! modes behave as glTF defines them.
+//!
+//! The scenes have a handful of triangles, so the brute-force backend is used: these
+//! tests are about filtering and shading, not intersection.
+
+use glam::Vec3;
+use satrender::accel::brute::BruteForce;
+use satrender::camera::Camera;
+use satrender::film::Film;
+use satrender::render::{RenderSettings, Renderer};
+use satrender::scene::{load, LoadOptions, Scene};
+use satrender::texture::FilterKind;
+use std::path::PathBuf;
+
+fn load_scene(name: &str) -> Scene {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name);
+    load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn render(scene: &Scene, w: u32, h: u32, filter: FilterKind, spp: u32) -> Film {
+    let acc = BruteForce::build(&scene.triangle_meshes()).unwrap();
+    let cam = Camera::from_scene(&scene.cameras[0], w, h);
+    let r = Renderer::new(scene, &acc, filter);
+    r.render(&cam, &RenderSettings { spp, seed: 1, ..RenderSettings::default() }, &|_| {})
+        .unwrap()
+        .0
+}
+
+fn rmse(a: &Film, b: &Film) -> f64 {
+    let n = a.pixels().len() as f64;
+    let sum: f64 = a
+        .pixels()
+        .iter()
+        .zip(b.pixels())
+        .map(|(p, q)| (p.rgba.truncate() - q.rgba.truncate()).length_squared() as f64 / 3.0)
+        .sum();
+    (sum / n).sqrt()
+}
+
+fn mean_and_std(v: &[f32]) -> (f32, f32) {
+    let n = v.len() as f32;
+    let m = v.iter().sum::<f32>() / n;
+    (m, (v.iter().map(|x| (x - m) * (x - m)).sum::<f32>() / n).sqrt())
+}
+
+/// Albedo of pixels on the plane farther than 150 m (the checks there are far smaller
+/// than a pixel).
+fn far_albedo(film: &Film) -> Vec<f32> {
+    film.pixels()
+        .iter()
+        .filter(|p| p.rgba.w == 1.0 && p.depth > 150.0)
+        .map(|p| p.albedo.x)
+        .collect()
+}
+
+#[test]
+fn far_checkers_average_to_their_mean_with_sat_and_alias_with_nearest() {
+    let scene = load_scene("checker_plane.glb");
+    let sat = far_albedo(&render(&scene, 96, 64, FilterKind::Sat, 1));
+    let nearest = far_albedo(&render(&scene, 96, 64, FilterKind::Nearest, 1));
+    assert!(sat.len() >= 96, "far region has {} pixels", sat.len());
+    let (m_sat, s_sat) = mean_and_std(&sat);
+    let (m_near, s_near) = mean_and_std(&nearest);
+    eprintln!(
+        "far rows: SAT mean {m_sat:.4} std {s_sat:.4}; nearest mean {m_near:.4} std {s_near:.4}"
+    );
+    // Black (0) and white (1) checks in equal parts: mean 0.5 in linear.
+    assert!((m_sat - 0.5).abs() < 0.02, "SAT mean {m_sat}");
+    assert!(s_sat < 0.05, "SAT std {s_sat}");
+    assert!(sat.iter().all(|a| (a - 0.5).abs() < 0.15), "every far SAT pixel is grey");
+    // Nearest picks single texels: close to 0 or 1, a large pixel-to-pixel variance.
+    assert!(s_near > 0.35, "nearest std {s_near}");
+}
+
+/// Error of 1-sample renders against `--filter nearest --spp 256` (the converged
+/// pixel average): SAT must be well under nearest.
+fn error_ratio(name: &str, w: u32, h: u32) -> f64 {
+    let scene = load_scene(name);
+    let reference = render(&scene, w, h, FilterKind::Nearest, 256);
+    let e: Vec<(FilterKind, f64)> =
+        [FilterKind::Nearest, FilterKind::Bilinear, FilterKind::Trilinear, FilterKind::Sat]
+            .into_iter()
+            .map(|f| (f, rmse(&render(&scene, w, h, f, 1), &reference)))
+            .collect();
+    eprintln!("{name} {w}x{h} RMSE vs nearest spp256: {e:?}");
+    let near = e[0].1;
+    let sat = e[3].1;
+    eprintln!("{name}: SAT / nearest RMSE ratio = {:.3}", sat / near);
+    sat / near
+}
+
+#[test]
+fn sat_error_against_reference_is_well_under_nearest_on_the_checker_plane() {
+    let ratio = error_ratio("checker_plane.glb", 96, 64);
+    assert!(ratio < 0.5, "ratio {ratio}");
+}
+
+#[test]
+fn sat_error_against_reference_is_well_under_nearest_on_the_far_cube() {
+    let ratio = error_ratio("cube_far.glb", 64, 48);
+    assert!(ratio < 0.6, "ratio {ratio}");
+}
+
+#[test]
+fn wrap_modes_follow_gltf() {
+    let scene = load_scene("wrap_modes.glb");
+    let (w, h) = (420, 144);
+    let film = render(&scene, w, h, FilterKind::Sat, 1);
+    // Orthographic camera: ymag 1.2, so x spans +-1.2 * 420 / 144 = +-3.5.
+    let half_x = 1.2 * w as f32 / h as f32;
+    // Plane k spans x in [x0, x0 + 2], y in [-1, 1]; UV (-1, -1) top-left to (2, 2).
+    let albedo = |k: usize, u: f32, v: f32| -> Vec3 {
+        let x0 = -3.3 + 2.2 * k as f32;
+        let x = x0 + (u + 1.0) * 2.0 / 3.0;
+        let y = 1.0 - (v + 1.0) * 2.0 / 3.0;
+        let px = ((x + half_x) / (2.0 * half_x) * w as f32) as u32;
+        let py = ((1.2 - y) / 2.4 * h as f32) as u32;
+        let p = film.get(px, py).unwrap();
+        assert_eq!(p.rgba.w, 1.0, "plane {k} at uv {u},{v}");
+        p.albedo
+    };
+    let close = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 0.05;
+    let v = 0.9;
+    // REPEAT: period 1.
+    let r = |u| albedo(0, u, v);
+    assert!(close(r(-0.7), r(0.3)) && close(r(1.3), r(0.3)), "{} {} {}", r(-0.7), r(0.3), r(1.3));
+    // MIRRORED_REPEAT: mirrored about 0 and 1.
+    let m = |u| albedo(1, u, v);
+    assert!(close(m(-0.3), m(0.3)) && close(m(1.7), m(0.3)), "{} {} {}", m(-0.3), m(0.3), m(1.7));
+    assert!(!close(m(-0.3), r(-0.3)), "mirrored differs from repeat");
+    // CLAMP_TO_EDGE: the edge texel extends.
+    let c = |u| albedo(2, u, v);
+    assert!(close(c(-0.7), c(0.01)) && close(c(-0.2), c(0.01)), "{} {}", c(-0.7), c(0.01));
+    assert!(close(c(1.6), c(0.99)) && !close(c(1.6), c(0.01)));
+    // Red grows along u in the texture: the left edge is dark, the right bright.
+    assert!(c(0.99).x > c(0.01).x + 0.3);
+}
