@@ -2,6 +2,7 @@
 
 use super::RenderError;
 use crate::accel::brute::BruteForce;
+use crate::accel::bvh::Bvh;
 use crate::accel::Accel;
 use crate::scene::Scene;
 
@@ -51,6 +52,10 @@ pub fn build_accel(scene: &Scene, backend: Backend) -> Result<Box<dyn Accel>, Re
     let meshes = scene.triangle_meshes();
     match backend {
         Backend::Brute => Ok(Box::new(BruteForce::build(&meshes)?)),
-        Backend::Embree | Backend::Bvh => Err(RenderError::Unavailable(backend.name())),
+        Backend::Bvh => Ok(Box::new(Bvh::build(&meshes)?)),
+        #[cfg(feature = "embree")]
+        Backend::Embree => Ok(Box::new(crate::accel::embree_backend::EmbreeAccel::build(&meshes)?)),
+        #[cfg(not(feature = "embree"))]
+        Backend::Embree => Err(RenderError::Unavailable(backend.name())),
     }
 }

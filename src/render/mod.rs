@@ -139,6 +139,7 @@ pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RenderEr
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .thread_name(|i| format!("satrender-{i}"))
+        .start_handler(|_| crate::accel::prepare_thread())
         .build()
         .map_err(|e| RenderError::Threads { threads: n, message: e.to_string() })
 }

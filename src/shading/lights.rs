@@ -91,8 +91,8 @@ impl Lighting {
     }
 
     /// The default rig: a white sun of [`DEFAULT_SUN_LUX`] lux shining from the
-    /// upper right front (from direction `(0.45, 0.8, 0.4)`, i.e. over the viewer's
-    /// right shoulder for a model facing +Z, glTF's front) with shadows, plus a
+    /// upper left front (from direction `(-0.5, 0.75, 0.45)`: over the viewer's left
+    /// shoulder for a model facing +Z, glTF's front) with shadows, plus a
     /// constant pale-blue sky of radiance `(0.30, 0.36, 0.45)` that lights every point
     /// from all directions (ambient: no shadow rays, only occlusion maps darken it)
     /// and is also the background.
@@ -106,7 +106,7 @@ impl Lighting {
                 intensity: DEFAULT_SUN_LUX,
                 range: None,
                 position: Vec3::ZERO,
-                direction: -Vec3::new(0.45, 0.8, 0.4).normalize(),
+                direction: -Vec3::new(-0.5, 0.75, 0.45).normalize(),
             }],
             ambient: sky,
             background: sky,
