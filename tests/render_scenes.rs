@@ -46,12 +46,12 @@ fn mean_and_std(v: &[f32]) -> (f32, f32) {
     (m, (v.iter().map(|x| (x - m) * (x - m)).sum::<f32>() / n).sqrt())
 }
 
-/// Albedo of pixels on the plane farther than 150 m (the checks there are far smaller
-/// than a pixel).
+/// Albedo of pixels on the plane farther than 25 m: the last few rows below the
+/// horizon, where a pixel's footprint spans tens of checks along the view.
 fn far_albedo(film: &Film) -> Vec<f32> {
     film.pixels()
         .iter()
-        .filter(|p| p.rgba.w == 1.0 && p.depth > 150.0)
+        .filter(|p| p.rgba.w == 1.0 && p.depth > 25.0)
         .map(|p| p.albedo.x)
         .collect()
 }
