@@ -49,11 +49,7 @@ fn mean_and_std(v: &[f32]) -> (f32, f32) {
 /// Albedo of pixels on the plane farther than 25 m: the last few rows below the
 /// horizon, where a pixel's footprint spans tens of checks along the view.
 fn far_albedo(film: &Film) -> Vec<f32> {
-    film.pixels()
-        .iter()
-        .filter(|p| p.rgba.w == 1.0 && p.depth > 25.0)
-        .map(|p| p.albedo.x)
-        .collect()
+    film.pixels().iter().filter(|p| p.rgba.w == 1.0 && p.depth > 25.0).map(|p| p.albedo.x).collect()
 }
 
 #[test]
