@@ -24,6 +24,7 @@ use crate::shading::Lighting;
 use crate::texture::{FilterKind, PreparedTexture};
 use glam::Vec3;
 use rayon::prelude::*;
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Errors of the render stage.
@@ -199,30 +200,33 @@ impl<'a> Renderer<'a> {
         let tiles = window.tiles(settings.tile_size.max(1));
         let layout = SampleLayout::new(settings.spp, settings.seed);
         let start = Instant::now();
-        let results: Vec<(PixelRect, Vec<FilmPixel>, TileTotals)> = tiles
-            .par_iter()
-            .map(|&rect| {
-                let r = render_tile(&ctx, camera, rect, layout, settings.trace);
-                progress(rect.area());
-                (rect, r.0, r.1)
-            })
-            .collect();
-        let seconds = start.elapsed().as_secs_f64();
-        let mut film = Film::new(camera.width, camera.height, window);
-        let mut stats = RenderStats { seconds, ..RenderStats::default() };
-        for (rect, pixels, totals) in results {
-            let mut it = pixels.into_iter();
-            for y in rect.y0..rect.y1 {
-                for x in rect.x0..rect.x1 {
-                    if let Some(p) = it.next() {
-                        film.set(x, y, p);
+        // Each finished tile is copied into the film under a lock (256 pixels per
+        // lock; contention is negligible), so memory peaks at the film plus the tiles
+        // in flight rather than twice the film.
+        let shared =
+            Mutex::new((Film::new(camera.width, camera.height, window), RenderStats::default()));
+        tiles.par_iter().for_each(|&rect| {
+            let (pixels, totals) = render_tile(&ctx, camera, rect, layout, settings.trace);
+            {
+                let mut guard = shared.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+                let (film, stats) = &mut *guard;
+                let mut it = pixels.into_iter();
+                for y in rect.y0..rect.y1 {
+                    for x in rect.x0..rect.x1 {
+                        if let Some(p) = it.next() {
+                            film.set(x, y, p);
+                        }
                     }
                 }
+                stats.camera_rays += totals.camera_rays;
+                stats.shadow_rays += totals.counters.shadow_rays;
+                stats.nonfinite += totals.nonfinite;
             }
-            stats.camera_rays += totals.camera_rays;
-            stats.shadow_rays += totals.counters.shadow_rays;
-            stats.nonfinite += totals.nonfinite;
-        }
+            progress(rect.area());
+        });
+        let (film, mut stats) =
+            shared.into_inner().unwrap_or_else(|poisoned| poisoned.into_inner());
+        stats.seconds = start.elapsed().as_secs_f64();
         stats.pixels = window.area();
         stats.bundles = window.area() * layout.spp() as u64;
         Ok((film, stats))
