@@ -257,3 +257,37 @@ fn nan_free_and_counted() {
     assert!(film.pixels().iter().all(|p| p.rgba.is_finite() && p.normal.is_finite()));
     assert_eq!(stats.nonfinite, 0);
 }
+
+#[test]
+fn alpha_blend_composites_over_the_background_and_tints_shadows() {
+    let mut glass = quad(
+        "glass",
+        [
+            Vec3::new(-2.0, 1.0, 2.0),
+            Vec3::new(2.0, 1.0, 2.0),
+            Vec3::new(2.0, 1.0, -2.0),
+            Vec3::new(-2.0, 1.0, -2.0),
+        ],
+        1,
+    );
+    glass.colors = Some(vec![Vec4::new(1.0, 0.0, 0.0, 0.25); 4]);
+    let blend = Material { alpha_mode: AlphaMode::Blend, ..white() };
+    let s = scene(vec![floor(0.0, 10.0, 0), glass], vec![white(), blend], vec![sun(-Vec3::Y, 1.0)]);
+    let to_world = Mat4::from_translation(Vec3::new(0.0, 3.0, 0.0))
+        * Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2);
+    let cam = Camera::new(CameraModel::Orthographic { ymag: 1.5 }, to_world, 10, 10, 0.0, 100.0);
+    let (film, _) = render(&s, &cam, &RenderSettings::default());
+    let p = film.get(5, 5).unwrap();
+    // White lambert-ish floor at 1 lux, n = v = l: 0.96/pi + 0.04/(4 pi).
+    let pi = std::f32::consts::PI;
+    let white_l = 0.96 / pi + 0.04 / (4.0 * pi);
+    let spec = 0.04 / (4.0 * pi);
+    // 0.25 x red glass + 0.75 x floor, the floor lit through the glass at 0.75.
+    let r = 0.25 * white_l + 0.75 * 0.75 * white_l;
+    let g = 0.25 * spec + 0.75 * 0.75 * white_l;
+    assert!((p.rgba.x - r).abs() < 1e-3 && (p.rgba.y - g).abs() < 1e-3, "{} vs {r} {g}", p.rgba);
+    assert!((p.rgba.w - 1.0).abs() < 1e-6);
+    // AOVs come from the first surface.
+    assert!((p.depth - 2.0).abs() < 1e-4);
+    assert_eq!(p.albedo, Vec3::new(1.0, 0.0, 0.0));
+}

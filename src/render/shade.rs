@@ -86,6 +86,19 @@ fn continue_ray(ray: &Ray, t: f32) -> Ray {
     Ray { tnear: t + t.abs().max(1e-6) * 1e-5, ..*ray }
 }
 
+/// Whether any texture of `material` reads TEXCOORD_`set`.
+fn uses_uv_set(material: &Material, set: usize) -> bool {
+    [
+        &material.base_color_texture,
+        &material.metallic_roughness_texture,
+        &material.normal_texture,
+        &material.occlusion_texture,
+        &material.emissive_texture,
+    ]
+    .iter()
+    .any(|t| t.as_ref().is_some_and(|t| t.tex_coord == set))
+}
+
 /// Offset scale for shadow-ray origins: a few float ulps at the point's magnitude.
 fn offset_scale(p: Vec3) -> f32 {
     2e-5 * (1.0 + p.abs().max_element())
@@ -194,7 +207,7 @@ impl ShadeContext<'_> {
                 self.advance(&mut rays, &mut hits, hit, counters);
                 continue;
             }
-            let fps = self.footprints(&rays, &hits, &sp, spread);
+            let fps = self.footprints(&rays, &hits, &sp, spread, material);
             let params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
@@ -243,15 +256,20 @@ impl ShadeContext<'_> {
         }
     }
 
-    /// The footprint of each UV set the mesh has.
+    /// The footprint of each UV set the mesh has and the material reads (set 0 is
+    /// always computed: the `uv`, `footprint.size` and `bundle.case` AOVs use it).
     fn footprints(
         &self,
         rays: &RayBundle,
         hits: &[Option<Hit>; 5],
         sp: &SurfacePoint,
         spread: CameraSpread,
+        material: &Material,
     ) -> [Option<UvFootprint>; 2] {
         std::array::from_fn(|set| {
+            if set != 0 && !uses_uv_set(material, set) {
+                return None;
+            }
             let center = sp.center_surface(set)?;
             let corners: [Option<SurfaceSample>; 4] = std::array::from_fn(|k| {
                 let h = hits[k + 1]?;
