@@ -10,6 +10,7 @@
 #![warn(missing_docs)]
 
 pub mod accel;
+pub mod bench;
 pub mod camera;
 #[cfg(feature = "embree")]
 pub mod embree;

@@ -1,13 +1,96 @@
-//! `satrender bench`.
+//! `satrender bench`: ray-bundle throughput of every backend and packet strategy.
 
+use anyhow::Context;
 use clap::Args;
+use satrender::bench::report::{machine_description, Report};
+use satrender::bench::terrain::{terrain_scene, LARGE_QUADS};
+use satrender::bench::{bench_scene, BackendKind, BenchConfig};
+use satrender::scene::{load, LoadOptions, Scene};
+use std::path::PathBuf;
 
 /// Arguments of `satrender bench`.
 #[derive(Args, Debug)]
-pub struct BenchArgs {}
+pub struct BenchArgs {
+    /// A glTF scene to measure instead of the built-in and the generated large scene.
+    pub scene: Option<PathBuf>,
+    /// CI smoke run: small image, 3 runs, a smaller generated scene (under a minute).
+    #[arg(long)]
+    pub quick: bool,
+    /// Also write the report as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Timed runs per configuration (default 5, quick 3).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Thread counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads: Vec<usize>,
+    /// Image width (default 640, quick 192).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height (default 360, quick 108).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Backends, comma-separated; the first is the reference for cross-checks.
+    #[arg(long, value_delimiter = ',')]
+    pub backend: Vec<String>,
+    /// Tile side in pixels.
+    #[arg(long, default_value_t = 16)]
+    pub tile: u32,
+}
 
 /// Runs `satrender bench`.
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
-    let _ = args;
-    anyhow::bail!("'bench' is not built yet")
+    let backends = if args.backend.is_empty() {
+        BackendKind::defaults()
+    } else {
+        args.backend
+            .iter()
+            .map(|n| {
+                BackendKind::from_name(n).with_context(|| {
+                    let known: Vec<_> = BackendKind::all().iter().map(|b| b.name()).collect();
+                    format!("unknown backend '{n}' (this build has: {})", known.join(", "))
+                })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?
+    };
+    let config = BenchConfig {
+        width: args.width.unwrap_or(if args.quick { 192 } else { 640 }),
+        height: args.height.unwrap_or(if args.quick { 108 } else { 360 }),
+        runs: args.runs.unwrap_or(if args.quick { 3 } else { 5 }),
+        threads: args.threads.clone(),
+        tile: args.tile,
+        backends,
+    };
+
+    let scenes: Vec<(String, Scene)> = match &args.scene {
+        Some(path) => {
+            let scene = load(path, &LoadOptions::default())?;
+            for w in &scene.warnings {
+                eprintln!("satrender: warning: {w}");
+            }
+            let name = path
+                .file_name()
+                .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+            vec![(name, scene)]
+        }
+        None => {
+            let quads = if args.quick { LARGE_QUADS / 3 } else { LARGE_QUADS };
+            vec![(format!("terrain-{}k", 2 * quads * quads / 1000), terrain_scene(quads))]
+        }
+    };
+
+    let mut reports = Vec::new();
+    for (name, scene) in &scenes {
+        let mut log = |line: &str| eprintln!("bench: {line}");
+        reports.push(bench_scene(name, scene, &config, &mut log)?);
+    }
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let report = Report::new(machine_description(), command, reports);
+    print!("{}", report.table());
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report).context("serialising the report")?;
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
 }

@@ -1,0 +1,199 @@
+//! Benchmark results: rows, the stdout table and the JSON report.
+
+use serde::Serialize;
+use std::fmt::Write;
+
+/// One measured (scene, backend, strategy, thread count).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Row {
+    /// Backend name.
+    pub backend: &'static str,
+    /// Strategy name.
+    pub strategy: &'static str,
+    /// Threads in the rayon pool.
+    pub threads: usize,
+    /// Scene name.
+    pub scene: String,
+    /// Triangles in the scene.
+    pub triangles: usize,
+    /// Million pixel bundles (5 logical rays each) per second, from the median run.
+    pub mbundles_per_s: f64,
+    /// Million rays actually traced per second (shared corners trace ~2.1 per bundle).
+    pub mrays_per_s: f64,
+    /// Rays traced per bundle by this strategy.
+    pub rays_per_bundle: f64,
+    /// Fraction of bundle rays that hit geometry.
+    pub hit_fraction: f64,
+    /// Hit checksum over per-pixel bundle results, hex (identical for every strategy
+    /// and thread count of one backend).
+    pub checksum: String,
+    /// Timed runs.
+    pub runs: usize,
+    /// Median seconds per frame.
+    pub median_s: f64,
+    /// Fastest run, seconds.
+    pub min_s: f64,
+    /// Slowest run, seconds.
+    pub max_s: f64,
+    /// `(max - min) / median`.
+    pub spread: f64,
+    /// `mbundles_per_s` over the best Embree row of the same scene and thread count
+    /// (`null` when Embree was not run).
+    pub ratio_to_best_embree: Option<f64>,
+}
+
+/// Build facts of one backend on one scene.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct BuildRow {
+    /// Backend name.
+    pub backend: &'static str,
+    /// Wall-clock build seconds.
+    pub build_s: f64,
+    /// Bytes held by the structure, as the backend reports them.
+    pub memory_bytes: usize,
+}
+
+/// How a backend's results compare with the reference backend's.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct CrossCheck {
+    /// The backend checked.
+    pub backend: &'static str,
+    /// The backend it was compared with.
+    pub reference: &'static str,
+    /// Rays whose hit triangle differs (edge and vertex ties).
+    pub differing_rays: usize,
+    /// Rays compared.
+    pub total_rays: usize,
+    /// Most differing rays accepted.
+    pub allowed_rays: usize,
+}
+
+/// Everything measured on one scene.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SceneReport {
+    /// Scene name.
+    pub scene: String,
+    /// Triangles.
+    pub triangles: usize,
+    /// Image width and height.
+    pub image: (u32, u32),
+    /// Builds per backend.
+    pub builds: Vec<BuildRow>,
+    /// Cross-backend agreement.
+    pub cross_checks: Vec<CrossCheck>,
+    /// Measured rows.
+    pub rows: Vec<Row>,
+}
+
+/// The whole run, as written by `--json`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Report {
+    /// CPU model and logical CPU count.
+    pub machine: String,
+    /// The command line that produced it.
+    pub command: String,
+    /// Per-scene results.
+    pub scenes: Vec<SceneReport>,
+    /// All rows of all scenes (the machine-readable table).
+    pub rows: Vec<Row>,
+}
+
+impl Report {
+    /// The report over `scenes`.
+    pub fn new(machine: String, command: String, scenes: Vec<SceneReport>) -> Self {
+        let rows = scenes.iter().flat_map(|s| s.rows.iter().cloned()).collect();
+        Self { machine, command, scenes, rows }
+    }
+
+    /// The human-readable table.
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "machine: {}", self.machine);
+        for s in &self.scenes {
+            let _ = writeln!(
+                out,
+                "\nscene {} — {} triangles, {}x{} pixels",
+                s.scene,
+                group_thousands(s.triangles),
+                s.image.0,
+                s.image.1
+            );
+            for b in &s.builds {
+                let _ = writeln!(
+                    out,
+                    "  build {:<6} {:>8.3} s  {:>8.1} MiB",
+                    b.backend,
+                    b.build_s,
+                    b.memory_bytes as f64 / (1024.0 * 1024.0)
+                );
+            }
+            for c in &s.cross_checks {
+                let _ = writeln!(
+                    out,
+                    "  {} vs {}: {} of {} rays hit a different triangle (edge ties; at most {} allowed)",
+                    c.backend, c.reference, c.differing_rays, c.total_rays, c.allowed_rays
+                );
+            }
+            let _ = writeln!(
+                out,
+                "  {:<6} {:<14} {:>3} {:>10} {:>8} {:>7} {:>6} {:>10} {:>7} {:>6}  checksum",
+                "backend",
+                "strategy",
+                "thr",
+                "Mbundle/s",
+                "Mray/s",
+                "ray/px",
+                "hit%",
+                "median ms",
+                "spread",
+                "ratio"
+            );
+            for r in &s.rows {
+                let ratio = r.ratio_to_best_embree.map_or("-".to_string(), |v| format!("{v:.2}"));
+                let _ = writeln!(
+                    out,
+                    "  {:<6} {:<14} {:>3} {:>10.3} {:>8.2} {:>7.2} {:>6.1} {:>10.2} {:>6.1}% {:>6}  {}",
+                    r.backend,
+                    r.strategy,
+                    r.threads,
+                    r.mbundles_per_s,
+                    r.mrays_per_s,
+                    r.rays_per_bundle,
+                    100.0 * r.hit_fraction,
+                    1e3 * r.median_s,
+                    100.0 * r.spread,
+                    ratio,
+                    r.checksum
+                );
+            }
+        }
+        out
+    }
+}
+
+fn group_thousands(n: usize) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// CPU model (from `/proc/cpuinfo` where there is one) and logical CPU count.
+pub fn machine_description() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{model}, {cpus} logical CPUs")
+}

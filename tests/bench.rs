@@ -1,0 +1,299 @@
+//! The benchmark engine on tiny scenes with the brute-force backend: ray orders
+//! cover exactly the renderer's bundles, checksums agree across strategies, and
+//! disagreements are errors.
+
+use satrender::accel::brute::BruteForce;
+use satrender::accel::{Accel, AccelStats};
+use satrender::bench::backend::BuiltAccel;
+use satrender::bench::checksum::{ray_key, BundleResults, MISS};
+use satrender::bench::engine::{bench_built, hit_buffers, scene_camera, trace_frame};
+use satrender::bench::layout::{blocked, FrameRays, RayOrder};
+use satrender::bench::report::Report;
+use satrender::bench::stats::Timing;
+use satrender::bench::terrain::terrain_scene;
+use satrender::bench::{bench_scene, BackendKind, BenchConfig, BenchError, Strategy};
+use satrender::ray::{Hit, Ray};
+use satrender::scene::Scene;
+
+const ORDERS: [RayOrder; 3] =
+    [RayOrder::Bundles, RayOrder::CornersThenCentres, RayOrder::SharedGrid];
+
+fn config(width: u32, height: u32) -> BenchConfig {
+    BenchConfig {
+        width,
+        height,
+        runs: 2,
+        threads: vec![1, 2],
+        tile: 8,
+        backends: vec![BackendKind::Brute],
+    }
+}
+
+fn brute(scene: &Scene, name: &'static str, strategies: &'static [Strategy]) -> BuiltAccel {
+    let accel = BruteForce::build(&scene.triangle_meshes()).unwrap();
+    let stats = accel.stats();
+    BuiltAccel { name, strategies, accel: Box::new(accel), build_seconds: 0.0, stats }
+}
+
+#[test]
+fn every_order_holds_exactly_each_pixels_bundle() {
+    let scene = terrain_scene(6);
+    let (w, h) = (21, 13); // tiles of 8: partial tiles on both edges
+    let camera = scene_camera(&scene, w, h);
+    for order in ORDERS {
+        let frame = FrameRays::new(&camera, w, h, 8, order);
+        assert_eq!(frame.bundles(), (w * h) as usize);
+        let mut seen = vec![0u32; (w * h) as usize];
+        for tile in &frame.tiles {
+            let end = tile.segments.last().unwrap().range.end;
+            assert_eq!(end, tile.rays.len(), "{order:?}: segments cover the tile");
+            for (p, slots) in tile.slots.iter().enumerate() {
+                let x = tile.origin.0 + p as u32 % tile.size.0;
+                let y = tile.origin.1 + p as u32 / tile.size.0;
+                seen[(y * w + x) as usize] += 1;
+                let rays: Vec<Ray> = slots.iter().map(|&s| tile.rays[s as usize]).collect();
+                assert_eq!(rays, camera.bundle(x, y).to_vec(), "{order:?} pixel ({x}, {y})");
+            }
+        }
+        assert!(seen.iter().all(|&n| n == 1), "{order:?}: every pixel exactly once");
+        let expected_rays: usize = frame
+            .tiles
+            .iter()
+            .map(|t| {
+                let (tw, th) = (t.size.0 as usize, t.size.1 as usize);
+                match order {
+                    RayOrder::SharedGrid => (tw + 1) * (th + 1) + tw * th,
+                    _ => 5 * tw * th,
+                }
+            })
+            .sum();
+        assert_eq!(frame.rays(), expected_rays, "{order:?}");
+    }
+}
+
+#[test]
+fn shared_grid_traces_each_corner_once_per_tile() {
+    let scene = terrain_scene(6);
+    let camera = scene_camera(&scene, 16, 16);
+    let frame = FrameRays::new(&camera, 16, 16, 16, RayOrder::SharedGrid);
+    assert_eq!(frame.tiles.len(), 1);
+    // 17 x 17 corners + 16 x 16 centres instead of 5 x 256 rays.
+    assert_eq!(frame.rays(), 17 * 17 + 256);
+    let tile = &frame.tiles[0];
+    let mut distinct: Vec<u32> = tile.slots.iter().flat_map(|s| s[1..].to_vec()).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 17 * 17);
+}
+
+#[test]
+fn blocked_order_is_a_permutation_starting_with_4x4_blocks() {
+    for (w, h) in [(17, 17), (16, 16), (5, 3), (1, 1), (9, 4)] {
+        let cells = blocked(w, h);
+        let mut sorted = cells.clone();
+        sorted.sort_unstable();
+        let all: Vec<(usize, usize)> = (0..w).flat_map(|i| (0..h).map(move |j| (i, j))).collect();
+        assert_eq!(sorted, all, "{w}x{h}");
+    }
+    let cells = blocked(17, 17);
+    let first: Vec<(usize, usize)> = cells[..16].to_vec();
+    let block: Vec<(usize, usize)> = (0..4).flat_map(|j| (0..4).map(move |i| (i, j))).collect();
+    assert_eq!(first, block);
+    assert_eq!(cells[16], (4, 0));
+    // The leftovers: column 16 then row 16.
+    assert_eq!(cells[256], (16, 0));
+    assert_eq!(cells[272], (0, 16));
+}
+
+#[test]
+fn all_strategies_agree_and_hit_fraction_matches_direct_tracing() {
+    let scene = terrain_scene(6);
+    let (w, h) = (24, 20);
+    let report = bench_scene("tiny", &scene, &config(w, h), &mut |_| {}).unwrap();
+    let rows = &report.rows;
+    assert_eq!(rows.len(), BackendKind::Brute.strategies().len() * 2);
+    assert!(rows.iter().all(|r| r.checksum == rows[0].checksum), "{rows:#?}");
+
+    // The hit fraction equals tracing every bundle ray one by one.
+    let accel = BruteForce::build(&scene.triangle_meshes()).unwrap();
+    let camera = scene_camera(&scene, w, h);
+    let mut hits = 0;
+    for y in 0..h {
+        for x in 0..w {
+            hits += camera.bundle(x, y).iter().filter(|r| accel.intersect(r).is_some()).count();
+        }
+    }
+    let expected = hits as f64 / (5 * w * h) as f64;
+    assert!(expected > 0.2 && expected < 1.0, "the scene has hits and misses: {expected}");
+    for r in rows {
+        assert_eq!(r.hit_fraction, expected, "{r:?}");
+        assert_eq!(r.runs, 2);
+        assert!(r.median_s > 0.0 && r.min_s <= r.median_s && r.median_s <= r.max_s);
+        assert!((r.mrays_per_s / r.mbundles_per_s - r.rays_per_bundle).abs() < 1e-9);
+        assert_eq!(r.ratio_to_best_embree, None, "no Embree in this run");
+    }
+    let shared = rows.iter().find(|r| r.strategy == "shared-corners").unwrap();
+    assert!(shared.rays_per_bundle < 2.5, "{}", shared.rays_per_bundle);
+}
+
+#[test]
+fn checksum_is_over_pixel_order_not_trace_order() {
+    let scene = terrain_scene(6);
+    let camera = scene_camera(&scene, 12, 10);
+    let accel = BruteForce::build(&scene.triangle_meshes()).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let mut results = Vec::new();
+    for order in ORDERS {
+        let frame = FrameRays::new(&camera, 12, 10, 4, order);
+        let mut hits = hit_buffers(&frame);
+        trace_frame(&accel, &frame, &mut hits, Strategy::Single, &pool);
+        results.push(BundleResults::gather(&frame, &hits));
+    }
+    assert_eq!(results[0], results[1]);
+    assert_eq!(results[0], results[2]);
+    // Pixel (3, 2)'s centre ray result sits at 5 * (2 * 12 + 3).
+    let direct = ray_key(&accel.intersect(&camera.bundle(3, 2)[0]));
+    assert_eq!(results[0].keys[5 * 27], direct);
+    let mut changed = results[0].clone();
+    changed.keys[5 * 27 + 2] = if changed.keys[5 * 27 + 2] == MISS { 7 } else { MISS };
+    assert_ne!(changed.checksum(), results[0].checksum());
+    let d = results[0].disagreement(&changed);
+    assert_eq!((d.rays, d.first_pixel), (1, Some((3, 2))));
+}
+
+/// A backend that loses the last ray of every group wider than one.
+struct DropsLastLane(BruteForce);
+
+impl Accel for DropsLastLane {
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.0.intersect(ray)
+    }
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.0.occluded(ray)
+    }
+    fn intersect_packets(&self, rays: &[Ray], hits: &mut [Option<Hit>], width: usize) {
+        for (r, h) in rays.chunks(width).zip(hits.chunks_mut(width)) {
+            for (ray, hit) in r.iter().zip(h.iter_mut()) {
+                *hit = self.0.intersect(ray);
+            }
+            if width > 1 {
+                if let Some(last) = h.last_mut() {
+                    *last = None;
+                }
+            }
+        }
+    }
+    fn stats(&self) -> AccelStats {
+        self.0.stats()
+    }
+}
+
+#[test]
+fn strategies_that_disagree_are_an_error_not_a_row() {
+    let scene = terrain_scene(6);
+    let accel = DropsLastLane(BruteForce::build(&scene.triangle_meshes()).unwrap());
+    let built = vec![BuiltAccel {
+        name: "faulty",
+        strategies: &[Strategy::Single, Strategy::Bundle],
+        accel: Box::new(accel),
+        build_seconds: 0.0,
+        stats: AccelStats::default(),
+    }];
+    let err = bench_built("tiny", &scene, &built, &config(16, 16), &mut |_| {}).unwrap_err();
+    assert!(matches!(err, BenchError::ChecksumMismatch { strategy: "bundle", .. }), "{err}");
+    assert!(err.to_string().contains("faulty bundle"), "{err}");
+}
+
+/// A backend that misses every ray whose direction has an odd lowest mantissa bit.
+struct MissesHalf(BruteForce);
+
+impl Accel for MissesHalf {
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        if ray.dir.x.to_bits() & 1 == 1 {
+            None
+        } else {
+            self.0.intersect(ray)
+        }
+    }
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.0.occluded(ray)
+    }
+    fn stats(&self) -> AccelStats {
+        self.0.stats()
+    }
+}
+
+#[test]
+fn backends_are_cross_checked_against_the_first() {
+    let scene = terrain_scene(6);
+    let strategies: &'static [Strategy] = &[Strategy::Single, Strategy::SharedCorners];
+    let same = vec![brute(&scene, "brute", strategies), brute(&scene, "brute2", strategies)];
+    let report = bench_built("tiny", &scene, &same, &config(16, 12), &mut |_| {}).unwrap();
+    assert_eq!(report.cross_checks.len(), 1);
+    assert_eq!(report.cross_checks[0].differing_rays, 0);
+    assert_eq!(report.cross_checks[0].total_rays, 5 * 16 * 12);
+
+    let bad = vec![
+        brute(&scene, "brute", strategies),
+        BuiltAccel {
+            name: "halfblind",
+            strategies,
+            accel: Box::new(MissesHalf(BruteForce::build(&scene.triangle_meshes()).unwrap())),
+            build_seconds: 0.0,
+            stats: AccelStats::default(),
+        },
+    ];
+    let err = bench_built("tiny", &scene, &bad, &config(16, 12), &mut |_| {}).unwrap_err();
+    assert!(matches!(err, BenchError::BackendDisagreement { backend: "halfblind", .. }), "{err}");
+}
+
+#[test]
+fn json_report_has_the_documented_row_fields() {
+    let scene = terrain_scene(6);
+    let report = bench_scene("tiny", &scene, &config(8, 8), &mut |_| {}).unwrap();
+    let report = Report::new("test machine".into(), "satrender bench".into(), vec![report]);
+    let json = serde_json::to_value(&report).unwrap();
+    let row = &json["rows"][0];
+    for field in [
+        "backend",
+        "strategy",
+        "threads",
+        "scene",
+        "triangles",
+        "mbundles_per_s",
+        "mrays_per_s",
+        "hit_fraction",
+        "checksum",
+        "runs",
+        "median_s",
+    ] {
+        assert!(!row[field].is_null(), "missing {field}: {row}");
+    }
+    assert_eq!(row["triangles"], 72);
+    let table = report.table();
+    assert!(table.contains("shared-corners") && table.contains("72 triangles"), "{table}");
+}
+
+#[test]
+fn bad_settings_are_errors() {
+    let scene = terrain_scene(6);
+    for c in [
+        BenchConfig { width: 0, ..config(8, 8) },
+        BenchConfig { runs: 0, ..config(8, 8) },
+        BenchConfig { threads: vec![0], ..config(8, 8) },
+        BenchConfig { backends: vec![], ..config(8, 8) },
+    ] {
+        let err = bench_scene("tiny", &scene, &c, &mut |_| {}).unwrap_err();
+        assert!(matches!(err, BenchError::Config(_)), "{err}");
+    }
+}
+
+#[test]
+fn timing_median_and_spread() {
+    let t = Timing::from_runs(&[3.0, 1.0, 2.0]).unwrap();
+    assert_eq!((t.median, t.min, t.max, t.runs), (2.0, 1.0, 3.0, 3));
+    assert_eq!(t.spread(), 1.0);
+    assert_eq!(Timing::from_runs(&[4.0, 1.0, 2.0, 3.0]).unwrap().median, 2.5);
+    assert!(Timing::from_runs(&[]).is_none());
+    assert!(Timing::from_runs(&[1.0, f64::NAN]).is_none());
+}
