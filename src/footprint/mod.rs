@@ -1,6 +1,13 @@
 //! A pixel's footprint in UV space, from its 5-ray bundle (ray differentials,
 //! Igehy 1999), with reduced footprints when corner rays miss.
 
+mod bundle;
+pub mod jacobian;
+pub mod tangent_plane;
+pub mod validity;
+
+pub use jacobian::{triangle_dpdu_dpdv, UvMap};
+
 use crate::ray::Ray;
 use crate::scene::UvTransform;
 use glam::{Vec2, Vec3};
@@ -85,15 +92,17 @@ impl UvFootprint {
         }
     }
 
-    /// Area of the corner quadrilateral in UV units (shoelace formula).
+    /// Area of the corner quadrilateral in UV units (shoelace formula, in f64 about the
+    /// centre so that footprints far from the origin keep their precision).
     pub fn area(&self) -> f32 {
-        let c = &self.corners;
+        let c = self.center.as_dvec2();
+        let k = self.corners.map(|p| p.as_dvec2() - c);
         let mut a = 0.0;
         for i in 0..4 {
-            let (p, q) = (c[i], c[(i + 1) % 4]);
+            let (p, q) = (k[i], k[(i + 1) % 4]);
             a += p.x * q.y - q.x * p.y;
         }
-        0.5 * a.abs()
+        (0.5 * a.abs()) as f32
     }
 }
 
@@ -102,12 +111,19 @@ impl UvFootprint {
 /// `rays[0]` is the centre ray, `rays[1..5]` the corner rays in raster order;
 /// `corners[i]` is the hit of `rays[i + 1]` (same UV set as `center`), `None` on a miss.
 /// Always finite.
+///
+/// A corner is used when it hit the centre's geometry and its UV agrees with the
+/// centre's tangent-plane prediction ([`validity`]). Four good corners give the measured
+/// quad ([`BundleCase::FourCorners`]); three complete a parallelogram; two neighbours are
+/// mirrored through the centre; otherwise (one, none, or a diagonal pair) the missing
+/// corner rays are intersected with the centre's tangent plane ([`tangent_plane`]), and
+/// where that is impossible (plane parallel to the rays, ray running away from it) the
+/// corner comes from `spread` ([`BundleCase::CameraApprox`]).
 pub fn from_bundle(
     rays: &[Ray; 5],
     center: &CenterSurface,
     corners: &[Option<SurfaceSample>; 4],
     spread: CameraSpread,
 ) -> UvFootprint {
-    let _ = (rays, center, corners, spread);
-    todo!("footprint from bundle")
+    bundle::footprint(rays, center, corners, spread)
 }
