@@ -7,7 +7,7 @@ use satrender::accel::{Accel, AccelStats};
 use satrender::bench::backend::BuiltAccel;
 use satrender::bench::checksum::{ray_key, BundleResults, MISS};
 use satrender::bench::engine::{bench_built, hit_buffers, scene_camera, trace_frame};
-use satrender::bench::layout::{blocked, FrameRays, RayOrder};
+use satrender::bench::layout::{FrameRays, RayOrder};
 use satrender::bench::report::Report;
 use satrender::bench::stats::Timing;
 use satrender::bench::terrain::terrain_scene;
@@ -87,22 +87,21 @@ fn shared_grid_traces_each_corner_once_per_tile() {
 }
 
 #[test]
-fn blocked_order_is_a_permutation_starting_with_4x4_blocks() {
-    for (w, h) in [(17, 17), (16, 16), (5, 3), (1, 1), (9, 4)] {
-        let cells = blocked(w, h);
-        let mut sorted = cells.clone();
-        sorted.sort_unstable();
-        let all: Vec<(usize, usize)> = (0..w).flat_map(|i| (0..h).map(move |j| (i, j))).collect();
-        assert_eq!(sorted, all, "{w}x{h}");
-    }
-    let cells = blocked(17, 17);
-    let first: Vec<(usize, usize)> = cells[..16].to_vec();
-    let block: Vec<(usize, usize)> = (0..4).flat_map(|j| (0..4).map(move |i| (i, j))).collect();
-    assert_eq!(first, block);
-    assert_eq!(cells[16], (4, 0));
-    // The leftovers: column 16 then row 16.
-    assert_eq!(cells[256], (16, 0));
-    assert_eq!(cells[272], (0, 16));
+fn shared_grid_uses_the_renderers_padded_4x4_block_layout() {
+    let scene = terrain_scene(6);
+    let camera = scene_camera(&scene, 6, 3);
+    let frame = FrameRays::new(&camera, 6, 3, 16, RayOrder::SharedGrid);
+    let tile = &frame.tiles[0];
+    // Corners 7 x 4 -> 2 x 1 blocks; centres 6 x 3 -> 2 x 1 blocks; 16 slots per block.
+    assert_eq!(tile.rays.len(), 2 * 16 + 2 * 16);
+    assert_eq!(tile.active, 7 * 4 + 6 * 3);
+    let padding = tile.rays.iter().filter(|r| **r == Ray::INACTIVE).count();
+    assert_eq!(padding, tile.rays.len() - tile.active);
+    // The first block holds corners (0..4, 0..4) row by row.
+    assert_eq!(tile.rays[5], camera.ray(glam::Vec2::new(1.0, 1.0)));
+    assert_eq!(tile.rays[16], camera.ray(glam::Vec2::new(4.0, 0.0)));
+    assert_eq!(tile.rays[16 + 3], Ray::INACTIVE, "corner column 7 does not exist");
+    assert_eq!(tile.rays[32], camera.ray(glam::Vec2::new(0.5, 0.5)));
 }
 
 #[test]

@@ -2,12 +2,20 @@
 
 use super::Strategy;
 use crate::accel::brute::BruteForce;
+use crate::accel::bvh::Bvh;
+#[cfg(feature = "embree")]
+use crate::accel::embree_backend::EmbreeAccel;
 use crate::accel::{Accel, AccelError, AccelStats, TriangleMesh};
 use std::time::Instant;
 
 /// A backend the benchmark can build.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BackendKind {
+    /// Debian's Embree (feature `embree`), default options (robust, coherent packets).
+    #[cfg(feature = "embree")]
+    Embree,
+    /// The pure-Rust BVH.
+    Bvh,
     /// Brute force: every triangle for every ray (tests and tiny scenes only).
     Brute,
 }
@@ -16,6 +24,9 @@ impl BackendKind {
     /// Name in tables and JSON.
     pub fn name(self) -> &'static str {
         match self {
+            #[cfg(feature = "embree")]
+            BackendKind::Embree => "embree",
+            BackendKind::Bvh => "bvh",
             BackendKind::Brute => "brute",
         }
     }
@@ -27,7 +38,12 @@ impl BackendKind {
 
     /// Every backend compiled into this build.
     pub fn all() -> &'static [BackendKind] {
-        &[BackendKind::Brute]
+        &[
+            #[cfg(feature = "embree")]
+            BackendKind::Embree,
+            BackendKind::Bvh,
+            BackendKind::Brute,
+        ]
     }
 
     /// The backends `satrender bench` runs by default (all but brute force).
@@ -38,7 +54,17 @@ impl BackendKind {
     /// The strategies measured on this backend.
     pub fn strategies(self) -> &'static [Strategy] {
         match self {
-            BackendKind::Brute => &[Strategy::Single, Strategy::Bundle, Strategy::SharedCorners],
+            #[cfg(feature = "embree")]
+            BackendKind::Embree => &[
+                Strategy::Single,
+                Strategy::FourPlusOne,
+                Strategy::Packet8,
+                Strategy::Packet16x3,
+                Strategy::SharedCorners,
+            ],
+            BackendKind::Bvh | BackendKind::Brute => {
+                &[Strategy::Single, Strategy::Bundle, Strategy::SharedCorners]
+            }
         }
     }
 
@@ -46,6 +72,9 @@ impl BackendKind {
     pub fn build(self, meshes: &[TriangleMesh<'_>]) -> Result<BuiltAccel, AccelError> {
         let start = Instant::now();
         let accel: Box<dyn Accel> = match self {
+            #[cfg(feature = "embree")]
+            BackendKind::Embree => Box::new(EmbreeAccel::build(meshes)?),
+            BackendKind::Bvh => Box::new(Bvh::build(meshes)?),
             BackendKind::Brute => Box::new(BruteForce::build(meshes)?),
         };
         let build_seconds = start.elapsed().as_secs_f64();

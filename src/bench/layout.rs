@@ -6,7 +6,8 @@
 //! of its five bundle rays (centre, then corners in raster order), so results can be
 //! compared pixel by pixel whatever the order.
 
-use super::Camera;
+use crate::camera::grid::block_slot;
+use crate::camera::Camera;
 use crate::ray::Ray;
 use glam::Vec2;
 use std::ops::Range;
@@ -22,7 +23,8 @@ pub enum RayOrder {
     /// All pixels' four corner rays (4 per pixel), then all centre rays.
     CornersThenCentres,
     /// The tile's `(w+1) x (h+1)` distinct corner rays, then its `w x h` centre rays,
-    /// each in 4x4 blocks: the renderer's shared-corner grid.
+    /// each in 4x4 blocks padded to whole blocks: the renderer's shared-corner grid
+    /// ([`crate::camera::grid`]).
     SharedGrid,
 }
 
@@ -55,8 +57,10 @@ pub struct TileRays {
     pub origin: (u32, u32),
     /// Width and height in pixels.
     pub size: (u32, u32),
-    /// The rays, in order.
+    /// The rays, in order (the shared grid pads blocks with [`Ray::INACTIVE`]).
     pub rays: Vec<Ray>,
+    /// Rays that are not padding.
+    pub active: usize,
     /// Segments covering `rays`.
     pub segments: Vec<Segment>,
     /// Per pixel (row-major within the tile), indices of its centre and four corner rays.
@@ -95,9 +99,10 @@ impl FrameRays {
         self.width as usize * self.height as usize
     }
 
-    /// Rays actually traced for one frame (fewer than 5 per bundle for the shared grid).
+    /// Rays actually traced for one frame, padding excluded (fewer than 5 per bundle
+    /// for the shared grid).
     pub fn rays(&self) -> usize {
-        self.tiles.iter().map(|t| t.rays.len()).sum()
+        self.tiles.iter().map(|t| t.active).sum()
     }
 }
 
@@ -109,6 +114,7 @@ impl TileRays {
         let pixel = |i: usize| (origin.0 + (i % w) as u32, origin.1 + (i / w) as u32);
         let mut rays = Vec::new();
         let mut slots = Vec::with_capacity(n);
+        let mut active = 5 * n;
         let segments = match order {
             RayOrder::Bundles => {
                 for i in 0..n {
@@ -136,64 +142,37 @@ impl TileRays {
                 ]
             }
             RayOrder::SharedGrid => {
-                let corner_order = blocked(w + 1, h + 1);
-                let centre_order = blocked(w, h);
-                let mut corner_index = vec![0u32; (w + 1) * (h + 1)];
-                for (k, &(i, j)) in corner_order.iter().enumerate() {
-                    corner_index[j * (w + 1) + i] = k as u32;
-                    let p =
-                        Vec2::new((origin.0 as usize + i) as f32, (origin.1 as usize + j) as f32);
-                    rays.push(camera.ray(p));
-                }
-                let mut centre_index = vec![0u32; n];
-                for (k, &(i, j)) in centre_order.iter().enumerate() {
-                    centre_index[j * w + i] = (corner_order.len() + k) as u32;
-                    let p = Vec2::new(
-                        (origin.0 as usize + i) as f32 + 0.5,
-                        (origin.1 as usize + j) as f32 + 0.5,
-                    );
-                    rays.push(camera.ray(p));
-                }
-                let c = |i: usize, j: usize| corner_index[j * (w + 1) + i];
-                for j in 0..h {
-                    for i in 0..w {
-                        slots.push([
-                            centre_index[j * w + i],
-                            c(i, j),
-                            c(i + 1, j),
-                            c(i + 1, j + 1),
-                            c(i, j + 1),
-                        ]);
+                // The renderer's layout (`camera::grid`): corners, then centres, each
+                // in 4x4 blocks padded with inactive rays to whole blocks.
+                let (cw, ch) = (w as u32 + 1, h as u32 + 1);
+                let (cbx, pbx) = (cw.div_ceil(BLOCK as u32), (w as u32).div_ceil(BLOCK as u32));
+                let corner_slots = (cbx * ch.div_ceil(BLOCK as u32)) as usize * BLOCK * BLOCK;
+                let centre_slots =
+                    (pbx * (h as u32).div_ceil(BLOCK as u32)) as usize * BLOCK * BLOCK;
+                rays = vec![Ray::INACTIVE; corner_slots + centre_slots];
+                let at = |i: u32, j: u32| Vec2::new((origin.0 + i) as f32, (origin.1 + j) as f32);
+                for j in 0..ch {
+                    for i in 0..cw {
+                        rays[block_slot(i, j, cbx)] = camera.ray(at(i, j));
                     }
                 }
+                for j in 0..h as u32 {
+                    for i in 0..w as u32 {
+                        rays[corner_slots + block_slot(i, j, pbx)] =
+                            camera.ray(at(i, j) + Vec2::splat(0.5));
+                    }
+                }
+                let c = |i: u32, j: u32| block_slot(i, j, cbx) as u32;
+                for j in 0..h as u32 {
+                    for i in 0..w as u32 {
+                        let centre = (corner_slots + block_slot(i, j, pbx)) as u32;
+                        slots.push([centre, c(i, j), c(i + 1, j), c(i + 1, j + 1), c(i, j + 1)]);
+                    }
+                }
+                active = (cw * ch) as usize + n;
                 vec![Segment { kind: SegmentKind::Grid, range: 0..rays.len() }]
             }
         };
-        Self { origin, size, rays, segments, slots }
+        Self { origin, size, rays, active, segments, slots }
     }
-}
-
-/// Cells of a `w x h` grid in 4x4 blocks (row-major blocks, row-major inside a
-/// block), then the cells no full block covers, row-major: every group of 16 is a
-/// compact block or a run along a row or column.
-pub fn blocked(w: usize, h: usize) -> Vec<(usize, usize)> {
-    let (bw, bh) = (w / BLOCK * BLOCK, h / BLOCK * BLOCK);
-    let mut cells = Vec::with_capacity(w * h);
-    for by in (0..bh).step_by(BLOCK) {
-        for bx in (0..bw).step_by(BLOCK) {
-            for j in by..by + BLOCK {
-                for i in bx..bx + BLOCK {
-                    cells.push((i, j));
-                }
-            }
-        }
-    }
-    for j in 0..h {
-        for i in 0..w {
-            if i >= bw || j >= bh {
-                cells.push((i, j));
-            }
-        }
-    }
-    cells
 }

@@ -16,7 +16,6 @@ pub mod backend;
 pub mod checksum;
 pub mod engine;
 pub mod layout;
-mod primary;
 pub mod report;
 pub mod stats;
 pub mod strategy;
@@ -24,8 +23,6 @@ pub mod terrain;
 
 pub use backend::BackendKind;
 pub use engine::{bench_scene, BenchConfig};
-/// The camera that makes the bundles (interim copy until `crate::camera` lands).
-pub use primary::Camera;
 pub use strategy::Strategy;
 
 use crate::accel::AccelError;

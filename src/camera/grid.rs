@@ -101,8 +101,9 @@ enum Storage {
     },
 }
 
-/// Slot of grid point `(i, j)` in a 4x4-block layout with `blocks_x` blocks per row.
-fn block_slot(i: u32, j: u32, blocks_x: u32) -> usize {
+/// Slot of grid point `(i, j)` in a 4x4-block layout with `blocks_x` blocks per row
+/// (public so the benchmark lays out its shared-corner rays exactly like the renderer).
+pub fn block_slot(i: u32, j: u32, blocks_x: u32) -> usize {
     (((j / 4) * blocks_x + i / 4) * 16 + (j % 4) * 4 + i % 4) as usize
 }
 

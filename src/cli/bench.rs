@@ -1,17 +1,19 @@
 //! `satrender bench`: ray-bundle throughput of every backend and packet strategy.
 
+use super::render::DEFAULT_SCENE;
 use anyhow::Context;
 use clap::Args;
 use satrender::bench::report::{machine_description, Report};
 use satrender::bench::terrain::{terrain_scene, LARGE_QUADS};
 use satrender::bench::{bench_scene, BackendKind, BenchConfig};
-use satrender::scene::{load, LoadOptions, Scene};
+use satrender::scene::{load, load_from_slice, LoadOptions, Scene};
 use std::path::PathBuf;
 
 /// Arguments of `satrender bench`.
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// A glTF scene to measure instead of the built-in and the generated large scene.
+    /// A glTF scene to measure instead of the built-in default scene and the generated
+    /// large scene (a 1.5 M-triangle terrain).
     pub scene: Option<PathBuf>,
     /// CI smoke run: small image, 3 runs, a smaller generated scene (under a minute).
     #[arg(long)]
@@ -75,8 +77,17 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             vec![(name, scene)]
         }
         None => {
+            let default = load_from_slice(
+                DEFAULT_SCENE,
+                "<built-in default scene>",
+                None,
+                &LoadOptions::default(),
+            )?;
             let quads = if args.quick { LARGE_QUADS / 3 } else { LARGE_QUADS };
-            vec![(format!("terrain-{}k", 2 * quads * quads / 1000), terrain_scene(quads))]
+            vec![
+                ("default".to_string(), default),
+                (format!("terrain-{}k", 2 * quads * quads / 1000), terrain_scene(quads)),
+            ]
         }
     };
 
