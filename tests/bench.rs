@@ -26,6 +26,7 @@ fn config(width: u32, height: u32) -> BenchConfig {
         threads: vec![1, 2],
         tile: 8,
         backends: vec![BackendKind::Brute],
+        min_run_seconds: 0.0,
     }
 }
 
@@ -126,7 +127,7 @@ fn all_strategies_agree_and_hit_fraction_matches_direct_tracing() {
     assert!(expected > 0.2 && expected < 1.0, "the scene has hits and misses: {expected}");
     for r in rows {
         assert_eq!(r.hit_fraction, expected, "{r:?}");
-        assert_eq!(r.runs, 2);
+        assert_eq!((r.runs, r.frames_per_run), (2, 1));
         assert!(r.median_s > 0.0 && r.min_s <= r.median_s && r.median_s <= r.max_s);
         assert!((r.mrays_per_s / r.mbundles_per_s - r.rays_per_bundle).abs() < 1e-9);
         assert_eq!(r.ratio_to_best_embree, None, "no Embree in this run");
@@ -281,6 +282,7 @@ fn bad_settings_are_errors() {
         BenchConfig { runs: 0, ..config(8, 8) },
         BenchConfig { threads: vec![0], ..config(8, 8) },
         BenchConfig { backends: vec![], ..config(8, 8) },
+        BenchConfig { min_run_seconds: f64::NAN, ..config(8, 8) },
     ] {
         let err = bench_scene("tiny", &scene, &c, &mut |_| {}).unwrap_err();
         assert!(matches!(err, BenchError::Config(_)), "{err}");
@@ -295,4 +297,35 @@ fn timing_median_and_spread() {
     assert_eq!(Timing::from_runs(&[4.0, 1.0, 2.0, 3.0]).unwrap().median, 2.5);
     assert!(Timing::from_runs(&[]).is_none());
     assert!(Timing::from_runs(&[1.0, f64::NAN]).is_none());
+}
+
+#[test]
+fn real_backends_agree_with_brute_force_and_across_their_strategies() {
+    // 21 quads per side: no grid line through the camera's central plane x = 0.
+    let scene = terrain_scene(21);
+    let mut backends = vec![BackendKind::Brute];
+    backends.extend(BackendKind::defaults());
+    assert!(backends.contains(&BackendKind::Bvh));
+    let c = BenchConfig { backends, ..config(64, 36) };
+    let report = bench_scene("small", &scene, &c, &mut |_| {}).unwrap();
+    assert_eq!(report.cross_checks.len(), c.backends.len() - 1);
+    for check in &report.cross_checks {
+        assert_eq!(check.reference, "brute");
+        assert!(check.differing_rays <= check.allowed_rays, "{check:?}");
+    }
+    for b in &c.backends {
+        let rows: Vec<_> = report.rows.iter().filter(|r| r.backend == b.name()).collect();
+        assert_eq!(rows.len(), b.strategies().len() * 2);
+        assert!(rows.iter().all(|r| r.checksum == rows[0].checksum), "{rows:#?}");
+    }
+    #[cfg(feature = "embree")]
+    {
+        let best = report
+            .rows
+            .iter()
+            .filter(|r| r.backend == "embree" && r.threads == 1)
+            .map(|r| r.ratio_to_best_embree.unwrap())
+            .fold(0.0f64, f64::max);
+        assert_eq!(best, 1.0, "the best Embree row is the ratio's reference");
+    }
 }

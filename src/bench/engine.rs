@@ -4,7 +4,8 @@
 //! untimed; that pass warms caches and yields the per-pixel results whose checksum
 //! must match the backend's first configuration exactly, and (within
 //! [`EDGE_TIE_TOLERANCE`]) the reference backend's. Then the timed runs go round-robin
-//! over all configurations, `runs` times: on a shared, noisy machine a slow spell
+//! over all configurations, `runs` times (each run tracing the frame often enough to
+//! last [`BenchConfig::min_run_seconds`]): on a shared, noisy machine a slow spell
 //! then hits every configuration alike instead of one, so ratios measured in one run
 //! stay meaningful. Only `Accel::intersect_packets` is timed: ray generation and
 //! bundle assembly happen outside the timed region (they are the same for every
@@ -37,6 +38,10 @@ pub struct BenchConfig {
     pub tile: u32,
     /// Backends, the first one the reference for cross-backend checks.
     pub backends: Vec<BackendKind>,
+    /// Shortest timed run: a run traces the frame as many times as it takes (at least
+    /// once), so that short frames are not timed at the clock's and the scheduler's
+    /// granularity. 0 traces each frame once per run.
+    pub min_run_seconds: f64,
 }
 
 impl BenchConfig {
@@ -56,6 +61,9 @@ impl BenchConfig {
         }
         if self.backends.is_empty() {
             return bad("no backend selected");
+        }
+        if !(self.min_run_seconds.is_finite() && self.min_run_seconds >= 0.0) {
+            return bad("the shortest run must be a finite number of seconds >= 0");
         }
         Ok(())
     }
@@ -100,6 +108,9 @@ struct Measured {
     pool: usize,
     checksum: u64,
     hit_fraction: f64,
+    /// Frames traced per timed run.
+    frames: usize,
+    /// Seconds per frame of each timed run.
     seconds: Vec<f64>,
 }
 
@@ -218,12 +229,18 @@ pub fn bench_built(
                         });
                     }
                 }
+                // Calibrate frames per run on a warm pass.
+                let start = Instant::now();
+                trace_frame(b.accel.as_ref(), &frames[f], &mut hits[f], strategy, pool);
+                let once = start.elapsed().as_secs_f64().max(1e-6);
+                let frames_per_run = (config.min_run_seconds / once).ceil().clamp(1.0, 10_000.0);
                 measured.push(Measured {
                     backend: bi,
                     strategy,
                     pool: pi,
                     checksum: results.checksum(),
                     hit_fraction: results.hit_fraction(),
+                    frames: frames_per_run as usize,
                     seconds: Vec::with_capacity(config.runs),
                 });
             }
@@ -236,14 +253,16 @@ pub fn bench_built(
         for m in &mut measured {
             let f = frame_of(m.strategy);
             let start = Instant::now();
-            trace_frame(
-                built[m.backend].accel.as_ref(),
-                &frames[f],
-                &mut hits[f],
-                m.strategy,
-                &pools[m.pool],
-            );
-            m.seconds.push(start.elapsed().as_secs_f64());
+            for _ in 0..m.frames {
+                trace_frame(
+                    built[m.backend].accel.as_ref(),
+                    &frames[f],
+                    &mut hits[f],
+                    m.strategy,
+                    &pools[m.pool],
+                );
+            }
+            m.seconds.push(start.elapsed().as_secs_f64() / m.frames as f64);
         }
     }
 
@@ -265,6 +284,7 @@ pub fn bench_built(
                 hit_fraction: m.hit_fraction,
                 checksum: format!("{:016x}", m.checksum),
                 runs: t.runs,
+                frames_per_run: m.frames,
                 median_s: t.median,
                 min_s: t.min,
                 max_s: t.max,

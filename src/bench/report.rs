@@ -29,7 +29,9 @@ pub struct Row {
     pub checksum: String,
     /// Timed runs.
     pub runs: usize,
-    /// Median seconds per frame.
+    /// Frames traced per timed run (the times are per frame).
+    pub frames_per_run: usize,
+    /// Median over runs of the seconds per frame.
     pub median_s: f64,
     /// Fastest run, seconds.
     pub min_s: f64,

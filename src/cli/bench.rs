@@ -63,6 +63,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         threads: args.threads.clone(),
         tile: args.tile,
         backends,
+        min_run_seconds: if args.quick { 0.05 } else { 0.25 },
     };
 
     let scenes: Vec<(String, Scene)> = match &args.scene {
