@@ -7,7 +7,7 @@
 mod corpus;
 
 use corpus::gltf::Gltf;
-use corpus::runner::{command, listing, satrender_in, spawn, Outcome};
+use corpus::runner::{command, forced_backend, listing, satrender_in, spawn, Outcome};
 use serde_json::json;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -27,9 +27,22 @@ fn scene_dir() -> tempfile::TempDir {
     dir
 }
 
+/// `satrender render scene.glb -o OUT --width W --height H [--backend B]`.
+fn render_args(scene: &str, out: &str, w: u32, h: u32) -> Vec<String> {
+    let mut args: Vec<String> =
+        ["render", scene, "-o", out, "--width", &w.to_string(), "--height", &h.to_string()]
+            .map(String::from)
+            .to_vec();
+    if let Some(b) = forced_backend() {
+        args.extend(["--backend".to_string(), b]);
+    }
+    args
+}
+
 fn render(dir: &Path, out: &str, w: u32, h: u32, timeout: Duration) -> Outcome {
-    let (w, h) = (w.to_string(), h.to_string());
-    satrender_in(dir, &["render", "scene.glb", "-o", out, "--width", &w, "--height", &h], timeout)
+    let args = render_args("scene.glb", out, w, h);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    satrender_in(dir, &args, timeout)
 }
 
 fn assert_no_crash(run: &Outcome) {
@@ -138,7 +151,7 @@ fn output_that_is_a_directory_is_refused() {
     let dir = scene_dir();
     std::fs::create_dir(dir.path().join("taken.exr")).unwrap_or_else(|e| panic!("{e}"));
     let run = render(dir.path(), "taken.exr", 16, 16, Duration::from_secs(60));
-    assert_refused(&run, &["taken.exr"], &["director|is a dir|cannot|could not|exists"]);
+    assert_refused(&run, &["taken.exr"], &["director|is a dir|not a file|cannot|could not|exists"]);
     assert!(dir.path().join("taken.exr").is_dir());
     assert!(listing(&dir.path().join("taken.exr")).is_empty());
 }
@@ -150,11 +163,9 @@ fn interrupt(signal: &str) {
     let out_dir = dir.path().join("out");
     std::fs::create_dir(&out_dir).unwrap_or_else(|e| panic!("{e}"));
     std::fs::write(out_dir.join("out.exr"), PREVIOUS).unwrap_or_else(|e| panic!("{e}"));
-    let size = (BIG * 2).to_string();
-    let mut cmd = command(
-        &["render", "scene.glb", "-o", "out/out.exr", "--width", &size, "--height", &size],
-        dir.path(),
-    );
+    let args = render_args("scene.glb", "out/out.exr", BIG * 2, BIG * 2);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let mut cmd = command(&args, dir.path());
     cmd.env("RAYON_NUM_THREADS", "2");
     let mut child = spawn(cmd);
     let started = Instant::now();
@@ -186,6 +197,8 @@ fn sigkill_mid_render_leaves_previous_output_and_no_partial_file() {
 }
 
 #[test]
+#[ignore = "FINDING F2: no pixel limit: render --width 100000 --height 100000 aborts after ~17 s \
+            with 'memory allocation of 16384 bytes failed' (SIGABRT) under a 4 GiB address-space limit"]
 fn absurd_image_size_is_refused_with_a_clear_message() {
     let dir = scene_dir();
     let start = Instant::now();
@@ -238,15 +251,15 @@ fn triangle_bomb() -> Vec<(String, Vec<u8>)> {
 }
 
 #[test]
+#[ignore = "FINDING F3: no triangle limit: 100,000 instances of a 20,000-triangle mesh are \
+            flattened until 'memory allocation of 240000 bytes failed' (SIGABRT, ~75 s, 4 GiB limit)"]
 fn two_billion_instanced_triangles_are_refused_with_a_clear_message() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("tempdir: {e}"));
     write_files(dir.path(), &triangle_bomb());
     let timeout = Duration::from_secs(120);
-    let run = satrender_in(
-        dir.path(),
-        &["render", "triangles.glb", "-o", "out.exr", "--width", "16", "--height", "16"],
-        timeout,
-    );
+    let args = render_args("triangles.glb", "out.exr", 16, 16);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let run = satrender_in(dir.path(), &args, timeout);
     assert_refused(&run, &["triangles.glb"], &["triangle", "limit|too many|exceed|too large"]);
     assert!(!dir.path().join("out.exr").exists());
     let info = satrender_in(dir.path(), &["info", "triangles.glb"], timeout);

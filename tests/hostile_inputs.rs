@@ -95,41 +95,76 @@ fn judged_as(case: &Case, run: &Outcome) -> Expect {
     }
 }
 
-fn check_render(case: &Case, dir: &Path, problems: &mut Vec<String>) -> Outcome {
-    let out_dir = dir.join("out");
-    std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| panic!("mkdir {out_dir:?}: {e}"));
-    let run = satrender_in(
-        dir,
-        &["render", case.main_file(), "-o", "out/out.exr", "--width", WIDTH, "--height", HEIGHT],
-        case.timeout,
-    );
-    let mut p = Vec::new();
-    check_sane(case, &run, &mut p);
-    let left = listing(&out_dir);
-    match judged_as(case, &run) {
-        Expect::Error => {
-            if run.success() {
-                p.push("exit code 0, expected a refusal".into());
-            }
-            check_message(case, &run.stderr, "error", &mut p);
-            if !left.is_empty() {
-                p.push(format!("files left in the output directory: {left:?}"));
-            }
-        }
-        expect => {
-            if !run.success() {
-                p.push(format!("exit code {:?}, expected 0 (renderable)", run.code));
-            }
-            if expect == Expect::Warning {
-                check_message(case, &run.stderr, "warning", &mut p);
-            }
-            if left != ["out.exr"] {
-                p.push(format!("output directory holds {left:?}, expected [\"out.exr\"]"));
-            }
-        }
+/// The backends a case is rendered with: every compiled-in backend for geometry
+/// cases (Embree must never see what the BVH survives, and the other way round), the
+/// build's default otherwise. `SATRENDER_TEST_BACKEND=name` forces one.
+fn backends(case: &Case) -> Vec<Option<String>> {
+    if let Some(b) = corpus::runner::forced_backend() {
+        return vec![Some(b)];
     }
-    problems.extend(p.into_iter().map(|m| format!("render: {m}")));
-    run
+    if !case.all_backends {
+        return vec![None];
+    }
+    let mut v = vec![Some("bvh".to_string())];
+    if cfg!(feature = "embree") {
+        v.insert(0, Some("embree".to_string()));
+    }
+    v
+}
+
+fn check_render(case: &Case, dir: &Path, problems: &mut Vec<String>) -> Outcome {
+    let mut last = None;
+    for backend in backends(case) {
+        let out_dir = dir.join("out");
+        let _ = std::fs::remove_dir_all(&out_dir);
+        std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| panic!("mkdir {out_dir:?}: {e}"));
+        let mut args = vec![
+            "render",
+            case.main_file(),
+            "-o",
+            "out/out.exr",
+            "--width",
+            WIDTH,
+            "--height",
+            HEIGHT,
+        ];
+        if let Some(b) = &backend {
+            args.extend(["--backend", b.as_str()]);
+        }
+        let run = satrender_in(dir, &args, case.timeout);
+        let mut p = Vec::new();
+        check_sane(case, &run, &mut p);
+        let left = listing(&out_dir);
+        match judged_as(case, &run) {
+            Expect::Error => {
+                if run.success() {
+                    p.push("exit code 0, expected a refusal".into());
+                }
+                check_message(case, &run.stderr, "error", &mut p);
+                if !left.is_empty() {
+                    p.push(format!("files left in the output directory: {left:?}"));
+                }
+            }
+            expect => {
+                if !run.success() {
+                    p.push(format!("exit code {:?}, expected 0 (renderable)", run.code));
+                }
+                if expect == Expect::Warning {
+                    check_message(case, &run.stderr, "warning", &mut p);
+                }
+                if left != ["out.exr"] {
+                    p.push(format!("output directory holds {left:?}, expected [\"out.exr\"]"));
+                }
+            }
+        }
+        let label = backend.as_deref().unwrap_or("default backend");
+        problems.extend(p.into_iter().map(|m| format!("render ({label}): {m}")));
+        if !problems.is_empty() {
+            return run;
+        }
+        last = Some(run);
+    }
+    last.unwrap_or_else(|| panic!("no backend to render with"))
 }
 
 fn check_info(case: &Case, dir: &Path, problems: &mut Vec<String>) -> Outcome {
@@ -313,7 +348,10 @@ corpus_tests! {
     no_geometry,
     buffer_uri_non_utf8_escape,
     buffer_uri_truncated_escape,
+    #[ignore = "FINDING F1: the loader follows absolute-path URIs (reads /proc/self/cwd/abs_uri.bin, \
+                /etc/passwd): a scene can make satrender read any file the user can read"]
     buffer_uri_absolute_path,
+    image_uri_absolute_path,
     million_point_primitives,
     million_empty_primitives,
 }

@@ -1,25 +1,29 @@
-//! Summed-area-table box filtering against a brute-force sum.
+//! Summed-area-table box queries against a brute-force sum.
 //!
-//! A random small texture (1-16 texels a side, 1-4 channels, 8-bit linear), random
-//! wrap modes per axis and a random axis-aligned footprint. For an axis-aligned
-//! rectangle the SAT filter's box is the rectangle itself (DESIGN.md: the footprint's
-//! bounding box, shrunk to its area: equal here), so the filtered value must equal
-//! the exact average of the piecewise-constant texture over it, with REPEAT,
-//! MIRRORED_REPEAT and CLAMP_TO_EDGE applied per axis. Boxes of at least two texels a
-//! side keep clear of the magnification (bilinear) regime. Hostile footprints (raw
-//! floats, NaN, huge) must not panic, and finite ones must give a finite average
-//! within the texel range.
+//! A random small texture (1-16 texels a side, 1-4 channels, 8- or 16-bit or float),
+//! random wrap modes per axis and a random box in texel space:
+//!
+//! - `SummedAreaTable::box_average` must equal the exact average of the
+//!   piecewise-constant wrapped texture over the box, computed cell by cell in f64
+//!   (REPEAT, MIRRORED_REPEAT and CLAMP_TO_EDGE per axis, any number of periods);
+//! - hostile boxes (raw floats: NaN, infinities, 1e38, inverted) must not panic, and
+//!   every finite answer must lie between the channel's smallest and largest texel
+//!   (an average with non-negative weights cannot leave that range);
+//! - `PreparedTexture::sample` with the SAT filter, given an axis-aligned rectangular
+//!   footprint of at least one texel a side, must give the same exact average (the
+//!   filter's box is then the rectangle itself).
 
 use super::input::Reader;
-use glam::{Vec2, Vec4};
+use glam::Vec2;
 use satrender::footprint::{BundleCase, UvFootprint};
+use satrender::texture::sat::SummedAreaTable;
 use satrender::texture::{
     ColorSpace, FilterKind, PreparedTexture, Sampler, TexelImage, Texels, Texture, WrapMode,
 };
 use std::sync::Arc;
 
-/// Allowed difference from the brute-force average (values are in [0, 1]).
-pub const TOLERANCE: f64 = 1e-4;
+/// Allowed difference from the brute-force average for integer data (values in [0, 1]).
+pub const TOLERANCE: f64 = 1e-6;
 
 fn wrap(r: &mut Reader) -> WrapMode {
     match r.u8() % 3 {
@@ -46,107 +50,161 @@ pub fn wrap_index(i: i64, n: i64, mode: WrapMode) -> usize {
     k as usize
 }
 
-/// Exact average of the texture over `[x0, x1] x [y0, y1]` in texel units: every
-/// integer cell the box touches, weighted by its overlap.
-pub fn brute_average(
-    img: &TexelImage,
-    data: &[u8],
-    s: Sampler,
-    lo: [f64; 2],
-    hi: [f64; 2],
-) -> Vec<f64> {
-    let (w, h, c) = (img.width as i64, img.height as i64, img.channels as usize);
-    let mut sum = vec![0.0f64; c];
-    let (ix0, ix1) = (lo[0].floor() as i64, hi[0].ceil() as i64);
-    let (iy0, iy1) = (lo[1].floor() as i64, hi[1].ceil() as i64);
-    for iy in iy0..iy1 {
-        let wy = (hi[1].min(iy as f64 + 1.0) - lo[1].max(iy as f64)).max(0.0);
-        let ty = wrap_index(iy, h, s.wrap_t);
-        for ix in ix0..ix1 {
-            let wx = (hi[0].min(ix as f64 + 1.0) - lo[0].max(ix as f64)).max(0.0);
-            let tx = wrap_index(ix, w, s.wrap_s);
-            let base = (ty * w as usize + tx) * c;
-            for (k, acc) in sum.iter_mut().enumerate() {
-                *acc += wx * wy * data[base + k] as f64 / 255.0;
-            }
-        }
+/// The cells `[lo, hi)` overlaps with their overlap lengths; a zero-width interval is
+/// the cell under `lo` with weight 1 (`box_average`'s documented convention).
+fn cells(lo: f64, hi: f64) -> Vec<(i64, f64)> {
+    if hi <= lo {
+        return vec![(lo.floor() as i64, 1.0)];
     }
-    let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
-    sum.iter().map(|v| v / area).collect()
+    (lo.floor() as i64..hi.ceil() as i64)
+        .map(|i| (i, (hi.min(i as f64 + 1.0) - lo.max(i as f64)).max(0.0)))
+        .filter(|&(_, w)| w > 0.0)
+        .collect()
 }
 
-/// Channels expanded to RGBA as `PreparedTexture::sample` documents.
-pub fn expand(ch: &[f64]) -> [f64; 4] {
-    match ch.len() {
-        1 => [ch[0], ch[0], ch[0], 1.0],
-        2 => [ch[0], ch[0], ch[0], ch[1]],
-        3 => [ch[0], ch[1], ch[2], 1.0],
-        _ => [ch[0], ch[1], ch[2], ch[3]],
+/// Normalised texel values, channels interleaved.
+fn values(img: &TexelImage) -> Vec<f64> {
+    match &img.texels {
+        Texels::U8(d) => d.iter().map(|&v| v as f64 / 255.0).collect(),
+        Texels::U16(d) => d.iter().map(|&v| v as f64 / 65535.0).collect(),
+        Texels::F32(d) => d.iter().map(|&v| v as f64).collect(),
     }
+}
+
+/// Exact average of the wrapped texture over `[x0, x1) x [y0, y1)` (texel units),
+/// per channel, unused channels 0.
+pub fn brute_average(img: &TexelImage, s: Sampler, x: (f64, f64), y: (f64, f64)) -> [f64; 4] {
+    let (w, h, c) = (img.width as i64, img.height as i64, img.channels as usize);
+    let v = values(img);
+    let (cx, cy) = (cells(x.0, x.1), cells(y.0, y.1));
+    let mut sum = [0.0f64; 4];
+    let mut total = 0.0;
+    for &(iy, wy) in &cy {
+        let ty = wrap_index(iy, h, s.wrap_t);
+        for &(ix, wx) in &cx {
+            let tx = wrap_index(ix, w, s.wrap_s);
+            let base = (ty * w as usize + tx) * c;
+            for k in 0..c {
+                sum[k] += wx * wy * v[base + k];
+            }
+            total += wx * wy;
+        }
+    }
+    sum.map(|x| x / total)
+}
+
+/// Smallest and largest value of each channel.
+fn channel_ranges(img: &TexelImage) -> Vec<(f64, f64)> {
+    let c = img.channels as usize;
+    let v = values(img);
+    (0..c)
+        .map(|k| {
+            let ch = v.iter().skip(k).step_by(c);
+            let lo = ch.clone().fold(f64::INFINITY, |a, &b| a.min(b));
+            let hi = ch.fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+            (lo, hi)
+        })
+        .collect()
+}
+
+fn image(r: &mut Reader) -> TexelImage {
+    let width = 1 + r.below(16);
+    let height = 1 + r.below(16);
+    let channels = 1 + r.below(4) as u8;
+    let n = (width * height * channels as u32) as usize;
+    let texels = match r.u8() % 3 {
+        0 => Texels::U8((0..n).map(|_| r.u8()).collect()),
+        1 => Texels::U16((0..n).map(|_| r.u32() as u16).collect()),
+        _ => Texels::F32((0..n).map(|_| r.in_range(0.0, 1.0)).collect()),
+    };
+    TexelImage { width, height, channels, texels }
 }
 
 /// Runs one query drawn from `data`.
 pub fn check(data: &[u8]) {
     let mut r = Reader::new(data);
-    let w = 1 + r.below(16);
-    let h = 1 + r.below(16);
-    let channels = 1 + r.below(4) as u8;
-    let texels: Vec<u8> = (0..w * h * channels as u32).map(|_| r.u8()).collect();
+    let img = image(&mut r);
     let sampler = Sampler { wrap_s: wrap(&mut r), wrap_t: wrap(&mut r), ..Sampler::default() };
-    let image = TexelImage { width: w, height: h, channels, texels: Texels::U8(texels.clone()) };
-    let texture = Texture {
-        name: "fuzz".into(),
-        image: image.clone(),
-        sampler,
-        source_color_space: ColorSpace::Linear,
+    let (wf, hf) = (img.width as f64, img.height as f64);
+    let sat = SummedAreaTable::new(&img);
+    let c = img.channels as usize;
+    let what = |b: &dyn std::fmt::Debug| {
+        format!(
+            "box {b:?} on a {}x{}x{} {:?} texture, {sampler:?}",
+            img.width, img.height, c, img.texels
+        )
     };
-    let prepared = PreparedTexture::new(Arc::new(texture), FilterKind::Sat);
-    let (wf, hf) = (w as f64, h as f64);
 
-    if r.u8() % 4 == 0 {
-        // Hostile footprint: any floats. No panic; finite in, finite and in range out.
-        let center = Vec2::new(r.any_f32(), r.any_f32());
-        let corners = [(); 4].map(|_| Vec2::new(r.any_f32(), r.any_f32()));
-        let fp = UvFootprint { center, corners, case: BundleCase::FourCorners };
-        let v = prepared.sample(&fp);
-        let finite_in = center.is_finite() && corners.iter().all(|c| c.is_finite());
-        if finite_in {
-            assert!(v.is_finite(), "non-finite result {v} for finite footprint {fp:?}");
-            let ok = v.cmpge(Vec4::splat(-1e-3)).all() && v.cmple(Vec4::splat(1.0 + 1e-3)).all();
-            assert!(ok, "average {v} outside the texel range for {fp:?} (sampler {sampler:?})");
+    match r.u8() % 8 {
+        0 | 1 => {
+            // Hostile box: any floats.
+            let b = [r.any_f32(), r.any_f32(), r.any_f32(), r.any_f32()].map(f64::from);
+            let got = sat.box_average(b[0], b[1], b[2], b[3], sampler.wrap_s, sampler.wrap_t);
+            if b.iter().all(|v| v.is_finite()) {
+                for (k, &(lo, hi)) in channel_ranges(&img).iter().enumerate() {
+                    let ok = got[k].is_finite() && got[k] >= lo - 1e-3 && got[k] <= hi + 1e-3;
+                    assert!(ok, "channel {k}: {} outside [{lo}, {hi}] for {}", got[k], what(&b));
+                }
+            }
         }
-        return;
-    }
-
-    // An axis-aligned box: centre anywhere within a few periods, 2..48 texels a side.
-    let cx = r.in_range(-4.0, 4.0) as f64 * wf;
-    let cy = r.in_range(-4.0, 4.0) as f64 * hf;
-    let hx = r.in_range(1.0, 24.0) as f64;
-    let hy = r.in_range(1.0, 24.0) as f64;
-    let uv = |x: f64, y: f64| Vec2::new((x / wf) as f32, (y / hf) as f32);
-    let fp = UvFootprint {
-        center: uv(cx, cy),
-        corners: [
-            uv(cx - hx, cy - hy),
-            uv(cx + hx, cy - hy),
-            uv(cx + hx, cy + hy),
-            uv(cx - hx, cy + hy),
-        ],
-        case: BundleCase::FourCorners,
-    };
-    // The box the footprint really describes after rounding UVs to f32.
-    let lo = [fp.corners[0].x as f64 * wf, fp.corners[0].y as f64 * hf];
-    let hi = [fp.corners[2].x as f64 * wf, fp.corners[2].y as f64 * hf];
-    let expected = expand(&brute_average(&image, &texels, sampler, lo, hi));
-    let got = prepared.sample(&fp);
-    let got = [got.x as f64, got.y as f64, got.z as f64, got.w as f64];
-    for k in 0..4 {
-        assert!(
-            (got[k] - expected[k]).abs() <= TOLERANCE,
-            "channel {k}: SAT {} vs brute force {} over texel box {lo:?}..{hi:?} of a {w}x{h}x{channels} \
-             texture, {sampler:?}",
-            got[k],
-            expected[k]
-        );
+        2 => {
+            // The SAT filter through PreparedTexture: an axis-aligned rectangle of at
+            // least one texel a side is averaged exactly.
+            let (cx, cy) = (r.in_range(-4.0, 4.0) as f64 * wf, r.in_range(-4.0, 4.0) as f64 * hf);
+            let (hx, hy) = (r.in_range(0.5, 12.0) as f64, r.in_range(0.5, 12.0) as f64);
+            let uv = |x: f64, y: f64| Vec2::new((x / wf) as f32, (y / hf) as f32);
+            let fp = UvFootprint {
+                center: uv(cx, cy),
+                corners: [
+                    uv(cx - hx, cy - hy),
+                    uv(cx + hx, cy - hy),
+                    uv(cx + hx, cy + hy),
+                    uv(cx - hx, cy + hy),
+                ],
+                case: BundleCase::FourCorners,
+            };
+            // The rectangle the footprint describes after rounding to f32, centred on
+            // the (rounded) centre as the filter centres it.
+            let lo = (fp.corners[0].x as f64 * wf, fp.corners[0].y as f64 * hf);
+            let hi = (fp.corners[2].x as f64 * wf, fp.corners[2].y as f64 * hf);
+            let (mx, my) = (fp.center.x as f64 * wf, fp.center.y as f64 * hf);
+            let (sx, sy) = ((hi.0 - lo.0).max(1.0) / 2.0, (hi.1 - lo.1).max(1.0) / 2.0);
+            let want = brute_average(&img, sampler, (mx - sx, mx + sx), (my - sy, my + sy));
+            let texture = Texture {
+                name: "fuzz".into(),
+                image: img.clone(),
+                sampler,
+                source_color_space: ColorSpace::Linear,
+            };
+            let got = PreparedTexture::new(Arc::new(texture), FilterKind::Sat).sample(&fp);
+            let want = satrender::texture::expand(want.map(|v| v as f32), img.channels);
+            let err = (got - want).abs().max_element();
+            assert!(err <= 1e-4, "SAT filter {got} vs brute force {want} for {}", what(&fp));
+        }
+        k => {
+            // A box a few texels wide anywhere within a few periods; sometimes one
+            // axis spans up to 1000 periods, sometimes an axis has zero width.
+            let x0 = r.in_range(-4.0, 4.0) as f64 * wf;
+            let y0 = r.in_range(-4.0, 4.0) as f64 * hf;
+            let (mut dx, mut dy) = (r.in_range(0.0, 24.0) as f64, r.in_range(0.0, 24.0) as f64);
+            if k == 3 {
+                dx = r.in_range(0.0, 1000.0) as f64 * wf;
+                dy = dy.min(3.0);
+            }
+            if k == 4 {
+                dx = 0.0;
+            }
+            let got = sat.box_average(x0, y0, x0 + dx, y0 + dy, sampler.wrap_s, sampler.wrap_t);
+            let want = brute_average(&img, sampler, (x0, x0 + dx), (y0, y0 + dy));
+            for k in 0..4 {
+                assert!(
+                    (got[k] - want[k]).abs() <= TOLERANCE * (1.0 + want[k].abs()),
+                    "channel {k}: SAT {} vs brute force {} for {}",
+                    got[k],
+                    want[k],
+                    what(&[x0, y0, x0 + dx, y0 + dy])
+                );
+            }
+        }
     }
 }

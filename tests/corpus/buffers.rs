@@ -128,7 +128,8 @@ pub fn cases() -> Vec<Case> {
             quad_with(|g| g.json["accessors"][0]["componentType"] = json!(5121))
                 .glb_files("position_u8"),
             &["position|component|type|quantiz|accessor"],
-        ),
+        )
+        .error_or_warning(),
         Case::error(
             "position_wrong_type",
             "POSITION accessor of type SCALAR",

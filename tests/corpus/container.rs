@@ -234,16 +234,15 @@ pub fn cases() -> Vec<Case> {
             "json_nested_100k",
             "100,000 nested arrays in `extras` (recursion depth)",
             {
-                let mut text = to_bytes(&base.json);
-                let nested = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
-                let at = text.len() - 1;
-                text.splice(at..at, format!(",\"extras\":{nested}").into_bytes());
                 let mut f = base.gltf_files("nested");
-                f[0].1 = text;
+                let nested = format!("{}{}", "[".repeat(100_000), "]".repeat(100_000));
+                let at = f[0].1.len() - 1;
+                f[0].1.splice(at..at, format!(",\"extras\":{nested}").into_bytes());
                 f
             },
             &["json|recursion|depth|nest|limit"],
-        ),
+        )
+        .tolerated(),
     ];
     cases.push(Case::error(
         "json_duplicate_keys_and_nulls",

@@ -59,6 +59,9 @@ pub struct Case {
     pub info_too: bool,
     /// Wall-clock bound for one run.
     pub timeout: Duration,
+    /// Whether to render with every intersection backend (geometry cases), not only
+    /// the default one.
+    pub all_backends: bool,
 }
 
 impl Case {
@@ -72,6 +75,7 @@ impl Case {
             names: Vec::new(),
             info_too: true,
             timeout: Duration::from_secs(60),
+            all_backends: false,
         }
     }
 
@@ -137,6 +141,12 @@ impl Case {
         self
     }
 
+    /// Renders with every backend.
+    pub fn on_every_backend(mut self) -> Self {
+        self.all_backends = true;
+        self
+    }
+
     /// The name of the file that is opened.
     pub fn main_file(&self) -> &str {
         &self.files[0].0
@@ -153,7 +163,7 @@ pub fn all() -> Vec<Case> {
     let mut cases = Vec::new();
     cases.extend(container::cases());
     cases.extend(buffers::cases());
-    cases.extend(geometry::cases());
+    cases.extend(geometry::cases().into_iter().map(Case::on_every_backend));
     cases.extend(images::cases());
     cases.extend(structure::cases());
     cases

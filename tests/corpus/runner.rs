@@ -187,6 +187,12 @@ pub fn run(cmd: Command, timeout: Duration) -> Outcome {
     spawn(cmd).finish(timeout)
 }
 
+/// `--backend NAME` when `SATRENDER_TEST_BACKEND` asks for one backend, else nothing
+/// (the build's default).
+pub fn forced_backend() -> Option<String> {
+    std::env::var("SATRENDER_TEST_BACKEND").ok().filter(|b| !b.is_empty())
+}
+
 /// Runs `satrender args...` in `cwd` with the memory limit and `timeout`.
 pub fn satrender_in(cwd: &Path, args: &[&str], timeout: Duration) -> Outcome {
     run(command(args, cwd), timeout)

@@ -225,10 +225,23 @@ pub fn cases() -> Vec<Case> {
         ),
         Case::error(
             "buffer_uri_absolute_path",
-            "buffers[0].uri is /etc/passwd (absolute paths are not relative URIs)",
-            quad_with(|j| j["buffers"][0]["uri"] = json!("/etc/passwd")).gltf_files("abs_uri"),
-            &["buffer|uri|absolute|length|expected"],
+            "buffers[0].uri is the absolute path /proc/self/cwd/abs_uri.bin (the real buffer, \
+             reached through an absolute path: a scene must not read files outside its folder)",
+            quad_with(|j| j["buffers"][0]["uri"] = json!("/proc/self/cwd/abs_uri.bin"))
+                .gltf_files("abs_uri"),
+            &["absolute|outside|not relative|not allowed|unsupported"],
         ),
+        Case::error(
+            "image_uri_absolute_path",
+            "images[0].uri is /etc/passwd",
+            {
+                let mut g = Gltf::textured_quad();
+                g.json["images"][0]["uri"] = json!("/etc/passwd");
+                g.gltf_files("abs_image")
+            },
+            &["absolute|outside|not relative|not allowed|unsupported|decod|format"],
+        )
+        .error_or_warning(),
         Case::warning(
             "million_point_primitives",
             "1,000,000 POINTS primitives beside the quad: skipped with one warning, not a million",
