@@ -1,6 +1,6 @@
 //! Loading arbitrary bytes as glTF/GLB: never a panic, and a scene that loads keeps
 //! the promises of `satrender::scene` (every index in range, attributes per vertex,
-//! materials and textures that exist, finite positions, bounds that hold the meshes).
+//! materials and textures that exist, finite positions, bounds that hold every triangle).
 
 use satrender::accel::validate_meshes;
 use satrender::scene::{load_from_slice, LoadOptions, Scene};
@@ -42,9 +42,13 @@ pub fn check_scene(scene: &Scene) {
             assert_eq!(c.len(), n, "mesh {m}: colours per vertex");
         }
         assert!(mesh.material < scene.materials.len(), "mesh {m}: material out of range");
-        for p in &mesh.positions {
-            let inside = p.cmpge(scene.bounds.min).all() && p.cmple(scene.bounds.max).all();
-            assert!(inside, "mesh {m}: vertex {p} outside the scene bounds {:?}", scene.bounds);
+        // Vertices no triangle uses (those of dropped triangles) may lie anywhere.
+        for tri in &mesh.indices {
+            for &i in tri {
+                let p = mesh.positions[i as usize];
+                let inside = p.cmpge(scene.bounds.min).all() && p.cmple(scene.bounds.max).all();
+                assert!(inside, "mesh {m}: vertex {p} outside the scene bounds {:?}", scene.bounds);
+            }
         }
     }
     for (i, mat) in scene.materials.iter().enumerate() {
