@@ -8,10 +8,10 @@
 //! `cargo bench --bench accel -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use satrender::bench::backend::{build, defaults};
 use satrender::bench::engine::{hit_buffers, scene_camera, trace_frame};
 use satrender::bench::layout::FrameRays;
 use satrender::bench::terrain::{terrain_scene, LARGE_QUADS};
-use satrender::bench::BackendKind;
 use satrender::scene::{load_from_slice, LoadOptions, Scene};
 
 /// Image size per traced frame: big enough for full packets, small enough per iteration.
@@ -34,10 +34,9 @@ fn accel(c: &mut Criterion) {
     };
     for (name, scene) in scenes() {
         let camera = scene_camera(&scene, WIDTH, HEIGHT);
-        let meshes = scene.triangle_meshes();
         let mut group = c.benchmark_group(format!("accel/{name}"));
-        for backend in BackendKind::defaults() {
-            let built = match backend.build(&meshes) {
+        for backend in defaults() {
+            let built = match build(backend, &scene) {
                 Ok(b) => b,
                 Err(e) => panic!("{} build: {e}", backend.name()),
             };

@@ -7,8 +7,8 @@
 //! `cargo bench --bench render -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use satrender::bench::backend::{build, defaults};
 use satrender::bench::engine::scene_camera;
-use satrender::bench::BackendKind;
 use satrender::render::{RenderSettings, Renderer};
 use satrender::scene::{load_from_slice, LoadOptions};
 use satrender::texture::FilterKind;
@@ -26,8 +26,8 @@ fn render(c: &mut Criterion) {
         Ok(p) => p,
         Err(e) => panic!("thread pool: {e}"),
     };
-    let Some(&backend) = BackendKind::defaults().first() else { panic!("no backend compiled in") };
-    let built = match backend.build(&scene.triangle_meshes()) {
+    let Some(&backend) = defaults().first() else { panic!("no backend compiled in") };
+    let built = match build(backend, &scene) {
         Ok(b) => b,
         Err(e) => panic!("{} build: {e}", backend.name()),
     };

@@ -5,13 +5,14 @@
 use satrender::accel::brute::BruteForce;
 use satrender::accel::{Accel, AccelStats};
 use satrender::bench::backend::BuiltAccel;
+use satrender::bench::backend::{defaults, strategies};
 use satrender::bench::checksum::{ray_key, BundleResults, MISS};
 use satrender::bench::engine::{bench_built, hit_buffers, scene_camera, trace_frame};
 use satrender::bench::layout::{FrameRays, RayOrder};
 use satrender::bench::report::Report;
 use satrender::bench::stats::Timing;
 use satrender::bench::terrain::terrain_scene;
-use satrender::bench::{bench_scene, BackendKind, BenchConfig, BenchError, Strategy};
+use satrender::bench::{bench_scene, Backend, BenchConfig, BenchError, Strategy};
 use satrender::ray::{Hit, Ray};
 use satrender::scene::Scene;
 
@@ -25,7 +26,7 @@ fn config(width: u32, height: u32) -> BenchConfig {
         runs: 2,
         threads: vec![1, 2],
         tile: 8,
-        backends: vec![BackendKind::Brute],
+        backends: vec![Backend::Brute],
         min_run_seconds: 0.0,
     }
 }
@@ -111,7 +112,7 @@ fn all_strategies_agree_and_hit_fraction_matches_direct_tracing() {
     let (w, h) = (24, 20);
     let report = bench_scene("tiny", &scene, &config(w, h), &mut |_| {}).unwrap();
     let rows = &report.rows;
-    assert_eq!(rows.len(), BackendKind::Brute.strategies().len() * 2);
+    assert_eq!(rows.len(), strategies(Backend::Brute).len() * 2);
     assert!(rows.iter().all(|r| r.checksum == rows[0].checksum), "{rows:#?}");
 
     // The hit fraction equals tracing every bundle ray one by one.
@@ -303,9 +304,9 @@ fn timing_median_and_spread() {
 fn real_backends_agree_with_brute_force_and_across_their_strategies() {
     // 21 quads per side: no grid line through the camera's central plane x = 0.
     let scene = terrain_scene(21);
-    let mut backends = vec![BackendKind::Brute];
-    backends.extend(BackendKind::defaults());
-    assert!(backends.contains(&BackendKind::Bvh));
+    let mut backends = vec![Backend::Brute];
+    backends.extend(defaults());
+    assert!(backends.contains(&Backend::Bvh));
     let c = BenchConfig { backends, ..config(64, 36) };
     let report = bench_scene("small", &scene, &c, &mut |_| {}).unwrap();
     assert_eq!(report.cross_checks.len(), c.backends.len() - 1);
@@ -315,7 +316,7 @@ fn real_backends_agree_with_brute_force_and_across_their_strategies() {
     }
     for b in &c.backends {
         let rows: Vec<_> = report.rows.iter().filter(|r| r.backend == b.name()).collect();
-        assert_eq!(rows.len(), b.strategies().len() * 2);
+        assert_eq!(rows.len(), strategies(*b).len() * 2);
         assert!(rows.iter().all(|r| r.checksum == rows[0].checksum), "{rows:#?}");
     }
     #[cfg(feature = "embree")]
@@ -328,4 +329,23 @@ fn real_backends_agree_with_brute_force_and_across_their_strategies() {
             .fold(0.0f64, f64::max);
         assert_eq!(best, 1.0, "the best Embree row is the ratio's reference");
     }
+}
+
+#[test]
+fn bench_quick_command_prints_a_table_and_writes_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("bench.json");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_satrender"))
+        .args(["bench", "--quick", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("scene default") && table.contains("shared-corners"), "{table}");
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    let per_scene: usize = defaults().iter().map(|&b| strategies(b).len() * 2).sum();
+    assert_eq!(rows.len(), 2 * per_scene);
+    assert!(rows.iter().any(|r| r["triangles"].as_u64().unwrap() > 150_000));
 }

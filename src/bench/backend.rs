@@ -1,92 +1,59 @@
-//! The intersection backends the benchmark compares, and which strategies each runs.
+//! Which backends the benchmark compares and which strategies each runs.
+//!
+//! Backends are the renderer's ([`crate::render::Backend`], built by
+//! [`crate::render::build_accel`]), so the bench measures exactly what `render` uses.
 
 use super::Strategy;
-use crate::accel::brute::BruteForce;
-use crate::accel::bvh::Bvh;
-#[cfg(feature = "embree")]
-use crate::accel::embree_backend::EmbreeAccel;
-use crate::accel::{Accel, AccelError, AccelStats, TriangleMesh};
+use crate::accel::{Accel, AccelStats};
+pub use crate::render::Backend;
+use crate::render::{build_accel, RenderError};
+use crate::scene::Scene;
 use std::time::Instant;
 
-/// A backend the benchmark can build.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum BackendKind {
-    /// Debian's Embree (feature `embree`), default options (robust, coherent packets).
-    #[cfg(feature = "embree")]
-    Embree,
-    /// The pure-Rust BVH.
-    Bvh,
-    /// Brute force: every triangle for every ray (tests and tiny scenes only).
-    Brute,
+/// Every backend compiled into this build, Embree (the reference) first.
+pub fn compiled() -> Vec<Backend> {
+    let mut all = Vec::new();
+    if cfg!(feature = "embree") {
+        all.push(Backend::Embree);
+    }
+    all.extend([Backend::Bvh, Backend::Brute]);
+    all
 }
 
-impl BackendKind {
-    /// Name in tables and JSON.
-    pub fn name(self) -> &'static str {
-        match self {
-            #[cfg(feature = "embree")]
-            BackendKind::Embree => "embree",
-            BackendKind::Bvh => "bvh",
-            BackendKind::Brute => "brute",
+/// The backends `satrender bench` runs by default: all but brute force.
+pub fn defaults() -> Vec<Backend> {
+    compiled().into_iter().filter(|&b| b != Backend::Brute).collect()
+}
+
+/// The strategies measured on `backend`.
+pub fn strategies(backend: Backend) -> &'static [Strategy] {
+    match backend {
+        Backend::Embree => &[
+            Strategy::Single,
+            Strategy::FourPlusOne,
+            Strategy::Packet8,
+            Strategy::Packet16x3,
+            Strategy::SharedCorners,
+        ],
+        Backend::Bvh | Backend::Brute => {
+            &[Strategy::Single, Strategy::Bundle, Strategy::SharedCorners]
         }
     }
+}
 
-    /// Parses a name given on the command line.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::all().iter().copied().find(|b| b.name() == name)
-    }
-
-    /// Every backend compiled into this build.
-    pub fn all() -> &'static [BackendKind] {
-        &[
-            #[cfg(feature = "embree")]
-            BackendKind::Embree,
-            BackendKind::Bvh,
-            BackendKind::Brute,
-        ]
-    }
-
-    /// The backends `satrender bench` runs by default (all but brute force).
-    pub fn defaults() -> Vec<BackendKind> {
-        Self::all().iter().copied().filter(|&b| b != BackendKind::Brute).collect()
-    }
-
-    /// The strategies measured on this backend.
-    pub fn strategies(self) -> &'static [Strategy] {
-        match self {
-            #[cfg(feature = "embree")]
-            BackendKind::Embree => &[
-                Strategy::Single,
-                Strategy::FourPlusOne,
-                Strategy::Packet8,
-                Strategy::Packet16x3,
-                Strategy::SharedCorners,
-            ],
-            BackendKind::Bvh | BackendKind::Brute => {
-                &[Strategy::Single, Strategy::Bundle, Strategy::SharedCorners]
-            }
-        }
-    }
-
-    /// Builds the backend over `meshes`, timing the build.
-    pub fn build(self, meshes: &[TriangleMesh<'_>]) -> Result<BuiltAccel, AccelError> {
-        let start = Instant::now();
-        let accel: Box<dyn Accel> = match self {
-            #[cfg(feature = "embree")]
-            BackendKind::Embree => Box::new(EmbreeAccel::build(meshes)?),
-            BackendKind::Bvh => Box::new(Bvh::build(meshes)?),
-            BackendKind::Brute => Box::new(BruteForce::build(meshes)?),
-        };
-        let build_seconds = start.elapsed().as_secs_f64();
-        let stats = accel.stats();
-        Ok(BuiltAccel {
-            name: self.name(),
-            strategies: self.strategies(),
-            accel,
-            build_seconds,
-            stats,
-        })
-    }
+/// Builds `backend` over `scene`, timing the build.
+pub fn build(backend: Backend, scene: &Scene) -> Result<BuiltAccel, RenderError> {
+    let start = Instant::now();
+    let accel = build_accel(scene, backend)?;
+    let build_seconds = start.elapsed().as_secs_f64();
+    let stats = accel.stats();
+    Ok(BuiltAccel {
+        name: backend.name(),
+        strategies: strategies(backend),
+        accel,
+        build_seconds,
+        stats,
+    })
 }
 
 /// A built backend with its build facts: what the engine measures.

@@ -11,7 +11,7 @@
 //! bundle assembly happen outside the timed region (they are the same for every
 //! backend).
 
-use super::backend::{BackendKind, BuiltAccel};
+use super::backend::{self, Backend, BuiltAccel};
 use super::checksum::{BundleResults, EDGE_TIE_TOLERANCE};
 use super::layout::{FrameRays, RayOrder};
 use super::report::{BuildRow, CrossCheck, Row, SceneReport};
@@ -37,7 +37,7 @@ pub struct BenchConfig {
     /// Tile side in pixels (the unit of parallel work and of the shared-corner grid).
     pub tile: u32,
     /// Backends, the first one the reference for cross-backend checks.
-    pub backends: Vec<BackendKind>,
+    pub backends: Vec<Backend>,
     /// Shortest timed run: a run traces the frame as many times as it takes (at least
     /// once), so that short frames are not timed at the clock's and the scheduler's
     /// granularity. 0 traces each frame once per run.
@@ -123,11 +123,10 @@ pub fn bench_scene(
     log: &mut dyn FnMut(&str),
 ) -> Result<SceneReport, BenchError> {
     config.validate()?;
-    let meshes = scene.triangle_meshes();
     let mut built: Vec<BuiltAccel> = Vec::new();
     for &b in &config.backends {
         log(&format!("{name}: building {} over {} triangles", b.name(), scene.triangle_count()));
-        built.push(b.build(&meshes).map_err(|source| BenchError::Build {
+        built.push(backend::build(b, scene).map_err(|source| BenchError::Build {
             scene: name.to_string(),
             backend: b.name(),
             source,

@@ -21,11 +21,11 @@ pub mod stats;
 pub mod strategy;
 pub mod terrain;
 
-pub use backend::BackendKind;
+pub use backend::Backend;
 pub use engine::{bench_scene, BenchConfig};
 pub use strategy::Strategy;
 
-use crate::accel::AccelError;
+use crate::render::RenderError;
 
 /// Why a benchmark could not produce trustworthy numbers.
 #[derive(Debug, thiserror::Error)]
@@ -41,7 +41,7 @@ pub enum BenchError {
         /// Backend name.
         backend: &'static str,
         /// The backend's error.
-        source: AccelError,
+        source: RenderError,
     },
     /// Two strategies (or thread counts) of one backend traced different results.
     #[error("{scene}: {backend} {strategy} on {threads} thread(s) disagrees with {backend} {reference} on {rays} rays (first at pixel {first_pixel:?}): a backend bug, not a benchmark row")]

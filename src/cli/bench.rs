@@ -3,9 +3,10 @@
 use super::render::DEFAULT_SCENE;
 use anyhow::Context;
 use clap::Args;
+use satrender::bench::backend::{compiled, defaults};
 use satrender::bench::report::{machine_description, Report};
 use satrender::bench::terrain::{terrain_scene, LARGE_QUADS};
-use satrender::bench::{bench_scene, BackendKind, BenchConfig};
+use satrender::bench::{bench_scene, Backend, BenchConfig};
 use satrender::scene::{load, load_from_slice, LoadOptions, Scene};
 use std::path::PathBuf;
 
@@ -44,13 +45,13 @@ pub struct BenchArgs {
 /// Runs `satrender bench`.
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let backends = if args.backend.is_empty() {
-        BackendKind::defaults()
+        defaults()
     } else {
         args.backend
             .iter()
             .map(|n| {
-                BackendKind::from_name(n).with_context(|| {
-                    let known: Vec<_> = BackendKind::all().iter().map(|b| b.name()).collect();
+                Backend::parse(n).filter(|b| compiled().contains(b)).with_context(|| {
+                    let known: Vec<_> = compiled().iter().map(|b| b.name()).collect();
                     format!("unknown backend '{n}' (this build has: {})", known.join(", "))
                 })
             })
