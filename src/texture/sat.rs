@@ -366,6 +366,11 @@ impl SummedAreaTable {
             let row = iy as usize * stride;
             for (&ix, &wx) in tx.idx[..tx.len].iter().zip(&tx.w[..tx.len]) {
                 let w = wx * wy;
+                // Merged terms can cancel exactly (e.g. whole periods of a box inside one
+                // period): skip the read.
+                if w == 0.0 {
+                    continue;
+                }
                 let base = row + ix as usize * c;
                 if let Some(cells) = s.get(base..base + c) {
                     for (a, v) in acc.iter_mut().zip(cells) {
