@@ -291,7 +291,18 @@ fn simd_kernels_equal_scalar_kernels() {
             .collect();
         let (p, active) = Packet::new(&rays);
         let want = simd::packet_box_kernel(Isa::Scalar, &p, lo, hi, active);
-        box_hits += want.0.count_ones();
+        box_hits += want.count_ones();
+        for &isa in &isas {
+            for d in [0.5f32, 2.0, f32::INFINITY, f32::NAN] {
+                let want = simd::open_lanes_kernel(Isa::Scalar, &p, d, active);
+                assert_eq!(
+                    want,
+                    simd::open_lanes_kernel(isa, &p, d, active),
+                    "{} open",
+                    isa.name()
+                );
+            }
+        }
         for &isa in &isas {
             assert_eq!(
                 want,

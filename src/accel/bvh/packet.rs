@@ -69,11 +69,10 @@ impl Packet {
 }
 
 /// Scalar reference test of box `lo..hi` against the rays of `active`: the lanes that
-/// hit and the smallest entry distance among them (`+inf` if none).
+/// hit.
 #[inline(always)]
-pub fn packet_box_scalar(p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32) {
+pub fn packet_box_scalar(p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask {
     let mut mask = 0;
-    let mut dmin = f32::INFINITY;
     for l in 0..MAX_PACKET {
         let mut te = p.tnear[l];
         let mut tx = p.tfar[l];
@@ -85,10 +84,22 @@ pub fn packet_box_scalar(p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -
         }
         if active & (1 << l) != 0 && te <= tx * ROBUST_EXIT {
             mask |= 1 << l;
-            dmin = dmin.min(te);
         }
     }
-    (mask, dmin)
+    mask
+}
+
+/// Scalar reference: the lanes of `lanes` whose current `tfar` can still reach entry
+/// distance `d` (a NaN `d` keeps none).
+#[inline(always)]
+pub fn open_lanes_scalar(p: &Packet, d: f32, lanes: Mask) -> Mask {
+    let mut keep = 0;
+    for l in 0..MAX_PACKET {
+        if d <= p.tfar[l] * ROBUST_EXIT {
+            keep |= 1 << l;
+        }
+    }
+    keep & lanes
 }
 
 /// Interval bounds of a group's rays, per axis, for [`frustum_scalar`].
@@ -205,21 +216,6 @@ struct Entry {
 
 const NO_ENTRY: Entry = Entry { r: 0, lanes: 0, dist: 0.0 };
 
-/// Drops the lanes of `lanes` whose current `tfar` is already nearer than `d`.
-#[inline(always)]
-fn still_open(p: &Packet, lanes: Mask, d: f32) -> Mask {
-    let mut keep = lanes;
-    let mut m = lanes;
-    while m != 0 {
-        let l = m.trailing_zeros() as usize;
-        m &= m - 1;
-        if d.is_nan() || d > p.tfar[l] * ROBUST_EXIT {
-            keep &= !(1 << l);
-        }
-    }
-    keep
-}
-
 /// Walks the tree for the group. At each node the frustum test culls children for the
 /// whole group with one 8-wide test; each surviving child is then tested per ray (16
 /// rays per instruction), so a subtree is entered only with the rays that really hit
@@ -234,23 +230,27 @@ fn walk<K: Kernels>(
     mut leaf: impl FnMut(&mut Packet, usize, usize, Mask) -> Mask,
 ) {
     let f = Frustum::new(p, active);
+    // Largest tfar of the active rays: the frustum's far bound, refreshed after leaves.
+    let mut tfar = max_tfar(p, active);
     let mut stack = Stack::new(NO_ENTRY);
     let mut cur = Entry { r: 0, lanes: active, dist: 0.0 };
     loop {
         if !is_leaf(cur.r) {
             let n = &tree.nodes[cur.r as usize];
-            let (mut mask, _) = k.frustum(n, &f, max_tfar(p, cur.lanes));
+            let (mut mask, fdist) = k.frustum(n, &f, tfar);
             let mut buf = [NO_ENTRY; WIDTH];
             let mut len = 0;
             while mask != 0 {
                 let c = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 let (lo, hi) = n.child_box(c);
-                let (lanes, dist) = k.packet_box(p, lo, hi, cur.lanes);
+                let lanes = k.packet_box(p, lo, hi, cur.lanes);
                 if lanes == 0 {
                     continue;
                 }
-                let e = Entry { r: n.child[c], lanes, dist };
+                // The frustum entry bounds every ray's entry from below: a safe key for
+                // ordering and for culling on pop.
+                let e = Entry { r: n.child[c], lanes, dist: fdist[c] };
                 let mut i = len;
                 while i > 0 && buf[i - 1].dist > e.dist {
                     buf[i] = buf[i - 1];
@@ -272,12 +272,13 @@ fn walk<K: Kernels>(
             if active == 0 {
                 return;
             }
+            tfar = max_tfar(p, active);
         }
         loop {
             let Some(e) = stack.pop() else {
                 return;
             };
-            let lanes = still_open(p, e.lanes & active, e.dist);
+            let lanes = k.open_lanes(p, e.dist, e.lanes & active);
             if lanes != 0 {
                 cur = Entry { lanes, ..e };
                 break;

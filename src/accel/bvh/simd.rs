@@ -20,7 +20,9 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use super::node::{Node8, WIDTH};
-use super::packet::{self, frustum_scalar, packet_box_scalar, Frustum, Mask, Packet};
+use super::packet::{
+    self, frustum_scalar, open_lanes_scalar, packet_box_scalar, Frustum, Mask, Packet,
+};
 use super::traverse::{self, node_scalar, Tree, ROBUST_EXIT};
 use super::triangle::{intersect_lane, Best, LaneHit, RayPre, Tri4};
 use crate::ray::Ray;
@@ -36,7 +38,9 @@ pub trait Kernels: Copy {
     /// A group's interval bounds against the 8 children of `n` (see [`frustum_scalar`]).
     fn frustum(self, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32; WIDTH]);
     /// A packet's `active` rays against one box (see [`packet_box_scalar`]).
-    fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32);
+    fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask;
+    /// The lanes whose `tfar` still reaches `d` (see [`open_lanes_scalar`]).
+    fn open_lanes(self, p: &Packet, d: f32, lanes: Mask) -> Mask;
 }
 
 /// Scalar reference kernels.
@@ -69,8 +73,13 @@ impl Kernels for Scalar {
     }
 
     #[inline(always)]
-    fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32) {
+    fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask {
         packet_box_scalar(p, lo, hi, active)
+    }
+
+    #[inline(always)]
+    fn open_lanes(self, p: &Packet, d: f32, lanes: Mask) -> Mask {
+        open_lanes_scalar(p, d, lanes)
     }
 }
 
@@ -181,6 +190,17 @@ pub fn frustum_kernel(isa: Isa, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32
     }
 }
 
+/// Runs the open-lanes kernel of `isa` on its own (for tests).
+pub fn open_lanes_kernel(isa: Isa, p: &Packet, d: f32, lanes: Mask) -> Mask {
+    match x86::token(isa) {
+        #[cfg(target_arch = "x86_64")]
+        Some(x86::Token::Avx2(k)) => k.open_lanes(p, d, lanes),
+        #[cfg(target_arch = "x86_64")]
+        Some(x86::Token::Avx512(k)) => k.open_lanes(p, d, lanes),
+        _ => Scalar.open_lanes(p, d, lanes),
+    }
+}
+
 /// Runs the block kernel of `isa` on its own (for tests).
 pub fn block_kernel(isa: Isa, b: &Tri4, count: usize, r: &RayPre, best: &mut Best) {
     match x86::token(isa) {
@@ -193,13 +213,7 @@ pub fn block_kernel(isa: Isa, b: &Tri4, count: usize, r: &RayPre, best: &mut Bes
 }
 
 /// Runs the packet box kernel of `isa` on its own (for tests).
-pub fn packet_box_kernel(
-    isa: Isa,
-    p: &Packet,
-    lo: [f32; 3],
-    hi: [f32; 3],
-    active: Mask,
-) -> (Mask, f32) {
+pub fn packet_box_kernel(isa: Isa, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask {
     match x86::token(isa) {
         #[cfg(target_arch = "x86_64")]
         Some(x86::Token::Avx2(k)) => k.packet_box(p, lo, hi, active),
@@ -352,9 +366,14 @@ mod x86 {
             unsafe { frustum_avx2(n, f, tfar) }
         }
         #[inline(always)]
-        fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32) {
+        fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask {
             // SAFETY: the token proves AVX2 is available.
             unsafe { packet_box_avx2(p, lo, hi, active) }
+        }
+        #[inline(always)]
+        fn open_lanes(self, p: &Packet, d: f32, lanes: Mask) -> Mask {
+            // SAFETY: the token proves AVX2 is available.
+            unsafe { open_lanes_avx2(p, d, lanes) }
         }
     }
 
@@ -376,9 +395,13 @@ mod x86 {
             Avx2Token(()).frustum(n, f, tfar)
         }
         #[inline(always)]
-        fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32) {
+        fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask {
             // SAFETY: the token proves AVX-512F is available.
             unsafe { packet_box_avx512(p, lo, hi, active) }
+        }
+        #[inline(always)]
+        fn open_lanes(self, p: &Packet, d: f32, lanes: Mask) -> Mask {
+            Avx2Token(()).open_lanes(p, d, lanes)
         }
     }
 
@@ -573,12 +596,11 @@ mod x86 {
     /// The CPU must support AVX2.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn packet_box_avx2(p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> (Mask, f32) {
+    unsafe fn packet_box_avx2(p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask {
         let mut mask = 0u32;
-        let mut tes = [0f32; 16];
         for h in 0..2 {
-            // SAFETY: AVX2 is available (caller contract); loads and the store touch
-            // elements `8h..8h + 8` of 16-element arrays.
+            // SAFETY: AVX2 is available (caller contract); loads touch elements
+            // `8h..8h + 8` of 16-element arrays.
             unsafe {
                 let ld = |a: &[f32; 16]| _mm256_loadu_ps(a.as_ptr().add(8 * h));
                 let mut te = ld(&p.tnear);
@@ -593,18 +615,30 @@ mod x86 {
                 }
                 let tx = _mm256_mul_ps(tx, _mm256_set1_ps(ROBUST_EXIT));
                 mask |= (_mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(te, tx)) as u32) << (8 * h);
-                _mm256_storeu_ps(tes.as_mut_ptr().add(8 * h), te);
             }
         }
-        let mask = mask as Mask & active;
-        let mut dmin = f32::INFINITY;
-        let mut m = mask;
-        while m != 0 {
-            let l = m.trailing_zeros() as usize;
-            m &= m - 1;
-            dmin = dmin.min(tes[l]);
-        }
-        (mask, dmin)
+        mask as Mask & active
+    }
+
+    /// The lanes whose `tfar` still reaches `d`, 8 lanes per vector.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn open_lanes_avx2(p: &Packet, d: f32, lanes: Mask) -> Mask {
+        // SAFETY: AVX2 is available (caller contract); the loads read elements 0..8 and
+        // 8..16 of the 16-element `tfar`.
+        let keep = unsafe {
+            let dv = _mm256_set1_ps(d);
+            let r = _mm256_set1_ps(ROBUST_EXIT);
+            let lo = _mm256_mul_ps(_mm256_loadu_ps(p.tfar.as_ptr()), r);
+            let hi = _mm256_mul_ps(_mm256_loadu_ps(p.tfar.as_ptr().add(8)), r);
+            let a = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(dv, lo)) as u32;
+            let b = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(dv, hi)) as u32;
+            a | (b << 8)
+        };
+        keep as Mask & lanes
     }
 
     /// A packet's rays against one box, all 16 rays in one vector.
@@ -620,7 +654,7 @@ mod x86 {
         lo: [f32; 3],
         hi: [f32; 3],
         active: Mask,
-    ) -> (Mask, f32) {
+    ) -> Mask {
         // SAFETY: AVX-512F is available (caller contract); each load reads a whole
         // 16-element array.
         unsafe {
@@ -636,11 +670,7 @@ mod x86 {
                 tx = _mm512_min_ps(tx, _mm512_max_ps(t0, t1));
             }
             let tx = _mm512_mul_ps(tx, _mm512_set1_ps(ROBUST_EXIT));
-            let mask = _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(active, te, tx);
-            if mask == 0 {
-                return (0, f32::INFINITY);
-            }
-            (mask, _mm512_mask_reduce_min_ps(mask, te))
+            _mm512_mask_cmp_ps_mask::<_CMP_LE_OQ>(active, te, tx)
         }
     }
 
@@ -656,7 +686,7 @@ mod x86 {
         lo: [f32; 3],
         hi: [f32; 3],
         active: Mask,
-    ) -> (Mask, f32) {
+    ) -> Mask {
         // SAFETY: AVX-512F CPUs detected by `token` also have AVX2 (checked there).
         unsafe { packet_box_avx2(p, lo, hi, active) }
     }
