@@ -23,6 +23,13 @@ use std::time::Instant;
 /// a checkerboard floor receding to the horizon and a textured cube.
 const DEFAULT_SCENE: &[u8] = include_bytes!("../../scenes/default.glb");
 
+/// Largest image side accepted.
+const MAX_SIDE: u32 = 32768;
+/// Largest pixel count accepted (the film needs about 60 bytes per pixel).
+const MAX_PIXELS: u64 = 1 << 26;
+/// Largest sample count accepted.
+const MAX_SPP: u32 = 1 << 16;
+
 /// Texture filter names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum FilterArg {
@@ -163,8 +170,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
             eprintln!("{msg}");
         }
     };
-    if args.spp == 0 {
-        bail!("--spp must be at least 1");
+    if args.spp == 0 || args.spp > MAX_SPP {
+        bail!("--spp must be between 1 and {MAX_SPP}");
     }
     if args.threads == Some(0) {
         bail!("--threads must be at least 1");
@@ -209,6 +216,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let scene_camera = pick_camera(&scene, args.camera.as_deref())?;
     let aspect = scene_camera.and_then(camera_aspect).unwrap_or(16.0 / 9.0);
     let (width, height) = resolve_resolution(args.width, args.height, aspect);
+    // The film holds about 60 bytes per pixel: refuse sizes that cannot be meant.
+    if width > MAX_SIDE || height > MAX_SIDE || u64::from(width) * u64::from(height) > MAX_PIXELS {
+        bail!(
+            "{width}x{height} is too large (at most {MAX_SIDE} per side and {MAX_PIXELS} pixels)"
+        );
+    }
     let camera = match scene_camera {
         Some(c) => Camera::from_scene(c, width, height),
         None => Camera::framing(&scene.bounds, width, height),
