@@ -6,6 +6,7 @@
 #
 # Usage: scripts/valgrind.sh            (logs in target/valgrind/, exit 1 on any error)
 # Env:   VALGRIND_EXTRA="--gen-suppressions=all"  extra memcheck flags
+#        VALGRIND_BACKEND=bvh                     backend of the render (default embree)
 #
 # Not part of `cargo test`: memcheck runs ~50x slower than native.
 set -euo pipefail
@@ -32,17 +33,27 @@ executables() {
   cargo test --no-run "$@" 2>&1 | sed -n 's/^ *Executable .*(\(.*\))$/\1/p'
 }
 
+# Memcheck's verdict is its own: --error-exitcode=99 marks memory errors and leaks.
+# Any other non-zero exit is the program's: under valgrind a few Embree/FP tests fail
+# for reasons that are not memory errors (valgrind ignores the MXCSR FTZ/DAZ bits, and
+# emulates rcp/rsqrt more precisely than the CPU, so Embree's t values move by an
+# ulp); those are listed, not counted.
 failed=0
 run() { # name, command...
   local name=$1
   shift
   echo "== memcheck: $name"
-  if "${memcheck[@]}" --log-file="$logs/$name.log" "$@" >"$logs/$name.out" 2>&1; then
-    echo "   clean ($(grep -h 'ERROR SUMMARY' "$logs/$name.log" | tail -1 | sed 's/==[0-9]*== //'))"
-  else
-    echo "   FAILED (exit $?): see $logs/$name.log"
-    grep -h -E 'ERROR SUMMARY|definitely lost|indirectly lost' "$logs/$name.log" | sed 's/^/   /' || true
+  local rc=0
+  "${memcheck[@]}" --log-file="$logs/$name.log" "$@" >"$logs/$name.out" 2>&1 || rc=$?
+  grep -h -E 'ERROR SUMMARY|definitely lost|indirectly lost|possibly lost' "$logs/$name.log" | sed 's/^==[0-9]*== /   /'
+  if [ "$rc" -eq 99 ]; then
+    echo "   MEMORY ERRORS: see $logs/$name.log"
     failed=1
+  elif [ "$rc" -ne 0 ]; then
+    echo "   memcheck clean; the program itself exited $rc under valgrind:"
+    grep -h -E '^test result|^    [a-z_:0-9]+$' "$logs/$name.out" | sed 's/^/   /' || true
+  else
+    echo "   clean"
   fi
 }
 
@@ -61,7 +72,7 @@ SATRENDER_CORPUS_DUMP=$scene SATRENDER_CORPUS_ONLY=baseline_glb \
   cargo test -q --test hostile_inputs -- --ignored dump_corpus >/dev/null
 cargo build -q --bin satrender
 run render-embree target/debug/satrender render "$scene/baseline_glb/baseline.glb" \
-  -o "$logs/render.exr" --width 24 --height 16 --backend embree
+  -o "$logs/render.exr" --width 24 --height 16 --backend "${VALGRIND_BACKEND:-embree}"
 
 echo
 grep -H 'ERROR SUMMARY' "$logs"/*.log | sed "s|$logs/||; s/==[0-9]*== //"

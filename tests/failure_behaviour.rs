@@ -181,6 +181,60 @@ fn interrupt(signal: &str) {
     assert_eq!(listing(&out_dir), ["out.exr"], "partial or temporary files left behind");
 }
 
+/// Waits for the render to start writing (a second file appears beside the previous
+/// `out.exr`), then sends `signal`: the half-written temporary must not survive.
+fn interrupt_while_writing(signal: &str) {
+    let dir = scene_dir();
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::write(out_dir.join("out.exr"), PREVIOUS).unwrap_or_else(|e| panic!("{e}"));
+    let mut args = render_args("scene.glb", "out/out.exr", BIG * 2, BIG * 2);
+    args.extend(["--aov".to_string(), "all".to_string()]); // a long write
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let mut child = spawn(command(&args, dir.path()));
+    let deadline = Instant::now() + Duration::from_secs(240);
+    let mut seen = None;
+    while child.alive() && Instant::now() < deadline {
+        if let Some(f) = listing(&out_dir).into_iter().find(|f| f != "out.exr") {
+            seen = Some(f);
+            child.signal(signal);
+            break;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    let run = child.finish(Duration::from_secs(30));
+    let Some(temp) = seen else {
+        panic!("never saw the write phase (no temporary file appeared)\n{}", run.describe());
+    };
+    if run.success() {
+        // The write finished before the signal landed: nothing to judge.
+        eprintln!("the render finished writing before SIG{signal} arrived; inconclusive");
+        return;
+    }
+    let kept = std::fs::read(out_dir.join("out.exr")).unwrap_or_default();
+    assert_eq!(kept, PREVIOUS, "the previous out.exr was changed");
+    assert_eq!(
+        listing(&out_dir),
+        ["out.exr"],
+        "SIG{signal} while writing left the temporary {temp} behind\n{}",
+        run.describe()
+    );
+}
+
+#[test]
+#[ignore = "FINDING F4: SIGTERM while the EXR is being written leaves out/.out.exr.partial-PID.exr \
+            (film::write_atomically removes it only on an error return; no signal handler)"]
+fn sigterm_while_writing_leaves_no_partial_file() {
+    interrupt_while_writing("TERM");
+}
+
+#[test]
+#[ignore = "FINDING F4: SIGINT while the EXR is being written leaves out/.out.exr.partial-PID.exr \
+            (film::write_atomically removes it only on an error return; no signal handler)"]
+fn sigint_while_writing_leaves_no_partial_file() {
+    interrupt_while_writing("INT");
+}
+
 #[test]
 fn sigterm_mid_render_leaves_previous_output_and_no_partial_file() {
     interrupt("TERM");
