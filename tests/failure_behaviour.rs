@@ -163,11 +163,11 @@ fn interrupt(signal: &str) {
     let out_dir = dir.path().join("out");
     std::fs::create_dir(&out_dir).unwrap_or_else(|e| panic!("{e}"));
     std::fs::write(out_dir.join("out.exr"), PREVIOUS).unwrap_or_else(|e| panic!("{e}"));
-    let args = render_args("scene.glb", "out/out.exr", BIG * 2, BIG * 2);
+    // 4096 x 4096 at 4 samples per pixel: many seconds on any backend.
+    let mut args = render_args("scene.glb", "out/out.exr", BIG * 2, BIG * 2);
+    args.extend(["--spp".to_string(), "4".to_string()]);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let mut cmd = command(&args, dir.path());
-    cmd.env("RAYON_NUM_THREADS", "2");
-    let mut child = spawn(cmd);
+    let mut child = spawn(command(&args, dir.path()));
     let started = Instant::now();
     std::thread::sleep(Duration::from_millis(1500));
     assert!(child.alive(), "the render finished within {:?}: make it longer", started.elapsed());
