@@ -150,13 +150,14 @@ impl Running {
         assert!(matches!(status, Ok(s) if s.success()), "kill -{signal} {} failed", self.pid());
     }
 
-    /// Waits for the child (killing it after `timeout`) and collects what it did.
+    /// Waits for the child (killing it `timeout` from now) and collects what it did.
     pub fn finish(mut self, timeout: Duration) -> Outcome {
         let mut timed_out = false;
+        let deadline = Instant::now() + timeout;
         let status: ExitStatus = loop {
             match self.child.try_wait() {
                 Ok(Some(s)) => break s,
-                Ok(None) if self.start.elapsed() > timeout => {
+                Ok(None) if Instant::now() > deadline => {
                     timed_out = true;
                     let _ = self.child.kill();
                     match self.child.wait() {
