@@ -16,7 +16,15 @@ set -euo pipefail
 
 WHEEL_SPEC="embreex==4.4.0.post1"
 SUITE="trixie"
-MIRROR="${DEBIAN_MIRROR:-http://deb.debian.org/debian}"
+# The Debian mirror this machine already uses (first non-security URI of its apt
+# sources, deb822 or one-line format); DEBIAN_MIRROR overrides it.
+system_mirror() {
+    { grep -hs -E '^URIs:' /etc/apt/sources.list.d/*.sources | awk '{print $2}'
+      grep -hs -E '^deb ' /etc/apt/sources.list /etc/apt/sources.list.d/*.list |
+          sed -E 's/\[[^]]*\] //' | awk '{print $2}'
+    } | grep -v -- '-security' | head -n1
+}
+MIRROR="${DEBIAN_MIRROR:-$(system_mirror)}"
 KEYRING="/usr/share/keyrings/debian-archive-keyring.gpg"
 CACHE="${XDG_CACHE_HOME:-$HOME/.cache}/satrender/embree4"
 
@@ -35,6 +43,7 @@ PIP=()
 if command -v pip3 >/dev/null; then PIP=(pip3)
 elif command -v python3 >/dev/null && python3 -m pip --version >/dev/null 2>&1; then PIP=(python3 -m pip)
 else log "needs pip for 'pip download' (apt-get install python3-pip)"; exit 1; fi
+[[ -n "$MIRROR" ]] || { log "no Debian mirror found in /etc/apt/sources*; set DEBIAN_MIRROR"; exit 1; }
 [[ -f "$KEYRING" ]] || { log "needs $KEYRING (apt-get install debian-archive-keyring)"; exit 1; }
 
 WORK="$(mktemp -d)"
