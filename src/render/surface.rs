@@ -1,6 +1,6 @@
 //! Interpolating a mesh's vertex attributes at a hit (barycentrics from [`Hit`]).
 
-use crate::footprint::{CenterSurface, SurfaceSample};
+use crate::footprint::{triangle_dpdu_dpdv, CenterSurface, SurfaceSample};
 use crate::ray::Hit;
 use crate::scene::Mesh;
 use glam::{Vec2, Vec3, Vec4};
@@ -52,28 +52,6 @@ fn weights(hit: &Hit) -> [f32; 3] {
     [1.0 - hit.u - hit.v, hit.u, hit.v]
 }
 
-/// `dP/du`, `dP/dv` of a triangle from its positions and UVs (pbrt-v4,
-/// `Triangle::InteractionFromIntersection`); zero vectors when the UVs are degenerate.
-pub fn uv_derivatives(p: [Vec3; 3], uv: [Vec2; 3]) -> (Vec3, Vec3) {
-    let duv02 = uv[0] - uv[2];
-    let duv12 = uv[1] - uv[2];
-    let dp02 = p[0] - p[2];
-    let dp12 = p[1] - p[2];
-    let det = duv02.x * duv12.y - duv02.y * duv12.x;
-    let scale = duv02.abs().max(duv12.abs()).max_element();
-    if det.abs() <= 1e-12 * scale * scale || det.is_nan() {
-        return (Vec3::ZERO, Vec3::ZERO);
-    }
-    let inv = 1.0 / det;
-    let dpdu = (dp02 * duv12.y - dp12 * duv02.y) * inv;
-    let dpdv = (dp12 * duv02.x - dp02 * duv12.x) * inv;
-    if dpdu.is_finite() && dpdv.is_finite() {
-        (dpdu, dpdv)
-    } else {
-        (Vec3::ZERO, Vec3::ZERO)
-    }
-}
-
 /// Interpolates `mesh` at `hit`; `None` when the hit's triangle is not in the mesh.
 pub fn interpolate(mesh: &Mesh, hit: &Hit) -> Option<SurfacePoint> {
     let t = triangle(mesh, hit.prim_id)?;
@@ -95,7 +73,7 @@ pub fn interpolate(mesh: &Mesh, hit: &Hit) -> Option<SurfacePoint> {
     for set in 0..2 {
         if let Some(tc) = mesh.texcoords[set].as_ref().and_then(|tc| attr(tc, t)) {
             uv[set] = Some(lerp3(tc, w));
-            dpduv[set] = Some(uv_derivatives(p, tc));
+            dpduv[set] = Some(triangle_dpdu_dpdv(p, tc));
         }
     }
     let color = mesh.colors.as_ref().and_then(|c| attr(c, t)).map_or(Vec4::ONE, |c| lerp3(c, w));
@@ -212,6 +190,6 @@ mod tests {
     #[test]
     fn degenerate_uvs_give_zero_derivatives() {
         let p = [Vec3::ZERO, Vec3::X, Vec3::Y];
-        assert_eq!(uv_derivatives(p, [Vec2::ONE; 3]), (Vec3::ZERO, Vec3::ZERO));
+        assert_eq!(triangle_dpdu_dpdv(p, [Vec2::ONE; 3]), (Vec3::ZERO, Vec3::ZERO));
     }
 }
