@@ -163,11 +163,11 @@ fn interrupt(signal: &str) {
     let out_dir = dir.path().join("out");
     std::fs::create_dir(&out_dir).unwrap_or_else(|e| panic!("{e}"));
     std::fs::write(out_dir.join("out.exr"), PREVIOUS).unwrap_or_else(|e| panic!("{e}"));
-    let args = render_args("scene.glb", "out/out.exr", BIG * 2, BIG * 2);
+    // 4096 x 4096 at 4 samples per pixel: many seconds on any backend.
+    let mut args = render_args("scene.glb", "out/out.exr", BIG * 2, BIG * 2);
+    args.extend(["--spp".to_string(), "4".to_string()]);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let mut cmd = command(&args, dir.path());
-    cmd.env("RAYON_NUM_THREADS", "2");
-    let mut child = spawn(cmd);
+    let mut child = spawn(command(&args, dir.path()));
     let started = Instant::now();
     std::thread::sleep(Duration::from_millis(1500));
     assert!(child.alive(), "the render finished within {:?}: make it longer", started.elapsed());
@@ -179,6 +179,60 @@ fn interrupt(signal: &str) {
     let kept = std::fs::read(out_dir.join("out.exr")).unwrap_or_default();
     assert_eq!(kept, PREVIOUS, "the previous out.exr was changed by the interrupted render");
     assert_eq!(listing(&out_dir), ["out.exr"], "partial or temporary files left behind");
+}
+
+/// Waits for the render to start writing (a second file appears beside the previous
+/// `out.exr`), then sends `signal`: the half-written temporary must not survive.
+fn interrupt_while_writing(signal: &str) {
+    let dir = scene_dir();
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap_or_else(|e| panic!("{e}"));
+    std::fs::write(out_dir.join("out.exr"), PREVIOUS).unwrap_or_else(|e| panic!("{e}"));
+    let mut args = render_args("scene.glb", "out/out.exr", BIG * 2, BIG * 2);
+    args.extend(["--aov".to_string(), "all".to_string()]); // a long write
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let mut child = spawn(command(&args, dir.path()));
+    let deadline = Instant::now() + Duration::from_secs(240);
+    let mut seen = None;
+    while child.alive() && Instant::now() < deadline {
+        if let Some(f) = listing(&out_dir).into_iter().find(|f| f != "out.exr") {
+            seen = Some(f);
+            child.signal(signal);
+            break;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    let run = child.finish(Duration::from_secs(30));
+    let Some(temp) = seen else {
+        panic!("never saw the write phase (no temporary file appeared)\n{}", run.describe());
+    };
+    if run.success() {
+        // The write finished before the signal landed: nothing to judge.
+        eprintln!("the render finished writing before SIG{signal} arrived; inconclusive");
+        return;
+    }
+    let kept = std::fs::read(out_dir.join("out.exr")).unwrap_or_default();
+    assert_eq!(kept, PREVIOUS, "the previous out.exr was changed");
+    assert_eq!(
+        listing(&out_dir),
+        ["out.exr"],
+        "SIG{signal} while writing left the temporary {temp} behind\n{}",
+        run.describe()
+    );
+}
+
+#[test]
+#[ignore = "FINDING F4: SIGTERM while the EXR is being written leaves out/.out.exr.partial-PID.exr \
+            (film::write_atomically removes it only on an error return; no signal handler)"]
+fn sigterm_while_writing_leaves_no_partial_file() {
+    interrupt_while_writing("TERM");
+}
+
+#[test]
+#[ignore = "FINDING F4: SIGINT while the EXR is being written leaves out/.out.exr.partial-PID.exr \
+            (film::write_atomically removes it only on an error return; no signal handler)"]
+fn sigint_while_writing_leaves_no_partial_file() {
+    interrupt_while_writing("INT");
 }
 
 #[test]
@@ -197,8 +251,8 @@ fn sigkill_mid_render_leaves_previous_output_and_no_partial_file() {
 }
 
 #[test]
-#[ignore = "FINDING F2: no pixel limit: render --width 100000 --height 100000 aborts after ~17 s \
-            with 'memory allocation of 16384 bytes failed' (SIGABRT) under a 4 GiB address-space limit"]
+#[ignore = "FINDING F2: no pixel limit: render --width 100000 --height 100000 aborts after ~5 s \
+            with 'memory allocation of 640000000000 bytes failed' (SIGABRT) instead of a message"]
 fn absurd_image_size_is_refused_with_a_clear_message() {
     let dir = scene_dir();
     let start = Instant::now();
