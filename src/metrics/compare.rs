@@ -1,14 +1,13 @@
 //! The comparison metrics.
 //!
 //! All pixel metrics are over the colour channels R, G, B of the linear HDR values,
-//! averaged over pixels and channels (pbrt-v4 `imgtool diff` and most rendering papers
-//! do the same):
+//! averaged over pixels and channels, as is usual in rendering papers:
 //!
 //! - MSE = mean (t - r)^2, RMSE = sqrt(MSE);
 //! - PSNR = 10 log10(peak^2 / MSE) dB with peak = 1 (display white; HDR values above
 //!   it are errors like any other), infinite for identical images;
 //! - relative MSE = mean (t - r)^2 / (r^2 + 0.01) (Rousselle, Knaus and Zwicker 2011,
-//!   "Adaptive sampling and reconstruction using greedy error minimization", eq. 14):
+//!   "Adaptive sampling and reconstruction using greedy error minimization"):
 //!   error relative to the reference's brightness, with 0.01 keeping black pixels finite;
 //! - FLIP mean of the LDR-FLIP map of the tone-mapped images ([`super::tonemap`]).
 

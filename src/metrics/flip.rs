@@ -3,7 +3,7 @@
 use super::MetricsError;
 
 /// The viewing condition FLIP assumes by default: a 0.7 m wide 4K monitor seen from
-/// 0.7 m, about 67 pixels per degree (FLIP paper, section 4).
+/// 0.7 m, about 67 pixels per degree (Andersson et al. 2020, the FLIP paper).
 pub const DEFAULT_PIXELS_PER_DEGREE: f32 = nv_flip::DEFAULT_PIXELS_PER_DEGREE;
 
 /// Per-pixel LDR-FLIP error in [0, 1] of `test` against `reference`, both tightly

@@ -1,7 +1,7 @@
 //! HDR to display-referred 8-bit sRGB, the input FLIP expects.
 //!
 //! LDR-FLIP (Andersson et al. 2020, "FLIP: A Difference Evaluator for Alternating
-//! Images", section 3) compares sRGB-encoded images. Renders are linear HDR, so both
+//! Images") compares sRGB-encoded images. Renders are linear HDR, so both
 //! images are mapped exactly as the PNG preview maps them
 //! ([`crate::film::preview::display_pixel`]: exposure, ACES-fitted tone curve, sRGB
 //! OETF): FLIP then scores the difference a user sees in the previews.
