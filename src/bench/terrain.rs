@@ -3,8 +3,8 @@
 //!
 //! A heightfield of fractal value noise (Musgrave's fBm: octaves of value noise at
 //! doubling frequency and halving amplitude; Ebert et al., "Texturing and Modeling: A
-//! Procedural Approach") over a square, tessellated into a regular grid and cut into square chunks
-//! (one mesh each, so geometry ids vary). The camera looks over the terrain towards
+//! Procedural Approach") over a square, tessellated into a regular grid and cut into
+//! square chunks (one mesh each, so geometry ids vary). The camera looks over the terrain towards
 //! the horizon: near slopes, distant sub-pixel triangles, mountains occluding valleys
 //! and sky above the ridge line, so hits, misses and silhouettes all occur.
 //! Everything is a pure function of the grid index: chunk borders are bit-identical,
