@@ -102,8 +102,16 @@ impl EmbreeAccel {
                 packet.set(lane, ray);
             }
             self.scene.intersect_packet(&mut packet);
-            for (lane, hit) in out.iter_mut().enumerate() {
+            for (lane, (hit, ray)) in out.iter_mut().zip(group).enumerate() {
                 *hit = packet.hit(lane);
+                // Embree's packet and single-ray kernels may resolve a ray through a
+                // shared edge to different triangles (same t; seen on DamagedHelmet's
+                // symmetry seam). Re-tracing near-edge hits singly makes every packet
+                // width return exactly the single-ray answer, at the cost of ~1e-4 of
+                // the rays.
+                if hit.is_some_and(near_edge) {
+                    *hit = self.intersect(ray);
+                }
             }
         }
     }
@@ -125,6 +133,14 @@ impl EmbreeAccel {
     }
 }
 
+/// Barycentric distance to a triangle edge below which a hit counts as an edge tie.
+const EDGE_TIE_BARYCENTRIC: f32 = 1e-5;
+
+/// Whether `hit` lies on (or within round-off of) an edge of its triangle.
+fn near_edge(hit: Hit) -> bool {
+    hit.u.min(hit.v).min(1.0 - hit.u - hit.v) < EDGE_TIE_BARYCENTRIC
+}
+
 impl Accel for EmbreeAccel {
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
         self.scene.intersect(ray, false)
@@ -140,7 +156,7 @@ impl Accel for EmbreeAccel {
         match width.clamp(1, MAX_PACKET) {
             1 => {
                 for (r, h) in rays.iter().zip(hits.iter_mut()) {
-                    *h = self.scene.intersect(r, self.coherent);
+                    *h = self.intersect(r);
                 }
             }
             w @ 2..=4 => self.intersect_groups::<RayHitPacket4>(rays, hits, w),
@@ -242,5 +258,43 @@ mod tests {
         let err = EmbreeAccel::build(&[TriangleMesh { positions: &pos, indices: &[[0, 1, 9]] }])
             .unwrap_err();
         assert!(matches!(err, AccelError::IndexOutOfRange { index: 9, .. }), "{err}");
+    }
+
+    #[test]
+    fn rays_through_shared_edges_give_the_single_ray_triangle_at_every_width() {
+        // A 16x16 grid of quads split along their diagonals, rays aimed exactly at
+        // the diagonals and the grid lines: the edge ties where packet kernels and the
+        // single-ray kernel may disagree.
+        let n = 16;
+        let mut pos = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                pos.push(Vec3::new(i as f32 / n as f32, j as f32 / n as f32, 0.0));
+            }
+        }
+        let mut idx = Vec::new();
+        let v = |i: u32, j: u32| j * (n + 1) + i;
+        for j in 0..n {
+            for i in 0..n {
+                idx.push([v(i, j), v(i + 1, j), v(i + 1, j + 1)]);
+                idx.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
+            }
+        }
+        let acc = EmbreeAccel::build(&[TriangleMesh { positions: &pos, indices: &idx }]).unwrap();
+        let eye = Vec3::new(0.37, 0.41, 3.0);
+        let rays: Vec<Ray> = (0..1024)
+            .map(|k| {
+                let t = k as f32 / 1024.0;
+                let target = if k % 2 == 0 { Vec3::new(t, t, 0.0) } else { Vec3::new(t, 0.5, 0.0) };
+                Ray::new(eye, target - eye)
+            })
+            .collect();
+        let single: Vec<_> = rays.iter().map(|r| acc.intersect(r)).collect();
+        assert!(single.iter().all(Option::is_some));
+        for width in [4, 5, 8, 15, 16] {
+            let mut hits = vec![None; rays.len()];
+            acc.intersect_packets(&rays, &mut hits, width);
+            assert_eq!(hits, single, "width {width}");
+        }
     }
 }
