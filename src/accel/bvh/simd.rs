@@ -649,12 +649,7 @@ mod x86 {
     #[clippy::msrv = "1.89"]
     #[target_feature(enable = "avx2,avx512f")]
     #[inline]
-    unsafe fn packet_box_avx512(
-        p: &Packet,
-        lo: [f32; 3],
-        hi: [f32; 3],
-        active: Mask,
-    ) -> Mask {
+    unsafe fn packet_box_avx512(p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask {
         // SAFETY: AVX-512F is available (caller contract); each load reads a whole
         // 16-element array.
         unsafe {
@@ -681,12 +676,7 @@ mod x86 {
     /// The CPU must support AVX2.
     #[cfg(not(feature = "avx512"))]
     #[inline(always)]
-    unsafe fn packet_box_avx512(
-        p: &Packet,
-        lo: [f32; 3],
-        hi: [f32; 3],
-        active: Mask,
-    ) -> Mask {
+    unsafe fn packet_box_avx512(p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask {
         // SAFETY: AVX-512F CPUs detected by `token` also have AVX2 (checked there).
         unsafe { packet_box_avx2(p, lo, hi, active) }
     }

@@ -8,13 +8,15 @@ mod kind;
 mod mipmap;
 mod nearest;
 mod sat;
+pub mod slices;
 
 pub use bilinear::{bilinear, BilinearFilter};
 pub use ewa::EwaFilter;
 pub use kind::UnknownFilter;
 pub use mipmap::TrilinearFilter;
 pub use nearest::NearestFilter;
-pub use sat::{texel_box, SatFilter, TexelBox};
+pub use sat::{texel_box, texel_boxes, SatFilter, TexelBox};
+pub use slices::MAX_SLICES;
 
 use crate::footprint::UvFootprint;
 use glam::DVec2;

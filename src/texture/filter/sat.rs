@@ -1,13 +1,26 @@
-//! The default filter: a summed-area-table box average over a box derived from the
-//! footprint (design notes, "Summed-area tables", last bullets).
+//! The default filter: anisotropic summed-area-table filtering, a weighted sum of box
+//! averages over boxes derived from the footprint (design notes, "Summed-area tables",
+//! last bullets).
 //!
-//! The box is the footprint's texel-space bounding box shrunk to the footprint's area
-//! with its aspect ratio kept, centred on the centre ray's position. Each side is then
-//! widened to at least one texel: a one-texel box average of the piecewise-constant
-//! texture *is* bilinear interpolation between texel centres, so under magnification
-//! (box under a texel on both axes) the result is exactly bilinear filtering, and the
-//! change from magnification to minification is continuous.
+//! One box: the footprint's texel-space bounding box shrunk to the footprint's area with
+//! its aspect ratio kept, centred on the centre ray's position ([`texel_box`]). Each side
+//! is then widened to at least one texel: a one-texel box average of the
+//! piecewise-constant texture *is* bilinear interpolation between texel centres, so under
+//! magnification (box under a texel on both axes) the result is exactly bilinear
+//! filtering, and the change from magnification to minification is continuous.
+//!
+//! One box is the wrong shape for a long footprint lying diagonally to the texture axes
+//! (its bounding box is nearly square). Such a footprint is cut into
+//! `N = ceil(sigma_major / max(sigma_minor, 1))` pieces along its major axis, at most
+//! [`MAX_SLICES`] ([`super::slices`]; the multi-probe idea of Feline, McCormack et al.
+//! 1999); each piece gets the same one-box rule (its bounding box shrunk to its area,
+//! widened to a texel, centred on its centroid) and weighs its share of the footprint's
+//! area. Every box is one O(1) table query, so a lookup costs at most `MAX_SLICES`
+//! queries whatever the footprint's size. With `N = 1` the result is the single box
+//! exactly; a footprint that fills its bounding box (an axis-aligned rectangle) always
+//! takes the single box, which is then exact.
 
+use super::slices::{principal_axes, slice_count, slice_quad, MAX_SLICES};
 use super::{Filter, TexelFootprint};
 use crate::texture::sat::SummedAreaTable;
 use crate::texture::WrapMode;
@@ -32,10 +45,15 @@ impl TexelBox {
 /// The box the SAT filter averages over for `fp` (before the one-texel minimum when
 /// `min_side` is 0; the filter uses `min_side = 1`).
 pub fn texel_box(fp: &TexelFootprint, min_side: f64) -> TexelBox {
+    shrunk_box(fp, fp.area(), min_side)
+}
+
+/// `fp`'s bounding box shrunk to `area` with its aspect kept, each side at least
+/// `min_side`, centred on `fp.center`.
+fn shrunk_box(fp: &TexelFootprint, area: f64, min_side: f64) -> TexelBox {
     let (lo, hi) = fp.bounds();
     let bb = hi - lo;
     let bb_area = bb.x * bb.y;
-    let area = fp.area();
     // Shrink factor per side so the box area equals the footprint area (never grow:
     // a quad's area never exceeds its bounding box's).
     let s = if bb_area > 0.0 && area.is_finite() {
@@ -48,16 +66,76 @@ pub fn texel_box(fp: &TexelFootprint, min_side: f64) -> TexelBox {
     TexelBox { min: fp.center - half, max: fp.center + half }
 }
 
-/// Box filtering with a [`SummedAreaTable`].
+/// The weighted boxes the SAT filter averages over for `fp`, at most `max_boxes` of them
+/// (clamped to `1..=`[`MAX_SLICES`]); `min_side` as in [`texel_box`]. The weights sum to
+/// 1. With `max_boxes = 1`, or when one box suffices (anisotropy at most 1 after widening
+/// the minor axis to `min_side`, or a footprint filling its bounding box), this is
+/// `[(texel_box(fp, min_side), 1.0)]`.
+pub fn texel_boxes(
+    fp: &TexelFootprint,
+    min_side: f64,
+    max_boxes: usize,
+) -> ([(TexelBox, f64); MAX_SLICES], usize) {
+    let single = texel_box(fp, min_side);
+    let mut out = [(single, 0.0); MAX_SLICES];
+    out[0].1 = 1.0;
+    let (dx, dy) = fp.axes();
+    let (dir, major, minor) = principal_axes(dx, dy);
+    let n = slice_count(major, minor, min_side, max_boxes.min(MAX_SLICES));
+    let (lo, hi) = fp.bounds();
+    let bb = hi - lo;
+    // A quad that fills its bounding box is that box: one box is exact.
+    let fills_box = fp.area() >= (1.0 - 1e-9) * bb.x * bb.y;
+    if n == 1 || fills_box || !dir.is_finite() {
+        return (out, 1);
+    }
+    let (slices, len) = slice_quad(&fp.corners, dir, n);
+    if len == 0 {
+        return (out, 1);
+    }
+    // The pieces sit where they lie relative to the quad's centroid, moved with the
+    // single box's centre (the centre ray's position, which need not be the centroid).
+    let centroid: DVec2 = slices[..len].iter().map(|s| s.center * s.weight).sum();
+    let shift = fp.center - centroid;
+    for (o, s) in out.iter_mut().zip(&slices[..len]) {
+        let piece = TexelFootprint {
+            center: s.center + shift,
+            corners: [s.min, DVec2::new(s.max.x, s.min.y), s.max, DVec2::new(s.min.x, s.max.y)],
+        };
+        *o = (shrunk_box(&piece, s.area, min_side), s.weight);
+    }
+    if !out[..len].iter().all(|(b, w)| b.min.is_finite() && b.max.is_finite() && w.is_finite()) {
+        let mut single_only = [(single, 0.0); MAX_SLICES];
+        single_only[0].1 = 1.0;
+        return (single_only, 1);
+    }
+    (out, len)
+}
+
+/// Box filtering with a [`SummedAreaTable`]: anisotropic (several boxes along the major
+/// axis of long footprints) by default.
 pub struct SatFilter {
     sat: SummedAreaTable,
     wrap: (WrapMode, WrapMode),
+    max_boxes: usize,
 }
 
 impl SatFilter {
-    /// Wraps `sat` with the sampler's modes.
+    /// Wraps `sat` with the sampler's modes; anisotropic, up to [`MAX_SLICES`] boxes.
     pub fn new(sat: SummedAreaTable, wrap_s: WrapMode, wrap_t: WrapMode) -> Self {
-        Self { sat, wrap: (wrap_s, wrap_t) }
+        Self::with_max_boxes(sat, wrap_s, wrap_t, MAX_SLICES)
+    }
+
+    /// As [`SatFilter::new`] with at most `max_boxes` boxes per lookup (clamped to
+    /// `1..=`[`MAX_SLICES`]). `max_boxes = 1` is the single-box SAT filter, kept for
+    /// comparisons (benchmarks, tests).
+    pub fn with_max_boxes(
+        sat: SummedAreaTable,
+        wrap_s: WrapMode,
+        wrap_t: WrapMode,
+        max_boxes: usize,
+    ) -> Self {
+        Self { sat, wrap: (wrap_s, wrap_t), max_boxes: max_boxes.clamp(1, MAX_SLICES) }
     }
 
     /// The table.
@@ -68,9 +146,16 @@ impl SatFilter {
 
 impl Filter for SatFilter {
     fn filter(&self, fp: &TexelFootprint) -> [f32; 4] {
-        let b = texel_box(fp, 1.0);
-        let v = self.sat.box_average(b.min.x, b.min.y, b.max.x, b.max.y, self.wrap.0, self.wrap.1);
-        v.map(|x| x as f32)
+        let (boxes, len) = texel_boxes(fp, 1.0, self.max_boxes);
+        let (ws, wt) = self.wrap;
+        let mut sum = [0.0f64; 4];
+        for (b, w) in &boxes[..len] {
+            let v = self.sat.box_average(b.min.x, b.min.y, b.max.x, b.max.y, ws, wt);
+            for (s, x) in sum.iter_mut().zip(v) {
+                *s += w * x;
+            }
+        }
+        sum.map(|x| x as f32)
     }
 
     fn bytes_per_texel(&self) -> f64 {
