@@ -4,9 +4,13 @@
 use glam::{DVec2, Vec2, Vec4};
 use proptest::prelude::*;
 use satrender::footprint::{BundleCase, UvFootprint};
-use satrender::texture::filter::{bilinear, texel_box, TexelFootprint, TrilinearFilter};
+use satrender::texture::filter::{
+    bilinear, texel_box, texel_boxes, Filter, SatFilter, TexelFootprint, TrilinearFilter,
+    MAX_SLICES,
+};
 use satrender::texture::level::TexelLevel;
 use satrender::texture::mip_chain::MipChain;
+use satrender::texture::sat::SummedAreaTable;
 use satrender::texture::{
     ColorSpace, FilterKind, PreparedTexture, Sampler, TexelImage, Texels, Texture, WrapMode,
 };
@@ -336,5 +340,258 @@ fn non_finite_footprints_give_finite_values() {
     for kind in KINDS {
         let v = PreparedTexture::new(tex.clone(), kind).sample(&bad);
         assert!(v.is_finite(), "{kind:?}: {v}");
+    }
+}
+
+/// A checkerboard of `square`-texel squares on a `size x size` texture.
+fn coarse_checker(size: u32, square: u32) -> TexelImage {
+    let d = (0..size)
+        .flat_map(|j| {
+            (0..size).map(move |i| if (i / square + j / square) % 2 == 0 { 255 } else { 0 })
+        })
+        .collect();
+    TexelImage { width: size, height: size, channels: 1, texels: Texels::U8(d) }
+}
+
+/// A parallelogram footprint in texel space from its centre and two axes.
+fn texel_parallelogram(c: DVec2, dx: DVec2, dy: DVec2) -> TexelFootprint {
+    let h = |a: f64, b: f64| c + 0.5 * (a * dx + b * dy);
+    TexelFootprint { center: c, corners: [h(-1.0, -1.0), h(1.0, -1.0), h(1.0, 1.0), h(-1.0, 1.0)] }
+}
+
+fn sat_filter(img: &TexelImage, ws: WrapMode, wt: WrapMode, max_boxes: usize) -> SatFilter {
+    SatFilter::with_max_boxes(SummedAreaTable::new(img), ws, wt, max_boxes)
+}
+
+/// The exact average of a 1-channel 8-bit REPEAT texture over a parallelogram, by
+/// dense midpoint sampling of the parallelogram's own parameters.
+fn brute_parallelogram_average(img: &TexelImage, fp: &TexelFootprint, n: usize) -> f64 {
+    let Texels::U8(d) = &img.texels else { unreachable!("8-bit test image") };
+    let (dx, dy) = fp.axes();
+    let mut s = 0.0;
+    for a in 0..n {
+        for b in 0..n {
+            let fa = (a as f64 + 0.5) / n as f64 - 0.5;
+            let fb = (b as f64 + 0.5) / n as f64 - 0.5;
+            let p = fp.center + fa * dx + fb * dy;
+            let i = p.x.floor().rem_euclid(f64::from(img.width)) as usize;
+            let j = p.y.floor().rem_euclid(f64::from(img.height)) as usize;
+            s += f64::from(d[j * img.width as usize + i]) / 255.0;
+        }
+    }
+    s / (n * n) as f64
+}
+
+fn wrap_pairs() -> impl Iterator<Item = (WrapMode, WrapMode)> {
+    MODES.into_iter().flat_map(|a| MODES.into_iter().map(move |b| (a, b)))
+}
+
+fn noise(w: u32, h: u32, c: u8, seed: u32) -> TexelImage {
+    let mut x = seed | 1;
+    let d = (0..w * h * u32::from(c))
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            (x >> 24) as u8
+        })
+        .collect();
+    TexelImage { width: w, height: h, channels: c, texels: Texels::U8(d) }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// An axis-aligned rectangular footprint is its own bounding box: the anisotropic
+    /// filter takes exactly the single box, bit for bit, at any size and aspect, in
+    /// every wrap mode.
+    #[test]
+    fn axis_aligned_footprints_give_exactly_the_single_box(
+        w in 1u32..20, h in 1u32..20, seed in any::<u32>(),
+        cx in -40.0f64..40.0, cy in -40.0f64..40.0,
+        a in prop_oneof![0.01f64..1.0, 1.0f64..64.0], b in prop_oneof![0.01f64..1.0, 1.0f64..64.0],
+        swap in any::<bool>(), flip in any::<bool>(),
+    ) {
+        let img = noise(w, h, 3, seed);
+        let (mut dx, mut dy) = (DVec2::new(a, 0.0), DVec2::new(0.0, b));
+        if swap { std::mem::swap(&mut dx, &mut dy); }
+        if flip { dx = -dx; }
+        let fp = texel_parallelogram(DVec2::new(cx, cy), dx, dy);
+        let (boxes, n) = texel_boxes(&fp, 1.0, MAX_SLICES);
+        prop_assert_eq!(n, 1);
+        prop_assert_eq!(boxes[0], (texel_box(&fp, 1.0), 1.0));
+        for (ws, wt) in wrap_pairs() {
+            let aniso = sat_filter(&img, ws, wt, MAX_SLICES).filter(&fp);
+            let single = sat_filter(&img, ws, wt, 1).filter(&fp);
+            prop_assert_eq!(aniso, single, "{:?}/{:?}", ws, wt);
+        }
+    }
+}
+
+/// The single-box option (`max_boxes = 1`) is the old filter: one SAT query over
+/// `texel_box`, for any footprint.
+#[test]
+fn single_box_option_is_one_query_over_texel_box() {
+    let img = noise(13, 7, 4, 99);
+    for (ws, wt) in wrap_pairs() {
+        let single = sat_filter(&img, ws, wt, 1);
+        let table = SummedAreaTable::new(&img);
+        for k in 0..50 {
+            let t = f64::from(k);
+            let fp = texel_parallelogram(
+                DVec2::new(t * 3.7 - 40.0, t * 1.3 - 20.0),
+                DVec2::new(t.cos(), t.sin()) * (1.0 + t),
+                DVec2::new(-t.sin(), t.cos()) * 0.7,
+            );
+            let b = texel_box(&fp, 1.0);
+            let want = table.box_average(b.min.x, b.min.y, b.max.x, b.max.y, ws, wt);
+            assert_eq!(single.filter(&fp), want.map(|v| v as f32), "{ws:?}/{wt:?} {k}");
+        }
+    }
+}
+
+#[test]
+fn slice_count_follows_the_anisotropy_and_weights_sum_to_one() {
+    let rot = |deg: f64| {
+        let r = deg.to_radians();
+        (DVec2::new(r.cos(), r.sin()), DVec2::new(-r.sin(), r.cos()))
+    };
+    let c = DVec2::new(5.0, 7.0);
+    // (major length, minor width, expected boxes): ceil(major / max(minor, 1)),
+    // clamped to MAX_SLICES; sub-texel footprints keep one box (magnification).
+    for (major, minor, want) in [
+        (8.0, 2.0, 4),
+        (9.0, 2.0, 5),
+        (8.0, 0.25, 8),
+        (100.0, 1.0, MAX_SLICES),
+        (0.9, 0.05, 1),
+        (3.0, 3.0, 1),
+    ] {
+        let (u, v) = rot(30.0);
+        let fp = texel_parallelogram(c, u * major, v * minor);
+        let (boxes, n) = texel_boxes(&fp, 1.0, MAX_SLICES);
+        assert_eq!(n, want, "{major} x {minor}");
+        let sum: f64 = boxes[..n].iter().map(|b| b.1).sum();
+        assert!((sum - 1.0).abs() < 1e-12);
+        // The boxes' weighted centre is the footprint's centre.
+        let centre: DVec2 = boxes[..n].iter().map(|(b, w)| 0.5 * (b.min + b.max) * *w).sum();
+        assert!((centre - c).length() < 1e-9, "{centre}");
+        assert_eq!(texel_boxes(&fp, 1.0, 1).1, 1);
+    }
+}
+
+/// A long footprint at 35 degrees to the axes of a coarse checkerboard (8-texel squares)
+/// covers 8 periods: its true average is the checker mean to within 0.02. The single box
+/// (side about 11 texels, under one 16-texel period) swings with position; the
+/// anisotropic filter stays at the mean.
+#[test]
+fn long_diagonal_footprint_averages_a_checker_to_its_mean() {
+    let img = coarse_checker(64, 8);
+    let r = WrapMode::Repeat;
+    let aniso = sat_filter(&img, r, r, MAX_SLICES);
+    let single = sat_filter(&img, r, r, 1);
+    let ang = 35f64.to_radians();
+    let (u, v) = (DVec2::new(ang.cos(), ang.sin()), DVec2::new(-ang.sin(), ang.cos()));
+    let (mut worst_aniso, mut worst_single) = (0.0f64, 0.0f64);
+    for k in 0..64 {
+        let c = DVec2::new(f64::from(k) * 1.37 + 3.1, f64::from(k) * 0.71 + 9.4);
+        let fp = texel_parallelogram(c, u * 128.0, v);
+        let truth = brute_parallelogram_average(&img, &fp, 600);
+        assert!((truth - 0.5).abs() < 0.02, "truth {truth}");
+        worst_aniso = worst_aniso.max((f64::from(aniso.filter(&fp)[0]) - 0.5).abs());
+        worst_single = worst_single.max((f64::from(single.filter(&fp)[0]) - 0.5).abs());
+    }
+    assert!(worst_aniso < 0.03, "anisotropic SAT off the mean by {worst_aniso}");
+    assert!(worst_single > 0.05, "single box unexpectedly at the mean ({worst_single})");
+}
+
+/// Without clamping (anisotropy 16), the anisotropic filter follows the exact average
+/// over the footprint, which here is far from the mean; the single box does not.
+#[test]
+fn diagonal_footprint_matches_the_brute_force_average() {
+    let img = coarse_checker(64, 8);
+    let r = WrapMode::Repeat;
+    let aniso = sat_filter(&img, r, r, MAX_SLICES);
+    let single = sat_filter(&img, r, r, 1);
+    let ang = 37f64.to_radians();
+    let (u, v) = (DVec2::new(ang.cos(), ang.sin()), DVec2::new(-ang.sin(), ang.cos()));
+    let (mut worst_aniso, mut worst_single) = (0.0f64, 0.0f64);
+    for k in 0..64 {
+        let c = DVec2::new(f64::from(k) * 1.37 + 3.1, f64::from(k) * 0.71 + 9.4);
+        let fp = texel_parallelogram(c, u * 32.0, v * 2.0);
+        let truth = brute_parallelogram_average(&img, &fp, 600);
+        worst_aniso = worst_aniso.max((f64::from(aniso.filter(&fp)[0]) - truth).abs());
+        worst_single = worst_single.max((f64::from(single.filter(&fp)[0]) - truth).abs());
+    }
+    assert!(worst_aniso < 0.03, "anisotropic SAT off the exact average by {worst_aniso}");
+    assert!(worst_single > 0.2, "single box unexpectedly close ({worst_single})");
+}
+
+/// Long diagonal footprints (many boxes) on a constant texture return the constant in
+/// every wrap mode, including boxes that run off CLAMP_TO_EDGE images.
+#[test]
+fn constant_texture_stays_constant_under_anisotropic_footprints() {
+    let img = TexelImage {
+        width: 5,
+        height: 3,
+        channels: 2,
+        texels: Texels::U16([13107, 52428].repeat(15)),
+    };
+    for (ws, wt) in wrap_pairs() {
+        let f = sat_filter(&img, ws, wt, MAX_SLICES);
+        for k in 0..40 {
+            let t = f64::from(k) * 0.77;
+            let (u, v) = (DVec2::new(t.cos(), t.sin()), DVec2::new(-t.sin(), t.cos()));
+            let fp = texel_parallelogram(
+                DVec2::new(t * 9.0 - 30.0, 17.0 - t * 5.0),
+                u * (2.0 + 30.0 * t),
+                v * 0.6,
+            );
+            if k > 0 {
+                assert!(texel_boxes(&fp, 1.0, MAX_SLICES).1 > 1, "{k}: expected several boxes");
+            }
+            let got = f.filter(&fp);
+            assert!(
+                (got[0] - 0.2).abs() < 1e-6 && (got[1] - 0.8).abs() < 1e-6,
+                "{ws:?}/{wt:?}: {got:?}"
+            );
+        }
+    }
+}
+
+/// Lines, points, bow-ties, collapsed and enormous quads: finite values inside the
+/// texture's range, weights summing to 1.
+#[test]
+fn degenerate_footprints_stay_finite() {
+    let img = checker(8, 8);
+    let c = DVec2::new(3.3, 4.1);
+    let quads = [
+        [c, c + DVec2::new(20.0, 20.0), c + DVec2::new(20.0, 20.0), c],
+        [c; 4],
+        [c, c + DVec2::new(10.0, 3.0), c + DVec2::new(0.0, 3.0), c + DVec2::new(10.0, 0.0)],
+        [c, c + DVec2::new(1e-9, 30.0), c + DVec2::new(2e-9, 60.0), c + DVec2::new(1e-9, 30.0)],
+        [
+            c - DVec2::splat(1e12),
+            c + DVec2::new(1e12, -3e11),
+            c + DVec2::splat(1e12),
+            c + DVec2::new(-1e12, 1.0),
+        ],
+        [
+            c,
+            c + DVec2::new(f64::MIN_POSITIVE, 0.0),
+            c + DVec2::new(5.0, 5.0),
+            c + DVec2::new(0.0, 1e-300),
+        ],
+    ];
+    for corners in quads {
+        let fp = TexelFootprint { center: c, corners };
+        let (boxes, n) = texel_boxes(&fp, 1.0, MAX_SLICES);
+        assert!((1..=MAX_SLICES).contains(&n));
+        let sum: f64 = boxes[..n].iter().map(|b| b.1).sum();
+        assert!((sum - 1.0).abs() < 1e-9, "{corners:?}: weights {sum}");
+        for (ws, wt) in wrap_pairs() {
+            let v = sat_filter(&img, ws, wt, MAX_SLICES).filter(&fp)[0];
+            assert!(v.is_finite() && (-1e-6..=1.0 + 1e-6).contains(&v), "{corners:?}: {v}");
+        }
     }
 }

@@ -82,6 +82,10 @@ pub fn texel_boxes(
     let (dx, dy) = fp.axes();
     let (dir, major, minor) = principal_axes(dx, dy);
     let n = slice_count(major, minor, min_side, max_boxes.min(MAX_SLICES));
+    // Beyond the slice limit the anisotropy is clamped as pbrt-v4's EWA clamps it: the
+    // minor axis is widened (each piece's box grows by the factor, up to the piece's
+    // bounding box), trading aliasing for blur.
+    let widen = (major / minor.max(min_side) / n as f64).max(1.0);
     let (lo, hi) = fp.bounds();
     let bb = hi - lo;
     // A quad that fills its bounding box is that box: one box is exact.
@@ -102,7 +106,7 @@ pub fn texel_boxes(
             center: s.center + shift,
             corners: [s.min, DVec2::new(s.max.x, s.min.y), s.max, DVec2::new(s.min.x, s.max.y)],
         };
-        *o = (shrunk_box(&piece, s.area, min_side), s.weight);
+        *o = (shrunk_box(&piece, s.area * widen, min_side), s.weight);
     }
     if !out[..len].iter().all(|(b, w)| b.min.is_finite() && b.max.is_finite() && w.is_finite()) {
         let mut single_only = [(single, 0.0); MAX_SLICES];
