@@ -1,11 +1,16 @@
 //! Texture filtering speed: SAT build throughput and per-query cost of each filter for
-//! footprints from 1 to 1,000,000 texels, plus each structure's bytes per texel.
+//! footprints from 1 to 1,000,000 texels, plus each structure's bytes per texel, and the
+//! anisotropic SAT's cost on long diagonal footprints (anisotropy 4, 16, 64) next to the
+//! single-box SAT and EWA.
 //!
 //! Run briefly: `cargo bench --no-default-features --bench texture -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use glam::DVec2;
 use glam::Vec2;
 use satrender::footprint::{BundleCase, UvFootprint};
+use satrender::texture::filter::{Filter, SatFilter, TexelFootprint, MAX_SLICES};
+use satrender::texture::mip_chain::MipChain;
 use satrender::texture::sat::SummedAreaTable;
 use satrender::texture::{
     ColorSpace, FilterKind, PreparedTexture, Sampler, TexelImage, Texels, Texture, WrapMode,
@@ -93,5 +98,49 @@ fn queries(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sat_build, queries);
+/// 1024 footprints of 256 texels with the given anisotropy, at 20 to 70 degrees to the
+/// texture axes, in texel space.
+fn anisotropic_footprints(ratio: f64) -> Vec<TexelFootprint> {
+    let minor = (256.0 / ratio).sqrt();
+    (0..1024)
+        .map(|k| {
+            let t = f64::from(k);
+            let c = DVec2::new((t * 0.618_034).fract(), (t * 0.414_214).fract()) * f64::from(SIZE);
+            let a = (20.0 + 50.0 * (t * 0.754_877).fract()).to_radians();
+            let (u, v) = (DVec2::new(a.cos(), a.sin()), DVec2::new(-a.sin(), a.cos()));
+            let (dx, dy) = (u * minor * ratio, v * minor);
+            let h = |p: f64, q: f64| c + 0.5 * (p * dx + q * dy);
+            TexelFootprint {
+                center: c,
+                corners: [h(-1.0, -1.0), h(1.0, -1.0), h(1.0, 1.0), h(-1.0, 1.0)],
+            }
+        })
+        .collect()
+}
+
+fn anisotropic(c: &mut Criterion) {
+    let img = rgba8(SIZE);
+    let (r, sat) = (WrapMode::Repeat, SummedAreaTable::new(&img));
+    let filters: [(&str, Box<dyn Filter>); 3] = [
+        ("sat", Box::new(SatFilter::with_max_boxes(sat.clone(), r, r, MAX_SLICES))),
+        ("sat_single_box", Box::new(SatFilter::with_max_boxes(sat, r, r, 1))),
+        ("ewa", Box::new(satrender::texture::filter::EwaFilter::new(MipChain::new(&img), r, r))),
+    ];
+    let mut g = c.benchmark_group("anisotropic_256_texels");
+    for ratio in [4.0, 16.0, 64.0] {
+        let fps = anisotropic_footprints(ratio);
+        for (name, f) in &filters {
+            g.bench_with_input(BenchmarkId::new(*name, ratio as u64), &fps, |b, fps| {
+                let mut i = 0usize;
+                b.iter(|| {
+                    i = (i + 1) & 1023;
+                    black_box(f.filter(&fps[i]))
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, sat_build, queries, anisotropic);
 criterion_main!(benches);
