@@ -67,10 +67,10 @@ fn shrunk_box(fp: &TexelFootprint, area: f64, min_side: f64) -> TexelBox {
 }
 
 /// The weighted boxes the SAT filter averages over for `fp`, at most `max_boxes` of them
-/// (clamped to `1..=`[`MAX_SLICES`]); `min_side` as in [`texel_box`]. The weights sum to
-/// 1. With `max_boxes = 1`, or when one box suffices (anisotropy at most 1 after widening
-/// the minor axis to `min_side`, or a footprint filling its bounding box), this is
-/// `[(texel_box(fp, min_side), 1.0)]`.
+/// (clamped to `1..=`[`MAX_SLICES`]); `min_side` as in [`texel_box`]. The weights sum
+/// to one. With `max_boxes = 1`, or when one box suffices (anisotropy at most 1 after
+/// widening the minor axis to `min_side`, or a footprint filling its bounding box), this
+/// is `[(texel_box(fp, min_side), 1.0)]`.
 pub fn texel_boxes(
     fp: &TexelFootprint,
     min_side: f64,
