@@ -131,8 +131,9 @@ pub fn slice_count(major: f64, minor: f64, min_width: f64, max_slices: usize) ->
     if !ratio.is_finite() || ratio <= 1.0 {
         return 1;
     }
-    // A ratio a rounding error above an integer needs no extra slice.
-    let n = (ratio * (1.0 - 1e-9)).ceil();
+    // A ratio a rounding error above an integer needs no extra slice. Footprints come
+    // from f32 UVs: an isotropic one far from the origin can measure 1 + 1e-5.
+    let n = (ratio * (1.0 - 1e-3)).ceil();
     (n as usize).clamp(1, max_slices.max(1))
 }
 
@@ -214,6 +215,8 @@ mod tests {
     fn slice_count_rounds_up_clamps_and_respects_the_minimum_width() {
         assert_eq!(slice_count(4.0, 1.0, 1.0, 16), 4);
         assert_eq!(slice_count(4.0 + 1e-12, 1.0, 1.0, 16), 4);
+        assert_eq!(slice_count(1.0 + 1e-5, 1.0, 1.0, 16), 1);
+        assert_eq!(slice_count(1.01, 1.0, 1.0, 16), 2);
         assert_eq!(slice_count(4.5, 1.0, 1.0, 16), 5);
         assert_eq!(slice_count(100.0, 1.0, 1.0, 16), 16);
         assert_eq!(slice_count(0.9, 0.01, 1.0, 16), 1);
