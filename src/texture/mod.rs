@@ -128,7 +128,8 @@ pub enum FilterKind {
     Bilinear,
     /// Trilinear mip-mapping.
     Trilinear,
-    /// Summed-area table box average over the footprint (the default).
+    /// Summed-area table box averages over the footprint (the default); anisotropic: long
+    /// footprints are cut into up to 16 pieces along their major axis, one box each.
     #[default]
     Sat,
     /// Elliptical weighted average (pbrt-v4's parameters), the quality anchor.
