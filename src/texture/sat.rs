@@ -147,6 +147,9 @@ struct AxisTerms {
     extent: f64,
 }
 
+/// Box extents below this fraction of their coordinates' magnitude are points.
+const MIN_RELATIVE_EXTENT: f64 = 1e-9;
+
 impl AxisTerms {
     /// Terms for `[x0, x1)` on an axis of `n` texels. A zero-width extent is taken as
     /// the limit of a vanishing box: the texel under the point (extent 1, weights on
@@ -155,12 +158,15 @@ impl AxisTerms {
         let mut t = Self { idx: [0; MAX_TERMS], w: [0.0; MAX_TERMS], len: 0, extent: 1.0 };
         let (x0, x1) = (sanitize(x0), sanitize(x1));
         let (lo, hi) = if x0 <= x1 { (x0, x1) } else { (x1, x0) };
-        if hi > lo {
+        // An extent within round-off of zero relative to its position is a point: the
+        // prefix differences would be cancellation noise divided by a tiny width
+        // (fuzz finding F5: width -7e-15 averaged to 1.004 on [0, 1] data).
+        if hi - lo > MIN_RELATIVE_EXTENT * lo.abs().max(hi.abs()).max(1.0) {
             t.extent = hi - lo;
             t.cumulative(hi, n, mode, 1.0);
             t.cumulative(lo, n, mode, -1.0);
         } else {
-            let k = wrap_index(floor_index(lo), n, mode);
+            let k = wrap_index(floor_index(0.5 * (lo + hi)), n, mode);
             t.push(k + 1, 1.0);
             t.push(k, -1.0);
         }
