@@ -1,10 +1,15 @@
-//! Primary-ray throughput of the pure-Rust BVH next to obvhs 0.4 (CWBVH, single rays)
-//! and bvh 0.13, traced on the same rays in the same run, one thread.
+//! Primary-ray throughput of the pure-Rust BVH next to obvhs 0.4 (CWBVH, single rays),
+//! bvh 0.13 and (feature `embree`) Embree, traced on the same rays in the same run, one
+//! thread. Embree's best bundle strategy is the shared-corner grid in 16-wide coherent
+//! packets: the `packet16` rays below are that grid's layout (4x4 blocks of
+//! neighbouring pixel-spaced rays, `crate::camera::grid::block_slot`).
 //!
 //! Scenes: DamagedHelmet (positions and indices read here with the `gltf` crate, node
 //! transforms applied) and a generated displaced sphere of 1.5 M triangles.
-//! Run briefly: `cargo bench --bench bvh --no-default-features -- --warm-up-time 1
-//! --measurement-time 3`. Throughput is in rays (criterion's "elem/s").
+//! Run briefly: `cargo bench --bench bvh -- --warm-up-time 1 --measurement-time 3`
+//! (add `--no-default-features` without Embree). Throughput is in rays (criterion's
+//! "elem/s"). `SATRENDER_BENCH_THREADS=2` also traces the packet strategies on two
+//! threads (rayon, rays split into 64-packet chunks).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::{Mat4, Vec3, Vec3A};
@@ -208,6 +213,20 @@ fn bench_scene(c: &mut Criterion, scene: &Scene) {
         st.memory_bytes as f64 / 1e6
     );
 
+    #[cfg(feature = "embree")]
+    let embree = {
+        satrender::accel::prepare_thread();
+        let e = satrender::accel::embree_backend::EmbreeAccel::build(&views).expect("embree build");
+        let es = e.stats();
+        eprintln!(
+            "[{}] embree: build {:.3} s, {:.1} MB",
+            scene.name,
+            es.build_seconds,
+            es.memory_bytes as f64 / 1e6
+        );
+        e
+    };
+
     // obvhs: triangles reordered to the tree's primitive order (its own examples do so).
     let otris: Vec<obvhs::triangle::Triangle> = scene
         .meshes
@@ -285,6 +304,50 @@ fn bench_scene(c: &mut Criterion, scene: &Scene) {
             })
         });
     }
+    #[cfg(feature = "embree")]
+    {
+        // Same rays, same order: the hits must be the same up to edge ties.
+        let mut eh = vec![None; block.len()];
+        let mut oh = vec![None; block.len()];
+        embree.intersect_packets(&block, &mut eh, 16);
+        ours.intersect_packets(&block, &mut oh, 16);
+        let same = eh
+            .iter()
+            .zip(&oh)
+            .filter(|(a, b)| match (a, b) {
+                (Some(a), Some(b)) => a.geom_id == b.geom_id && a.prim_id == b.prim_id,
+                (None, None) => true,
+                _ => false,
+            })
+            .count();
+        eprintln!(
+            "[{}] embree packet16 agrees with ours on {:.3}% of rays",
+            scene.name,
+            100.0 * same as f64 / block.len() as f64
+        );
+        g.bench_function("embree-single", |bch| {
+            bch.iter(|| {
+                embree.intersect_packets(&single, &mut hits[..single.len()], 1);
+                hits[0]
+            })
+        });
+        g.bench_function("embree-packet16", |bch| {
+            bch.iter(|| {
+                embree.intersect_packets(&block, &mut hits[..block.len()], 16);
+                hits[0]
+            })
+        });
+        if threads2() {
+            g.bench_function("embree-packet16-2threads", |bch| {
+                bch.iter(|| par_packets(&embree, &block, &mut hits[..block.len()], 16))
+            });
+        }
+    }
+    if threads2() {
+        g.bench_function("satrender-packet16-2threads", |bch| {
+            bch.iter(|| par_packets(&ours, &block, &mut hits[..block.len()], 16))
+        });
+    }
     g.bench_function("satrender-occluded-packet16", |bch| {
         let mut occ = vec![false; block.len()];
         bch.iter(|| {
@@ -336,7 +399,54 @@ fn bench_scene(c: &mut Criterion, scene: &Scene) {
     g.finish();
 }
 
+/// Whether `SATRENDER_BENCH_THREADS=2` asks for the two-thread runs.
+fn threads2() -> bool {
+    std::env::var("SATRENDER_BENCH_THREADS").is_ok_and(|v| v.trim() == "2")
+}
+
+/// Traces `rays` in `width`-groups on a two-thread rayon pool, 64 groups per task.
+fn par_packets(a: &dyn Accel, rays: &[Ray], hits: &mut [Option<Hit>], width: usize) -> bool {
+    use rayon::prelude::*;
+    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+    let pool = POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .start_handler(|_| satrender::accel::prepare_thread())
+            .build()
+            .expect("two-thread pool")
+    });
+    let chunk = 64 * width;
+    pool.install(|| {
+        rays.par_chunks(chunk)
+            .zip(hits.par_chunks_mut(chunk))
+            .for_each(|(r, h)| a.intersect_packets(r, h, width));
+    });
+    hits[0].is_some()
+}
+
+/// `SATRENDER_BENCH_ONCE=1`: trace the DamagedHelmet packet strategies once each and
+/// exit, without criterion: a fixed workload for instruction counts under
+/// `valgrind --tool=callgrind` (repeatable on a loaded machine, unlike timings).
+fn once() {
+    let scene = load_helmet();
+    let views: Vec<TriangleMesh<'_>> =
+        scene.meshes.iter().map(|(p, i)| TriangleMesh { positions: p, indices: i }).collect();
+    let ours = Bvh::build(&views).expect("build");
+    let cam = Pinhole::fit(&scene, scene.distance);
+    let (block, bundle) = (blocks(&cam), bundles(&cam));
+    let mut hits = vec![None; bundle.len()];
+    ours.intersect_packets(&block, &mut hits[..block.len()], 16);
+    let n16 = hits[..block.len()].iter().filter(|h| h.is_some()).count();
+    ours.intersect_packets(&bundle, &mut hits, 5);
+    let n5 = hits.iter().filter(|h| h.is_some()).count();
+    eprintln!("once ({}): packet16 {n16} hits, bundle5 {n5} hits", ours.isa().name());
+}
+
 fn benches(c: &mut Criterion) {
+    if std::env::var_os("SATRENDER_BENCH_ONCE").is_some() {
+        once();
+        std::process::exit(0);
+    }
     // One thread, as the comparison asks (our build is parallel; tracing is serial here).
     // SATRENDER_BENCH_SCENES=helmet|sphere limits the run to one scene.
     let only = std::env::var("SATRENDER_BENCH_SCENES").unwrap_or_default();

@@ -4,9 +4,9 @@
 use glam::Vec3;
 use satrender::accel::brute::BruteForce;
 use satrender::accel::bvh::node::{Node8, WIDTH};
-use satrender::accel::bvh::packet::{Frustum, Packet};
+use satrender::accel::bvh::packet::{Frustum, Packet, TriLanes};
 use satrender::accel::bvh::simd::{self, Isa};
-use satrender::accel::bvh::triangle::{Best, RayPre, Tri4};
+use satrender::accel::bvh::triangle::{intersect_lane, Best, RayPre, Tri4};
 use satrender::accel::bvh::Bvh;
 use satrender::accel::{Accel, TriangleMesh, MAX_PACKET};
 use satrender::ray::{Hit, Ray};
@@ -337,6 +337,92 @@ fn simd_kernels_equal_scalar_kernels() {
         node_hits > 500 && tri_hits > 300 && box_hits > 1000 && frustum_kept > 1000,
         "weak test: {node_hits} {tri_hits} {box_hits} {frustum_kept}"
     );
+}
+
+#[test]
+fn packet_triangle_kernel_equals_single_ray_test() {
+    // One triangle against up to 16 rays at once must give, lane by lane, exactly the
+    // single-ray watertight result (edge lanes are flagged for the per-ray fallback).
+    let mut rng = Rng(11);
+    let isas = Isa::available();
+    let (mut hits, mut edges, mut shared) = (0, 0, 0);
+    for it in 0..3000 {
+        let mut blk = Tri4::empty();
+        let count = 1 + (rng.next() % 4) as usize;
+        let centre = rng.v();
+        for l in 0..count {
+            for vtx in 0..3 {
+                // Lanes after the first share an edge with it; some triangles are tiny.
+                let p = if l > 0 && vtx < 2 {
+                    blk.vertex(vtx, 0)
+                } else {
+                    centre + rng.v() * if it % 7 == 0 { 1e-3 } else { 0.5 }
+                };
+                for a in 0..3 {
+                    blk.p[vtx][a][l] = p[a];
+                }
+            }
+            blk.id[l] = l as u32;
+        }
+        // A coherent group: one origin (or nearby origins), directions spread over the
+        // block; some aimed exactly at a vertex or an edge midpoint.
+        let m = 1 + (rng.next() % MAX_PACKET as u64) as usize;
+        let eye = centre + rng.v().normalize_or(Vec3::Z) * 3.0;
+        let shared_origin = it % 2 == 0;
+        let rays: Vec<Ray> = (0..m)
+            .map(|i| {
+                let o = if shared_origin { eye } else { eye + rng.v() * 0.05 };
+                let aim = match i % 5 {
+                    0 => blk.vertex(0, 0),
+                    1 => (blk.vertex(0, 0) + blk.vertex(1, 0)) * 0.5,
+                    _ => centre + rng.v() * 0.4,
+                };
+                let mut r = Ray::new(o, aim - o);
+                if i % 4 == 3 {
+                    r.tfar = 3.0;
+                }
+                if i % 9 == 8 {
+                    r = Ray::INACTIVE;
+                }
+                r
+            })
+            .collect();
+        let (p, active) = Packet::new(&rays);
+        let Some(perm) = p.perm else { continue };
+        shared += 1;
+        let pres: Vec<RayPre> = rays.iter().map(RayPre::new).collect();
+        for tri in 0..count {
+            let mut want = TriLanes::new();
+            let w = simd::packet_tri_kernel(Isa::Scalar, &blk, tri, &p, perm, active, &mut want);
+            assert_eq!(w.0 & w.1, 0, "a lane is both hit and edge");
+            assert_eq!((w.0 | w.1) & !active, 0, "inactive lane reported");
+            for (l, pre) in pres.iter().enumerate() {
+                if active & (1 << l) == 0 {
+                    continue;
+                }
+                let single = intersect_lane(&blk, tri, pre, rays[l].tfar);
+                if w.1 & (1 << l) != 0 {
+                    edges += 1;
+                    continue;
+                }
+                let got = (w.0 & (1 << l) != 0).then(|| (want.t[l], want.u[l], want.v[l]));
+                assert_eq!(single.map(|h| (h.t, h.u, h.v)), got, "lane {l} vs single ray");
+                hits += got.is_some() as usize;
+            }
+            for &isa in &isas {
+                let mut out = TriLanes::new();
+                let g = simd::packet_tri_kernel(isa, &blk, tri, &p, perm, active, &mut out);
+                assert_eq!(w, g, "{} packet triangle masks", isa.name());
+                for l in 0..MAX_PACKET {
+                    if w.0 & (1 << l) != 0 {
+                        let a = (want.t[l], want.u[l], want.v[l]);
+                        assert_eq!(a, (out.t[l], out.u[l], out.v[l]), "{} lane {l}", isa.name());
+                    }
+                }
+            }
+        }
+    }
+    assert!(hits > 2000 && edges > 20 && shared > 2000, "weak test: {hits} {edges} {shared}");
 }
 
 #[test]

@@ -19,14 +19,15 @@
 use super::node::{is_leaf, leaf_parts, ChildRef, WIDTH};
 use super::simd::Kernels;
 use super::traverse::{Stack, Tree, ROBUST_EXIT};
-use super::triangle::{safe_rcp, Best, RayPre};
+use super::triangle::{finish, intersect_lane, safe_rcp, Best, LaneHit, RayPre, Tri4};
+use crate::accel::triangle::WatertightRay;
 use crate::accel::MAX_PACKET;
 use crate::ray::Ray;
 
 /// Lane mask of a packet.
 pub type Mask = u16;
 
-/// Up to 16 rays, structure-of-arrays, for box tests over rays.
+/// Up to 16 rays, structure-of-arrays, for box tests and triangle tests over rays.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct Packet {
@@ -38,6 +39,11 @@ pub struct Packet {
     pub tnear: [f32; MAX_PACKET],
     /// Upper bounds: the current closest hit (or `-inf` for finished any-hit rays).
     pub tfar: [f32; MAX_PACKET],
+    /// Watertight shear constants per lane (`WatertightRay::{sx, sy, sz}`).
+    pub shear: [[f32; MAX_PACKET]; 3],
+    /// The axis permutation `(kx, ky, kz)` of the watertight test, when every active
+    /// ray shares it (then one triangle can be tested against all rays at once).
+    pub perm: Option<[usize; 3]>,
 }
 
 impl Packet {
@@ -49,8 +55,12 @@ impl Packet {
             inv: [[1.0; MAX_PACKET]; 3],
             tnear: [1.0; MAX_PACKET],
             tfar: [f32::NEG_INFINITY; MAX_PACKET],
+            shear: [[0.0; MAX_PACKET]; 3],
+            perm: None,
         };
         let mut active = 0;
+        let mut perm = None;
+        let mut uniform = true;
         for (l, r) in rays.iter().enumerate().take(MAX_PACKET) {
             let d = r.dir.to_array();
             let o = r.org.to_array();
@@ -62,7 +72,14 @@ impl Packet {
             p.tfar[l] = r.tfar;
             if r.tnear <= r.tfar {
                 active |= 1 << l;
+                let w = WatertightRay::new(r.dir);
+                (p.shear[0][l], p.shear[1][l], p.shear[2][l]) = (w.sx, w.sy, w.sz);
+                let k = [w.kx, w.ky, w.kz];
+                uniform &= *perm.get_or_insert(k) == k;
             }
+        }
+        if uniform {
+            p.perm = perm;
         }
         (p, active)
     }
@@ -100,6 +117,85 @@ pub fn open_lanes_scalar(p: &Packet, d: f32, lanes: Mask) -> Mask {
         }
     }
     keep & lanes
+}
+
+/// Per-lane results of one triangle against a packet ([`packet_tri_scalar`]).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct TriLanes {
+    /// Distance per lane (meaningful on hit lanes).
+    pub t: [f32; MAX_PACKET],
+    /// Weight of vertex 1 per lane.
+    pub u: [f32; MAX_PACKET],
+    /// Weight of vertex 2 per lane.
+    pub v: [f32; MAX_PACKET],
+}
+
+impl TriLanes {
+    /// All zeros.
+    pub const fn new() -> Self {
+        Self { t: [0.0; MAX_PACKET], u: [0.0; MAX_PACKET], v: [0.0; MAX_PACKET] }
+    }
+}
+
+impl Default for TriLanes {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Scalar reference: triangle `tri` of block `b` against the rays of `lanes`, which
+/// share the axis permutation `perm = (kx, ky, kz)`: exactly the operations of
+/// [`intersect_lane`] with `tmax = p.tfar[l]`, lane by lane. Returns the lanes hit with
+/// `tnear < t <= tfar` (results in `out`) and the lanes where an edge function is
+/// exactly zero: those need the double-precision fallback and are left to the caller
+/// ([`intersect_lane`]), as the single-ray kernels do.
+#[inline(always)]
+pub fn packet_tri_scalar(
+    b: &Tri4,
+    tri: usize,
+    p: &Packet,
+    perm: [usize; 3],
+    lanes: Mask,
+    out: &mut TriLanes,
+) -> (Mask, Mask) {
+    let [kx, ky, kz] = perm;
+    let q = &b.p;
+    let (mut hit, mut edge) = (0, 0);
+    for l in 0..MAX_PACKET {
+        if lanes & (1 << l) == 0 {
+            continue;
+        }
+        let o = |a: usize| p.o[a][l];
+        let a_x = q[0][kx][tri] - o(kx);
+        let a_y = q[0][ky][tri] - o(ky);
+        let a_z = q[0][kz][tri] - o(kz);
+        let b_x = q[1][kx][tri] - o(kx);
+        let b_y = q[1][ky][tri] - o(ky);
+        let b_z = q[1][kz][tri] - o(kz);
+        let c_x = q[2][kx][tri] - o(kx);
+        let c_y = q[2][ky][tri] - o(ky);
+        let c_z = q[2][kz][tri] - o(kz);
+        let (sx, sy, sz) = (p.shear[0][l], p.shear[1][l], p.shear[2][l]);
+        let ax = a_x - sx * a_z;
+        let ay = a_y - sy * a_z;
+        let bx = b_x - sx * b_z;
+        let by = b_y - sy * b_z;
+        let cx = c_x - sx * c_z;
+        let cy = c_y - sy * c_z;
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let ww = bx * ay - by * ax;
+        if u == 0.0 || v == 0.0 || ww == 0.0 {
+            edge |= 1 << l;
+            continue;
+        }
+        if let Some(h) = finish(u, v, ww, sz * a_z, sz * b_z, sz * c_z, p.tnear[l], p.tfar[l]) {
+            (out.t[l], out.u[l], out.v[l]) = (h.t, h.u, h.v);
+            hit |= 1 << l;
+        }
+    }
+    (hit, edge)
 }
 
 /// Interval bounds of a group's rays, per axis, for [`frustum_scalar`].
@@ -299,22 +395,63 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
         return;
     }
     let mut pre = [None; MAX_PACKET];
+    let mut out = TriLanes::new();
+    let perm = p.perm;
     walk(k, tree, &mut p, active, |p, b, count, lanes| {
         let blk = &tree.blocks[b];
-        let mut m = lanes;
-        while m != 0 {
-            let l = m.trailing_zeros() as usize;
-            m &= m - 1;
-            let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
-            let before = best[l].id;
-            k.block(blk, count, r, &mut best[l]);
-            if best[l].id != before {
-                best[l].block = b as u32;
-                p.tfar[l] = best[l].t;
+        match perm {
+            // Enough rays for the lane-parallel test to beat one 4-triangle test per ray.
+            Some(perm) if lanes.count_ones() as usize >= k.min_tri_lanes(count, lanes) => {
+                for tri in 0..count {
+                    let (hit, edge) = k.packet_tri(blk, tri, p, perm, lanes, &mut out);
+                    let id = blk.id[tri];
+                    let mut m = hit;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        let h = LaneHit { t: out.t[l], u: out.u[l], v: out.v[l] };
+                        offer(&mut best[l], p, l, b, h, id);
+                    }
+                    let mut m = edge;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
+                        if let Some(h) = intersect_lane(blk, tri, r, best[l].t) {
+                            offer(&mut best[l], p, l, b, h, id);
+                        }
+                    }
+                }
+            }
+            _ => {
+                let mut m = lanes;
+                while m != 0 {
+                    let l = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
+                    let before = best[l].id;
+                    k.block(blk, count, r, &mut best[l]);
+                    if best[l].id != before {
+                        best[l].block = b as u32;
+                        p.tfar[l] = best[l].t;
+                    }
+                }
             }
         }
         lanes
     });
+}
+
+/// Offers hit `h` of triangle `id` (in block `b`) to lane `l`, keeping the packet's
+/// `tfar` equal to the lane's best distance.
+#[inline(always)]
+fn offer(best: &mut Best, p: &mut Packet, l: usize, b: usize, h: LaneHit, id: u32) {
+    let before = best.id;
+    best.offer(h, id);
+    if best.id != before {
+        best.block = b as u32;
+        p.tfar[l] = best.t;
+    }
 }
 
 /// Occlusion of up to 16 rays; `out[l]` is set for each blocked lane.

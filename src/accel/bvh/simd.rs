@@ -21,7 +21,8 @@
 
 use super::node::{Node8, WIDTH};
 use super::packet::{
-    self, frustum_scalar, open_lanes_scalar, packet_box_scalar, Frustum, Mask, Packet,
+    self, frustum_scalar, open_lanes_scalar, packet_box_scalar, packet_tri_scalar, Frustum, Mask,
+    Packet, TriLanes,
 };
 use super::traverse::{self, node_scalar, Tree, ROBUST_EXIT};
 use super::triangle::{intersect_lane, Best, LaneHit, RayPre, Tri4};
@@ -41,6 +42,21 @@ pub trait Kernels: Copy {
     fn packet_box(self, p: &Packet, lo: [f32; 3], hi: [f32; 3], active: Mask) -> Mask;
     /// The lanes whose `tfar` still reaches `d` (see [`open_lanes_scalar`]).
     fn open_lanes(self, p: &Packet, d: f32, lanes: Mask) -> Mask;
+    /// Triangle `tri` of `b` against the packet's rays of `lanes` sharing `perm`
+    /// (see [`packet_tri_scalar`]): `(hit lanes, edge lanes)`.
+    fn packet_tri(
+        self,
+        b: &Tri4,
+        tri: usize,
+        p: &Packet,
+        perm: [usize; 3],
+        lanes: Mask,
+        out: &mut TriLanes,
+    ) -> (Mask, Mask);
+    /// Fewest active rays for which testing the `count` triangles of a leaf across
+    /// rays (one [`Kernels::packet_tri`] per triangle) is cheaper than one
+    /// [`Kernels::block`] per ray.
+    fn min_tri_lanes(self, count: usize, lanes: Mask) -> usize;
 }
 
 /// Scalar reference kernels.
@@ -80,6 +96,26 @@ impl Kernels for Scalar {
     #[inline(always)]
     fn open_lanes(self, p: &Packet, d: f32, lanes: Mask) -> Mask {
         open_lanes_scalar(p, d, lanes)
+    }
+
+    #[inline(always)]
+    fn packet_tri(
+        self,
+        b: &Tri4,
+        tri: usize,
+        p: &Packet,
+        perm: [usize; 3],
+        lanes: Mask,
+        out: &mut TriLanes,
+    ) -> (Mask, Mask) {
+        packet_tri_scalar(b, tri, p, perm, lanes, out)
+    }
+
+    /// Same work either way in scalar code: always across rays, so the scalar
+    /// reference runs (and tests check) the packet path.
+    #[inline(always)]
+    fn min_tri_lanes(self, _count: usize, _lanes: Mask) -> usize {
+        0
     }
 }
 
@@ -198,6 +234,25 @@ pub fn open_lanes_kernel(isa: Isa, p: &Packet, d: f32, lanes: Mask) -> Mask {
         #[cfg(target_arch = "x86_64")]
         Some(x86::Token::Avx512(k)) => k.open_lanes(p, d, lanes),
         _ => Scalar.open_lanes(p, d, lanes),
+    }
+}
+
+/// Runs the packet triangle kernel of `isa` on its own (for tests).
+pub fn packet_tri_kernel(
+    isa: Isa,
+    b: &Tri4,
+    tri: usize,
+    p: &Packet,
+    perm: [usize; 3],
+    lanes: Mask,
+    out: &mut TriLanes,
+) -> (Mask, Mask) {
+    match x86::token(isa) {
+        #[cfg(target_arch = "x86_64")]
+        Some(x86::Token::Avx2(k)) => k.packet_tri(b, tri, p, perm, lanes, out),
+        #[cfg(target_arch = "x86_64")]
+        Some(x86::Token::Avx512(k)) => k.packet_tri(b, tri, p, perm, lanes, out),
+        _ => Scalar.packet_tri(b, tri, p, perm, lanes, out),
     }
 }
 
@@ -375,6 +430,32 @@ mod x86 {
             // SAFETY: the token proves AVX2 is available.
             unsafe { open_lanes_avx2(p, d, lanes) }
         }
+        #[inline(always)]
+        fn packet_tri(
+            self,
+            b: &Tri4,
+            tri: usize,
+            p: &Packet,
+            perm: [usize; 3],
+            lanes: Mask,
+            out: &mut TriLanes,
+        ) -> (Mask, Mask) {
+            let (mut hit, mut edge) = (0, 0);
+            for h in 0..2 {
+                if (lanes >> (8 * h)) & 0xff != 0 {
+                    // SAFETY: the token proves AVX2 is available; `h < 2`.
+                    let (a, e) = unsafe { packet_tri_avx2(b, tri, p, perm, h, out) };
+                    (hit, edge) = (hit | a << (8 * h), edge | e << (8 * h));
+                }
+            }
+            (hit & lanes, edge & lanes)
+        }
+        /// One 8-ray pass per triangle and occupied half against one 4-wide test per
+        /// ray.
+        #[inline(always)]
+        fn min_tri_lanes(self, count: usize, lanes: Mask) -> usize {
+            count * ((lanes & 0xff != 0) as usize + (lanes >> 8 != 0) as usize)
+        }
     }
 
     impl Kernels for Avx512Token {
@@ -402,6 +483,44 @@ mod x86 {
         #[inline(always)]
         fn open_lanes(self, p: &Packet, d: f32, lanes: Mask) -> Mask {
             Avx2Token(()).open_lanes(p, d, lanes)
+        }
+        #[cfg(feature = "avx512")]
+        #[inline(always)]
+        fn packet_tri(
+            self,
+            b: &Tri4,
+            tri: usize,
+            p: &Packet,
+            perm: [usize; 3],
+            lanes: Mask,
+            out: &mut TriLanes,
+        ) -> (Mask, Mask) {
+            // SAFETY: the token proves AVX-512F is available.
+            unsafe { packet_tri_avx512(b, tri, p, perm, lanes, out) }
+        }
+        #[cfg(not(feature = "avx512"))]
+        #[inline(always)]
+        fn packet_tri(
+            self,
+            b: &Tri4,
+            tri: usize,
+            p: &Packet,
+            perm: [usize; 3],
+            lanes: Mask,
+            out: &mut TriLanes,
+        ) -> (Mask, Mask) {
+            Avx2Token(()).packet_tri(b, tri, p, perm, lanes, out)
+        }
+        /// One 16-ray pass per triangle against one 4-wide test per ray.
+        #[cfg(feature = "avx512")]
+        #[inline(always)]
+        fn min_tri_lanes(self, count: usize, _lanes: Mask) -> usize {
+            count
+        }
+        #[cfg(not(feature = "avx512"))]
+        #[inline(always)]
+        fn min_tri_lanes(self, count: usize, lanes: Mask) -> usize {
+            Avx2Token(()).min_tri_lanes(count, lanes)
         }
     }
 
@@ -588,6 +707,154 @@ mod x86 {
             }
         }
         (mask, to, uo, vo)
+    }
+
+    /// Triangle `tri` of `b` against rays `8h..8h + 8` of the packet, which share the
+    /// permutation `perm`: [`packet_tri_scalar`] with 8 rays per vector, same IEEE
+    /// operations in the same order. Returns `(hit, edge)` masks of the 8 lanes (not
+    /// yet masked by the active lanes) and writes `t, u, v` of lanes `8h..8h + 8`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, and `h < 2`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn packet_tri_avx2(
+        b: &Tri4,
+        tri: usize,
+        p: &Packet,
+        perm: [usize; 3],
+        h: usize,
+        out: &mut TriLanes,
+    ) -> (Mask, Mask) {
+        let [kx, ky, kz] = perm;
+        let q = &b.p;
+        // SAFETY: AVX2 is available and `h < 2` (caller contract): every load reads
+        // elements `8h..8h + 8` of a 16-element array, every store writes them.
+        unsafe {
+            let ld = |a: &[f32; 16]| _mm256_loadu_ps(a.as_ptr().add(8 * h));
+            let vx = |v: usize, a: usize| _mm256_set1_ps(q[v][a][tri]);
+            let (ox, oy, oz) = (ld(&p.o[kx]), ld(&p.o[ky]), ld(&p.o[kz]));
+            let a_x = _mm256_sub_ps(vx(0, kx), ox);
+            let a_y = _mm256_sub_ps(vx(0, ky), oy);
+            let a_z = _mm256_sub_ps(vx(0, kz), oz);
+            let b_x = _mm256_sub_ps(vx(1, kx), ox);
+            let b_y = _mm256_sub_ps(vx(1, ky), oy);
+            let b_z = _mm256_sub_ps(vx(1, kz), oz);
+            let c_x = _mm256_sub_ps(vx(2, kx), ox);
+            let c_y = _mm256_sub_ps(vx(2, ky), oy);
+            let c_z = _mm256_sub_ps(vx(2, kz), oz);
+            let (sx, sy, sz) = (ld(&p.shear[0]), ld(&p.shear[1]), ld(&p.shear[2]));
+            let ax = _mm256_sub_ps(a_x, _mm256_mul_ps(sx, a_z));
+            let ay = _mm256_sub_ps(a_y, _mm256_mul_ps(sy, a_z));
+            let bx = _mm256_sub_ps(b_x, _mm256_mul_ps(sx, b_z));
+            let by = _mm256_sub_ps(b_y, _mm256_mul_ps(sy, b_z));
+            let cx = _mm256_sub_ps(c_x, _mm256_mul_ps(sx, c_z));
+            let cy = _mm256_sub_ps(c_y, _mm256_mul_ps(sy, c_z));
+            let u = _mm256_sub_ps(_mm256_mul_ps(cx, by), _mm256_mul_ps(cy, bx));
+            let v = _mm256_sub_ps(_mm256_mul_ps(ax, cy), _mm256_mul_ps(ay, cx));
+            let ww = _mm256_sub_ps(_mm256_mul_ps(bx, ay), _mm256_mul_ps(by, ax));
+            let zero = _mm256_setzero_ps();
+            let lt = |x| _mm256_cmp_ps::<_CMP_LT_OQ>(x, zero);
+            let gt = |x| _mm256_cmp_ps::<_CMP_GT_OQ>(x, zero);
+            let eq = |x| _mm256_cmp_ps::<_CMP_EQ_OQ>(x, zero);
+            let neg = _mm256_or_ps(_mm256_or_ps(lt(u), lt(v)), lt(ww));
+            let pos = _mm256_or_ps(_mm256_or_ps(gt(u), gt(v)), gt(ww));
+            let on_edge = _mm256_or_ps(_mm256_or_ps(eq(u), eq(v)), eq(ww));
+            let det = _mm256_add_ps(_mm256_add_ps(u, v), ww);
+            let t_scaled = _mm256_add_ps(
+                _mm256_add_ps(
+                    _mm256_mul_ps(u, _mm256_mul_ps(sz, a_z)),
+                    _mm256_mul_ps(v, _mm256_mul_ps(sz, b_z)),
+                ),
+                _mm256_mul_ps(ww, _mm256_mul_ps(sz, c_z)),
+            );
+            let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+            let t = _mm256_mul_ps(t_scaled, inv_det);
+            let ok = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(t, ld(&p.tnear)),
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(t, ld(&p.tfar)),
+                ),
+            );
+            let hit = _mm256_andnot_ps(_mm256_or_ps(on_edge, _mm256_and_ps(neg, pos)), ok);
+            let st = |a: &mut [f32; 16], x| _mm256_storeu_ps(a.as_mut_ptr().add(8 * h), x);
+            st(&mut out.t, t);
+            st(&mut out.u, _mm256_mul_ps(v, inv_det));
+            st(&mut out.v, _mm256_mul_ps(ww, inv_det));
+            (_mm256_movemask_ps(hit) as Mask, _mm256_movemask_ps(on_edge) as Mask)
+        }
+    }
+
+    /// Triangle `tri` of `b` against all 16 rays of the packet in one vector (the
+    /// AVX-512 form of [`packet_tri_avx2`], same operations).
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F.
+    #[cfg(feature = "avx512")]
+    #[clippy::msrv = "1.89"]
+    #[target_feature(enable = "avx2,avx512f")]
+    #[inline]
+    unsafe fn packet_tri_avx512(
+        b: &Tri4,
+        tri: usize,
+        p: &Packet,
+        perm: [usize; 3],
+        lanes: Mask,
+        out: &mut TriLanes,
+    ) -> (Mask, Mask) {
+        let [kx, ky, kz] = perm;
+        let q = &b.p;
+        // SAFETY: AVX-512F is available (caller contract); every load reads and every
+        // store writes a whole 16-element array.
+        unsafe {
+            let ld = |a: &[f32; 16]| _mm512_loadu_ps(a.as_ptr());
+            let vx = |v: usize, a: usize| _mm512_set1_ps(q[v][a][tri]);
+            let (ox, oy, oz) = (ld(&p.o[kx]), ld(&p.o[ky]), ld(&p.o[kz]));
+            let a_x = _mm512_sub_ps(vx(0, kx), ox);
+            let a_y = _mm512_sub_ps(vx(0, ky), oy);
+            let a_z = _mm512_sub_ps(vx(0, kz), oz);
+            let b_x = _mm512_sub_ps(vx(1, kx), ox);
+            let b_y = _mm512_sub_ps(vx(1, ky), oy);
+            let b_z = _mm512_sub_ps(vx(1, kz), oz);
+            let c_x = _mm512_sub_ps(vx(2, kx), ox);
+            let c_y = _mm512_sub_ps(vx(2, ky), oy);
+            let c_z = _mm512_sub_ps(vx(2, kz), oz);
+            let (sx, sy, sz) = (ld(&p.shear[0]), ld(&p.shear[1]), ld(&p.shear[2]));
+            let ax = _mm512_sub_ps(a_x, _mm512_mul_ps(sx, a_z));
+            let ay = _mm512_sub_ps(a_y, _mm512_mul_ps(sy, a_z));
+            let bx = _mm512_sub_ps(b_x, _mm512_mul_ps(sx, b_z));
+            let by = _mm512_sub_ps(b_y, _mm512_mul_ps(sy, b_z));
+            let cx = _mm512_sub_ps(c_x, _mm512_mul_ps(sx, c_z));
+            let cy = _mm512_sub_ps(c_y, _mm512_mul_ps(sy, c_z));
+            let u = _mm512_sub_ps(_mm512_mul_ps(cx, by), _mm512_mul_ps(cy, bx));
+            let v = _mm512_sub_ps(_mm512_mul_ps(ax, cy), _mm512_mul_ps(ay, cx));
+            let ww = _mm512_sub_ps(_mm512_mul_ps(bx, ay), _mm512_mul_ps(by, ax));
+            let zero = _mm512_setzero_ps();
+            let lt = |x| _mm512_cmp_ps_mask::<_CMP_LT_OQ>(x, zero);
+            let gt = |x| _mm512_cmp_ps_mask::<_CMP_GT_OQ>(x, zero);
+            let eq = |x| _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(x, zero);
+            let neg = lt(u) | lt(v) | lt(ww);
+            let pos = gt(u) | gt(v) | gt(ww);
+            let on_edge = (eq(u) | eq(v) | eq(ww)) & lanes;
+            let det = _mm512_add_ps(_mm512_add_ps(u, v), ww);
+            let t_scaled = _mm512_add_ps(
+                _mm512_add_ps(
+                    _mm512_mul_ps(u, _mm512_mul_ps(sz, a_z)),
+                    _mm512_mul_ps(v, _mm512_mul_ps(sz, b_z)),
+                ),
+                _mm512_mul_ps(ww, _mm512_mul_ps(sz, c_z)),
+            );
+            let inv_det = _mm512_div_ps(_mm512_set1_ps(1.0), det);
+            let t = _mm512_mul_ps(t_scaled, inv_det);
+            let ok = _mm512_cmp_ps_mask::<_CMP_NEQ_OQ>(det, zero)
+                & _mm512_cmp_ps_mask::<_CMP_GT_OQ>(t, ld(&p.tnear))
+                & _mm512_cmp_ps_mask::<_CMP_LE_OQ>(t, ld(&p.tfar));
+            _mm512_storeu_ps(out.t.as_mut_ptr(), t);
+            _mm512_storeu_ps(out.u.as_mut_ptr(), _mm512_mul_ps(v, inv_det));
+            _mm512_storeu_ps(out.v.as_mut_ptr(), _mm512_mul_ps(ww, inv_det));
+            (ok & !(neg & pos) & !on_edge & lanes, on_edge)
+        }
     }
 
     /// A packet's rays against one box, 8 rays per vector (two halves).
