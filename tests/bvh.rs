@@ -378,6 +378,10 @@ fn packet_triangle_kernel_equals_single_ray_test() {
                     _ => centre + rng.v() * 0.4,
                 };
                 let mut r = Ray::new(o, aim - o);
+                if it % 11 == 0 && i % 3 == 1 {
+                    r.dir = rng.v();
+                    r.dir.y = 0.0;
+                }
                 if i % 4 == 3 {
                     r.tfar = 3.0;
                 }
@@ -388,9 +392,22 @@ fn packet_triangle_kernel_equals_single_ray_test() {
             })
             .collect();
         let (p, active) = Packet::new(&rays);
-        let Some(perm) = p.perm else { continue };
-        shared += 1;
         let pres: Vec<RayPre> = rays.iter().map(RayPre::new).collect();
+        // The packet's lane-parallel setup equals the single-ray one.
+        let mut perms = Vec::new();
+        for (l, pre) in pres.iter().enumerate() {
+            if active & (1 << l) != 0 {
+                let w = &pre.w;
+                assert_eq!([0, 1, 2].map(|a| p.inv[a][l]), pre.inv, "lane {l} inv");
+                assert_eq!([p.shear[0][l], p.shear[1][l], p.shear[2][l]], [w.sx, w.sy, w.sz]);
+                perms.push([w.kx, w.ky, w.kz]);
+            }
+        }
+        perms.dedup();
+        assert_eq!(p.perm.is_some(), perms.len() == 1, "uniform permutation flag");
+        let Some(perm) = p.perm else { continue };
+        assert_eq!(perm, perms[0]);
+        shared += 1;
         for tri in 0..count {
             let mut want = TriLanes::new();
             let w = simd::packet_tri_kernel(Isa::Scalar, &blk, tri, &p, perm, active, &mut want);
@@ -422,7 +439,7 @@ fn packet_triangle_kernel_equals_single_ray_test() {
             }
         }
     }
-    assert!(hits > 2000 && edges > 20 && shared > 2000, "weak test: {hits} {edges} {shared}");
+    assert!(hits > 2000 && edges > 20 && shared > 1500, "weak test: {hits} {edges} {shared}");
 }
 
 #[test]

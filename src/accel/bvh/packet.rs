@@ -19,8 +19,7 @@
 use super::node::{is_leaf, leaf_parts, ChildRef, WIDTH};
 use super::simd::Kernels;
 use super::traverse::{Stack, Tree, ROBUST_EXIT};
-use super::triangle::{finish, intersect_lane, safe_rcp, Best, LaneHit, RayPre, Tri4};
-use crate::accel::triangle::WatertightRay;
+use super::triangle::{finish, intersect_lane, Best, LaneHit, RayPre, Tri4};
 use crate::accel::MAX_PACKET;
 use crate::ray::Ray;
 
@@ -49,6 +48,13 @@ pub struct Packet {
 impl Packet {
     /// Packs `rays` (at most 16); lanes past the end and rays with an empty interval
     /// are inactive. Returns the packet and its active mask.
+    ///
+    /// Written lane-parallel (structure-of-arrays loops of selects, no per-lane
+    /// branches) so that, inlined into the AVX traversal, it vectorises; the values
+    /// are those of [`super::triangle::safe_rcp`] and
+    /// [`crate::accel::triangle::WatertightRay::new`] (the same divisions).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // Lane loops over several arrays in lockstep.
     pub fn new(rays: &[Ray]) -> (Self, Mask) {
         let mut p = Packet {
             o: [[0.0; MAX_PACKET]; 3],
@@ -58,28 +64,77 @@ impl Packet {
             shear: [[0.0; MAX_PACKET]; 3],
             perm: None,
         };
-        let mut active = 0;
-        let mut perm = None;
-        let mut uniform = true;
-        for (l, r) in rays.iter().enumerate().take(MAX_PACKET) {
-            let d = r.dir.to_array();
-            let o = r.org.to_array();
+        // Padding lanes get direction +z: harmless, and inactive anyway.
+        let mut d = [[0.0; MAX_PACKET], [0.0; MAX_PACKET], [1.0; MAX_PACKET]];
+        let n = rays.len().min(MAX_PACKET);
+        for (l, r) in rays[..n].iter().enumerate() {
             for a in 0..3 {
-                p.o[a][l] = o[a];
-                p.inv[a][l] = safe_rcp(d[a]);
+                p.o[a][l] = r.org[a];
+                d[a][l] = r.dir[a];
             }
             p.tnear[l] = r.tnear;
             p.tfar[l] = r.tfar;
-            if r.tnear <= r.tfar {
-                active |= 1 << l;
-                let w = WatertightRay::new(r.dir);
-                (p.shear[0][l], p.shear[1][l], p.shear[2][l]) = (w.sx, w.sy, w.sz);
-                let k = [w.kx, w.ky, w.kz];
-                uniform &= *perm.get_or_insert(k) == k;
+        }
+        const TINY: f32 = 1e-18;
+        for a in 0..3 {
+            for l in 0..MAX_PACKET {
+                let x = d[a][l];
+                let r = 1.0 / x;
+                p.inv[a][l] = if x.abs() < TINY { (1.0 / TINY).copysign(x) } else { r };
             }
         }
-        if uniform {
-            p.perm = perm;
+        // The watertight permutation per lane (as `WatertightRay::new`), as a key
+        // `kz | (dir[kz] < 0) << 2`, and the shear constants.
+        let mut key = [0u8; MAX_PACKET];
+        let mut active: Mask = 0;
+        for l in 0..MAX_PACKET {
+            let (x, y, z) = (d[0][l], d[1][l], d[2][l]);
+            let (ax, ay, az) = (x.abs(), y.abs(), z.abs());
+            let kz: u8 = if ax > ay {
+                if ax > az {
+                    0
+                } else {
+                    2
+                }
+            } else if ay > az {
+                1
+            } else {
+                2
+            };
+            let dz = if kz == 0 {
+                x
+            } else if kz == 1 {
+                y
+            } else {
+                z
+            };
+            let neg = dz < 0.0;
+            // (kx, ky) = (kz + 1, kz + 2) mod 3, swapped when dir[kz] < 0.
+            let (d1, d2) = if kz == 0 {
+                (y, z)
+            } else if kz == 1 {
+                (z, x)
+            } else {
+                (x, y)
+            };
+            let (dx, dy) = if neg { (d2, d1) } else { (d1, d2) };
+            p.shear[0][l] = dx / dz;
+            p.shear[1][l] = dy / dz;
+            p.shear[2][l] = 1.0 / dz;
+            key[l] = kz | (neg as u8) << 2;
+            active |= ((l < n && p.tnear[l] <= p.tfar[l]) as Mask) << l;
+        }
+        if active != 0 {
+            let k0 = key[active.trailing_zeros() as usize];
+            let mut same = true;
+            for (l, &k) in key.iter().enumerate() {
+                same &= k == k0 || active & (1 << l) == 0;
+            }
+            if same {
+                let kz = (k0 & 3) as usize;
+                let (kx, ky) = ((kz + 1) % 3, (kz + 2) % 3);
+                p.perm = Some(if k0 & 4 != 0 { [ky, kx, kz] } else { [kx, ky, kz] });
+            }
         }
         (p, active)
     }
