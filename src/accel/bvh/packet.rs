@@ -19,14 +19,14 @@
 use super::node::{is_leaf, leaf_parts, ChildRef, WIDTH};
 use super::simd::Kernels;
 use super::traverse::{Stack, Tree, ROBUST_EXIT};
-use super::triangle::{safe_rcp, Best, RayPre};
+use super::triangle::{finish, intersect_lane, Best, LaneHit, RayPre, Tri4};
 use crate::accel::MAX_PACKET;
 use crate::ray::Ray;
 
 /// Lane mask of a packet.
 pub type Mask = u16;
 
-/// Up to 16 rays, structure-of-arrays, for box tests over rays.
+/// Up to 16 rays, structure-of-arrays, for box tests and triangle tests over rays.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct Packet {
@@ -38,30 +38,102 @@ pub struct Packet {
     pub tnear: [f32; MAX_PACKET],
     /// Upper bounds: the current closest hit (or `-inf` for finished any-hit rays).
     pub tfar: [f32; MAX_PACKET],
+    /// Watertight shear constants per lane (`WatertightRay::{sx, sy, sz}`).
+    pub shear: [[f32; MAX_PACKET]; 3],
+    /// The axis permutation `(kx, ky, kz)` of the watertight test, when every active
+    /// ray shares it (then one triangle can be tested against all rays at once).
+    pub perm: Option<[usize; 3]>,
 }
 
 impl Packet {
     /// Packs `rays` (at most 16); lanes past the end and rays with an empty interval
     /// are inactive. Returns the packet and its active mask.
+    ///
+    /// Written lane-parallel (structure-of-arrays loops of selects, no per-lane
+    /// branches) so that, inlined into the AVX traversal, it vectorises; the values
+    /// are those of [`super::triangle::safe_rcp`] and
+    /// [`crate::accel::triangle::WatertightRay::new`] (the same divisions).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // Lane loops over several arrays in lockstep.
     pub fn new(rays: &[Ray]) -> (Self, Mask) {
         let mut p = Packet {
             o: [[0.0; MAX_PACKET]; 3],
             inv: [[1.0; MAX_PACKET]; 3],
             tnear: [1.0; MAX_PACKET],
             tfar: [f32::NEG_INFINITY; MAX_PACKET],
+            shear: [[0.0; MAX_PACKET]; 3],
+            perm: None,
         };
-        let mut active = 0;
-        for (l, r) in rays.iter().enumerate().take(MAX_PACKET) {
-            let d = r.dir.to_array();
-            let o = r.org.to_array();
+        // Padding lanes get direction +z: harmless, and inactive anyway.
+        let mut d = [[0.0; MAX_PACKET], [0.0; MAX_PACKET], [1.0; MAX_PACKET]];
+        let n = rays.len().min(MAX_PACKET);
+        for (l, r) in rays[..n].iter().enumerate() {
             for a in 0..3 {
-                p.o[a][l] = o[a];
-                p.inv[a][l] = safe_rcp(d[a]);
+                p.o[a][l] = r.org[a];
+                d[a][l] = r.dir[a];
             }
             p.tnear[l] = r.tnear;
             p.tfar[l] = r.tfar;
-            if r.tnear <= r.tfar {
-                active |= 1 << l;
+        }
+        const TINY: f32 = 1e-18;
+        for a in 0..3 {
+            for l in 0..MAX_PACKET {
+                let x = d[a][l];
+                let r = 1.0 / x;
+                p.inv[a][l] = if x.abs() < TINY { (1.0 / TINY).copysign(x) } else { r };
+            }
+        }
+        // The watertight permutation per lane (as `WatertightRay::new`), as a key
+        // `kz | (dir[kz] < 0) << 2`, and the shear constants.
+        let mut key = [0u8; MAX_PACKET];
+        let mut active: Mask = 0;
+        for l in 0..MAX_PACKET {
+            let (x, y, z) = (d[0][l], d[1][l], d[2][l]);
+            let (ax, ay, az) = (x.abs(), y.abs(), z.abs());
+            let kz: u8 = if ax > ay {
+                if ax > az {
+                    0
+                } else {
+                    2
+                }
+            } else if ay > az {
+                1
+            } else {
+                2
+            };
+            let dz = if kz == 0 {
+                x
+            } else if kz == 1 {
+                y
+            } else {
+                z
+            };
+            let neg = dz < 0.0;
+            // (kx, ky) = (kz + 1, kz + 2) mod 3, swapped when dir[kz] < 0.
+            let (d1, d2) = if kz == 0 {
+                (y, z)
+            } else if kz == 1 {
+                (z, x)
+            } else {
+                (x, y)
+            };
+            let (dx, dy) = if neg { (d2, d1) } else { (d1, d2) };
+            p.shear[0][l] = dx / dz;
+            p.shear[1][l] = dy / dz;
+            p.shear[2][l] = 1.0 / dz;
+            key[l] = kz | (neg as u8) << 2;
+            active |= ((l < n && p.tnear[l] <= p.tfar[l]) as Mask) << l;
+        }
+        if active != 0 {
+            let k0 = key[active.trailing_zeros() as usize];
+            let mut same = true;
+            for (l, &k) in key.iter().enumerate() {
+                same &= k == k0 || active & (1 << l) == 0;
+            }
+            if same {
+                let kz = (k0 & 3) as usize;
+                let (kx, ky) = ((kz + 1) % 3, (kz + 2) % 3);
+                p.perm = Some(if k0 & 4 != 0 { [ky, kx, kz] } else { [kx, ky, kz] });
             }
         }
         (p, active)
@@ -100,6 +172,85 @@ pub fn open_lanes_scalar(p: &Packet, d: f32, lanes: Mask) -> Mask {
         }
     }
     keep & lanes
+}
+
+/// Per-lane results of one triangle against a packet ([`packet_tri_scalar`]).
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct TriLanes {
+    /// Distance per lane (meaningful on hit lanes).
+    pub t: [f32; MAX_PACKET],
+    /// Weight of vertex 1 per lane.
+    pub u: [f32; MAX_PACKET],
+    /// Weight of vertex 2 per lane.
+    pub v: [f32; MAX_PACKET],
+}
+
+impl TriLanes {
+    /// All zeros.
+    pub const fn new() -> Self {
+        Self { t: [0.0; MAX_PACKET], u: [0.0; MAX_PACKET], v: [0.0; MAX_PACKET] }
+    }
+}
+
+impl Default for TriLanes {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Scalar reference: triangle `tri` of block `b` against the rays of `lanes`, which
+/// share the axis permutation `perm = (kx, ky, kz)`: exactly the operations of
+/// [`intersect_lane`] with `tmax = p.tfar[l]`, lane by lane. Returns the lanes hit with
+/// `tnear < t <= tfar` (results in `out`) and the lanes where an edge function is
+/// exactly zero: those need the double-precision fallback and are left to the caller
+/// ([`intersect_lane`]), as the single-ray kernels do.
+#[inline(always)]
+pub fn packet_tri_scalar(
+    b: &Tri4,
+    tri: usize,
+    p: &Packet,
+    perm: [usize; 3],
+    lanes: Mask,
+    out: &mut TriLanes,
+) -> (Mask, Mask) {
+    let [kx, ky, kz] = perm;
+    let q = &b.p;
+    let (mut hit, mut edge) = (0, 0);
+    for l in 0..MAX_PACKET {
+        if lanes & (1 << l) == 0 {
+            continue;
+        }
+        let o = |a: usize| p.o[a][l];
+        let a_x = q[0][kx][tri] - o(kx);
+        let a_y = q[0][ky][tri] - o(ky);
+        let a_z = q[0][kz][tri] - o(kz);
+        let b_x = q[1][kx][tri] - o(kx);
+        let b_y = q[1][ky][tri] - o(ky);
+        let b_z = q[1][kz][tri] - o(kz);
+        let c_x = q[2][kx][tri] - o(kx);
+        let c_y = q[2][ky][tri] - o(ky);
+        let c_z = q[2][kz][tri] - o(kz);
+        let (sx, sy, sz) = (p.shear[0][l], p.shear[1][l], p.shear[2][l]);
+        let ax = a_x - sx * a_z;
+        let ay = a_y - sy * a_z;
+        let bx = b_x - sx * b_z;
+        let by = b_y - sy * b_z;
+        let cx = c_x - sx * c_z;
+        let cy = c_y - sy * c_z;
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let ww = bx * ay - by * ax;
+        if u == 0.0 || v == 0.0 || ww == 0.0 {
+            edge |= 1 << l;
+            continue;
+        }
+        if let Some(h) = finish(u, v, ww, sz * a_z, sz * b_z, sz * c_z, p.tnear[l], p.tfar[l]) {
+            (out.t[l], out.u[l], out.v[l]) = (h.t, h.u, h.v);
+            hit |= 1 << l;
+        }
+    }
+    (hit, edge)
 }
 
 /// Interval bounds of a group's rays, per axis, for [`frustum_scalar`].
@@ -299,22 +450,63 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
         return;
     }
     let mut pre = [None; MAX_PACKET];
+    let mut out = TriLanes::new();
+    let perm = p.perm;
     walk(k, tree, &mut p, active, |p, b, count, lanes| {
         let blk = &tree.blocks[b];
-        let mut m = lanes;
-        while m != 0 {
-            let l = m.trailing_zeros() as usize;
-            m &= m - 1;
-            let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
-            let before = best[l].id;
-            k.block(blk, count, r, &mut best[l]);
-            if best[l].id != before {
-                best[l].block = b as u32;
-                p.tfar[l] = best[l].t;
+        match perm {
+            // Enough rays for the lane-parallel test to beat one 4-triangle test per ray.
+            Some(perm) if lanes.count_ones() as usize >= k.min_tri_lanes(count, lanes) => {
+                for tri in 0..count {
+                    let (hit, edge) = k.packet_tri(blk, tri, p, perm, lanes, &mut out);
+                    let id = blk.id[tri];
+                    let mut m = hit;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        let h = LaneHit { t: out.t[l], u: out.u[l], v: out.v[l] };
+                        offer(&mut best[l], p, l, b, h, id);
+                    }
+                    let mut m = edge;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
+                        if let Some(h) = intersect_lane(blk, tri, r, best[l].t) {
+                            offer(&mut best[l], p, l, b, h, id);
+                        }
+                    }
+                }
+            }
+            _ => {
+                let mut m = lanes;
+                while m != 0 {
+                    let l = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
+                    let before = best[l].id;
+                    k.block(blk, count, r, &mut best[l]);
+                    if best[l].id != before {
+                        best[l].block = b as u32;
+                        p.tfar[l] = best[l].t;
+                    }
+                }
             }
         }
         lanes
     });
+}
+
+/// Offers hit `h` of triangle `id` (in block `b`) to lane `l`, keeping the packet's
+/// `tfar` equal to the lane's best distance.
+#[inline(always)]
+fn offer(best: &mut Best, p: &mut Packet, l: usize, b: usize, h: LaneHit, id: u32) {
+    let before = best.id;
+    best.offer(h, id);
+    if best.id != before {
+        best.block = b as u32;
+        p.tfar[l] = best.t;
+    }
 }
 
 /// Occlusion of up to 16 rays; `out[l]` is set for each blocked lane.
