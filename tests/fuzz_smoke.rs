@@ -67,3 +67,26 @@ proptest! {
         footprint::check(&data);
     }
 }
+
+/// Fuzzer finding (sat_query, artifact crash-8802f015...): an inverted box of width
+/// -7.08e-15 texels returns an average above the largest texel, because the wrapped
+/// prefix difference's rounding noise is divided by the tiny extent. The SAT filter
+/// never asks for such a box (it widens every side to a texel); `box_average` is public.
+#[test]
+#[ignore = "FINDING F5: SummedAreaTable::box_average(0, 0, -7.08e-15, 0) on a 2x1 [0, 255] texture \
+            (REPEAT x CLAMP) returns 1.0039, outside the texel range [0, 1]"]
+fn sat_sliver_box_stays_within_the_texel_range() {
+    use satrender::texture::sat::SummedAreaTable;
+    use satrender::texture::{TexelImage, Texels, WrapMode};
+    let img = TexelImage { width: 2, height: 1, channels: 1, texels: Texels::U8(vec![0, 255]) };
+    let sat = SummedAreaTable::new(&img);
+    let v = sat.box_average(
+        0.0,
+        0.0,
+        -7.0777802022026215e-15,
+        0.0,
+        WrapMode::Repeat,
+        WrapMode::ClampToEdge,
+    );
+    assert!((0.0..=1.0).contains(&v[0]), "average {} outside [0, 1]", v[0]);
+}
