@@ -72,9 +72,8 @@ proptest! {
 /// -7.08e-15 texels returns an average above the largest texel, because the wrapped
 /// prefix difference's rounding noise is divided by the tiny extent. The SAT filter
 /// never asks for such a box (it widens every side to a texel); `box_average` is public.
+/// Fixed in main by ae829b3 (slivers within 1e-9 of their magnitude are points).
 #[test]
-#[ignore = "FINDING F5: SummedAreaTable::box_average(0, 0, -7.08e-15, 0) on a 2x1 [0, 255] texture \
-            (REPEAT x CLAMP) returns 1.0039, outside the texel range [0, 1]"]
 fn sat_sliver_box_stays_within_the_texel_range() {
     use satrender::texture::sat::SummedAreaTable;
     use satrender::texture::{TexelImage, Texels, WrapMode};
