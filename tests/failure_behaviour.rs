@@ -251,8 +251,6 @@ fn sigkill_mid_render_leaves_previous_output_and_no_partial_file() {
 }
 
 #[test]
-#[ignore = "FINDING F2: no pixel limit: render --width 100000 --height 100000 aborts after ~5 s \
-            with 'memory allocation of 640000000000 bytes failed' (SIGABRT) instead of a message"]
 fn absurd_image_size_is_refused_with_a_clear_message() {
     let dir = scene_dir();
     let start = Instant::now();
