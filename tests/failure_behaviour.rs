@@ -303,8 +303,6 @@ fn triangle_bomb() -> Vec<(String, Vec<u8>)> {
 }
 
 #[test]
-#[ignore = "FINDING F3: no triangle limit: 100,000 instances of a 20,000-triangle mesh are \
-            flattened until 'memory allocation of 240000 bytes failed' (SIGABRT, ~75 s, 4 GiB limit)"]
 fn two_billion_instanced_triangles_are_refused_with_a_clear_message() {
     let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("tempdir: {e}"));
     write_files(dir.path(), &triangle_bomb());

@@ -348,8 +348,6 @@ corpus_tests! {
     no_geometry,
     buffer_uri_non_utf8_escape,
     buffer_uri_truncated_escape,
-    #[ignore = "FINDING F1: the loader follows absolute-path URIs (reads /proc/self/cwd/abs_uri.bin, \
-                /etc/passwd): a scene can make satrender read any file the user can read"]
     buffer_uri_absolute_path,
     image_uri_absolute_path,
     million_point_primitives,

@@ -1064,7 +1064,7 @@ fn huge_declared_count_fails_without_allocating() {
     b.accessors[pos]["count"] = json!(u64::MAX / 2);
     assert!(matches!(
         load_glb(&b.glb(one_primitive(json!({"POSITION": pos}), None, None))),
-        Err(SceneError::TooLarge { .. })
+        Err(SceneError::TooLarge { .. } | SceneError::TooManyTriangles { .. })
     ));
 }
 

@@ -140,13 +140,7 @@ pub fn check(data: &[u8]) {
             // Hostile box: any floats.
             let b = [r.any_f32(), r.any_f32(), r.any_f32(), r.any_f32()].map(f64::from);
             let got = sat.box_average(b[0], b[1], b[2], b[3], sampler.wrap_s, sampler.wrap_t);
-            // An axis narrower than a millionth of its position's magnitude (but not
-            // zero) divides cancellation noise by a tiny extent: finding F5, reported,
-            // kept out of this property so the fuzzer can go on looking.
-            let sliver =
-                |a: f64, b: f64| a != b && (b - a).abs() < 1e-6 * a.abs().max(b.abs()).max(1.0);
-            let slivers = sliver(b[0], b[2]) || sliver(b[1], b[3]);
-            if b.iter().all(|v| v.is_finite()) && !slivers {
+            if b.iter().all(|v| v.is_finite()) {
                 for (k, &(lo, hi)) in channel_ranges(&img).iter().enumerate() {
                     let ok = got[k].is_finite() && got[k] >= lo - 1e-3 && got[k] <= hi + 1e-3;
                     assert!(ok, "channel {k}: {} outside [{lo}, {hi}] for {}", got[k], what(&b));

@@ -58,6 +58,17 @@ pub enum SceneError {
         /// The configured limit.
         limit: u64,
     },
+    /// The node graph instances more triangles than
+    /// [`LoadOptions::max_triangles`](super::LoadOptions::max_triangles).
+    #[error("{file}: the scene instances about {triangles} triangles, more than the limit of {limit} (LoadOptions::max_triangles): too many to render")]
+    TooManyTriangles {
+        /// The file.
+        file: String,
+        /// Upper bound of the instanced triangles, from accessor counts.
+        triangles: u64,
+        /// The configured limit.
+        limit: u64,
+    },
     /// A warning raised while loading with [`LoadOptions::strict`](super::LoadOptions::strict).
     #[error("{file}: {message} (a warning, turned into an error by the strict option)")]
     Strict {
@@ -92,6 +103,11 @@ impl Diag {
     /// An error at a JSON path.
     pub fn json(&self, path: impl Into<String>, message: impl Into<String>) -> SceneError {
         SceneError::Json { file: self.file.clone(), path: path.into(), message: message.into() }
+    }
+
+    /// An error for a scene over the triangle limit.
+    pub fn too_many_triangles(&self, triangles: u64, limit: u64) -> SceneError {
+        SceneError::TooManyTriangles { file: self.file.clone(), triangles, limit }
     }
 
     /// An error for something over the size limit.

@@ -36,6 +36,33 @@ use error::Diag;
 use geometry::{GeometryStats, PrimitiveJob};
 use std::path::Path;
 
+/// Default [`LoadOptions::max_triangles`]: 30 M world-space triangles, about 10 GB with
+/// both accelerators built.
+pub const DEFAULT_MAX_TRIANGLES: u64 = 30_000_000;
+
+/// An upper bound of the world-space triangles `placed` nodes instance, from accessor
+/// counts alone (index count / 3, or vertex count / 3 without indices), saturating.
+fn triangle_estimate(root: &gltf::json::Root, placed: &[nodes::Placed]) -> u64 {
+    let count = |i: gltf::json::Index<gltf::json::Accessor>| {
+        root.accessors.get(i.value()).map_or(0, |a| a.count.0)
+    };
+    placed
+        .iter()
+        .filter_map(|p| root.nodes.get(p.node)?.mesh.and_then(|m| root.meshes.get(m.value())))
+        .flat_map(|mesh| &mesh.primitives)
+        .map(|prim| {
+            let n = match prim.indices {
+                Some(i) => count(i),
+                None => prim
+                    .attributes
+                    .get(&gltf::json::validation::Checked::Valid(gltf::Semantic::Positions))
+                    .map_or(0, |&i| count(i)),
+            };
+            n / 3
+        })
+        .fold(0u64, u64::saturating_add)
+}
+
 /// Options that change how a file is loaded.
 #[derive(Clone, Debug)]
 pub struct LoadOptions {
@@ -45,11 +72,19 @@ pub struct LoadOptions {
     pub scene: Option<String>,
     /// Largest accepted buffer or decoded image, in bytes.
     pub max_bytes: u64,
+    /// Largest accepted number of world-space triangles after instancing (a node graph
+    /// can multiply a small mesh into billions; refused before anything is built).
+    pub max_triangles: u64,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        Self { strict: false, scene: None, max_bytes: 1 << 30 }
+        Self {
+            strict: false,
+            scene: None,
+            max_bytes: 1 << 30,
+            max_triangles: DEFAULT_MAX_TRIANGLES,
+        }
     }
 }
 
@@ -96,6 +131,10 @@ pub fn load_from_slice(
 
     let roots = nodes::scene_roots(&root, options.scene.as_deref(), &diag)?;
     let placed = nodes::walk(&root, &roots, &diag)?;
+    let estimate = triangle_estimate(&root, &placed);
+    if estimate > options.max_triangles {
+        return Err(diag.too_many_triangles(estimate, options.max_triangles));
+    }
     let src = AccessorSource { root: &root, buffers: &buffers, max_bytes: options.max_bytes };
     let quantization = container::uses_extension(&root, "KHR_mesh_quantization");
     let mut stats = GeometryStats::default();

@@ -46,8 +46,14 @@ pub(crate) fn resolve(
         return Err(diag.json(json_path, format!("URI '{uri}' contains a NUL character")));
     }
     let relative = Path::new(&decoded);
+    // glTF 2.0 (section 2.8): URIs are data: URIs or relative references. An absolute
+    // path would let a downloaded scene read any file the user can (/etc/passwd as
+    // an "image"), so it is refused.
     if relative.is_absolute() {
-        return Ok(Resolved::File(relative.to_path_buf()));
+        return Err(diag.json(
+            json_path,
+            format!("URI '{uri}' is an absolute path; glTF resources must be relative to the scene file or data: URIs"),
+        ));
     }
     match base {
         Some(dir) => Ok(Resolved::File(dir.join(relative))),
