@@ -222,15 +222,11 @@ fn interrupt_while_writing(signal: &str) {
 }
 
 #[test]
-#[ignore = "FINDING F4: SIGTERM while the EXR is being written leaves out/.out.exr.partial-PID.exr \
-            (film::write_atomically removes it only on an error return; no signal handler)"]
 fn sigterm_while_writing_leaves_no_partial_file() {
     interrupt_while_writing("TERM");
 }
 
 #[test]
-#[ignore = "FINDING F4: SIGINT while the EXR is being written leaves out/.out.exr.partial-PID.exr \
-            (film::write_atomically removes it only on an error return; no signal handler)"]
 fn sigint_while_writing_leaves_no_partial_file() {
     interrupt_while_writing("INT");
 }

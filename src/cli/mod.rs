@@ -32,6 +32,14 @@ enum Command {
 /// Parses arguments, runs the subcommand, prints any error and returns the exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C / SIGTERM: drop any half-written output file, then exit like a shell would
+    // report the signal (128 + SIGINT). If the handler cannot be installed the default
+    // action still kills the process, and the previous output stays intact.
+    let _ = ctrlc::set_handler(|| {
+        satrender::film::remove_pending_files();
+        eprintln!("satrender: interrupted; no output written");
+        std::process::exit(130);
+    });
     let result = match cli.command {
         Command::Render(a) => render::run(*a),
         Command::Info(a) => info::run(a),

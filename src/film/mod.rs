@@ -161,6 +161,7 @@ pub(crate) fn write_atomically(
     let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
     // Keep the extension last: encoders pick formats from it.
     let tmp = parent_dir(path).join(format!(".{name}.partial-{}.{ext}", std::process::id()));
+    pending_files().push(tmp.clone());
     let result = write(&tmp).and_then(|()| {
         std::fs::rename(&tmp, path)
             .map_err(|source| FilmError::Io { path: path.display().to_string(), source })
@@ -168,7 +169,25 @@ pub(crate) fn write_atomically(
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    pending_files().retain(|p| p != &tmp);
     result
+}
+
+/// Temporary files being written right now, so an interrupt can remove them.
+static PENDING_FILES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn pending_files() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    PENDING_FILES.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Removes every temporary output file still being written. Called from the CLI's
+/// SIGINT/SIGTERM handler before it exits, so an interrupted write leaves neither a
+/// partial image nor a stray temporary file (the previous output is untouched: it is
+/// only ever replaced by a rename).
+pub fn remove_pending_files() {
+    for p in pending_files().drain(..) {
+        let _ = std::fs::remove_file(p);
+    }
 }
 
 #[cfg(test)]
