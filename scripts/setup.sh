@@ -7,7 +7,8 @@ missing=()
 if [ ! -e /usr/include/embree4/rtcore.h ] && [ ! -e /usr/include/embree3/rtcore.h ] && [ -z "${EMBREE_DIR:-}" ]; then
   missing+=(libembree-dev)
 fi
-if ! ls /usr/lib/llvm-*/lib/libclang.so* /usr/lib/x86_64-linux-gnu/libclang*.so* >/dev/null 2>&1; then
+# bindgen loads libclang.so itself (not libclang-cpp, which some images ship alone).
+if [ -z "${LIBCLANG_PATH:-}" ] && ! ls /usr/lib/llvm-*/lib/libclang.so* /usr/lib/*/libclang-[0-9]*.so* >/dev/null 2>&1; then
   missing+=(libclang-dev)
 fi
 if ! command -v cargo >/dev/null 2>&1; then
