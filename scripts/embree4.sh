@@ -19,10 +19,10 @@ SUITE="trixie"
 # The Debian mirror this machine already uses (first non-security URI of its apt
 # sources, deb822 or one-line format); DEBIAN_MIRROR overrides it.
 system_mirror() {
-    { grep -hs -E '^URIs:' /etc/apt/sources.list.d/*.sources | awk '{print $2}'
+    { grep -hs -E '^URIs:' /etc/apt/sources.list.d/*.sources | awk '{print $2}' || true
       grep -hs -E '^deb ' /etc/apt/sources.list /etc/apt/sources.list.d/*.list |
-          sed -E 's/\[[^]]*\] //' | awk '{print $2}'
-    } | grep -v -- '-security' | head -n1
+          sed -E 's/\[[^]]*\] //' | awk '{print $2}' || true
+    } 2>/dev/null | grep -v -- '-security' | head -n1 || true
 }
 MIRROR="${DEBIAN_MIRROR:-$(system_mirror)}"
 KEYRING="/usr/share/keyrings/debian-archive-keyring.gpg"
