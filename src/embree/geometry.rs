@@ -75,38 +75,27 @@ impl TriangleGeometry {
         // From here on Drop releases `raw`, also on the error paths below.
         let geometry = Self { raw, vertices, indices, device: device.clone() };
 
-        // SAFETY: both buffers are owned by `geometry`, which Embree's geometry never
-        // outlives (see Drop); the vertex buffer holds `3 * vertex_count + 1` floats, so
+        // Both buffers are owned by `geometry`, which Embree's geometry never outlives
+        // (see Drop); the vertex buffer holds `3 * vertex_count + 1` floats, so
         // `vertex_count` 12-byte items plus the 4 padding bytes of a 16-byte load are in
         // bounds; the index buffer holds `triangle_count` 12-byte items, each checked to
         // be `< vertex_count`; both are 4-byte aligned as Embree requires.
-        unsafe {
-            sys::rtcSetSharedGeometryBuffer(
-                raw,
-                sys::RTC_BUFFER_TYPE_VERTEX,
-                0,
-                sys::RTC_FORMAT_FLOAT3,
-                geometry.vertices.as_ptr().cast(),
-                0,
-                12,
-                vertex_count as usize,
-            );
-        }
-        geometry.device.check("rtcSetSharedGeometryBuffer(vertex)")?;
-        // SAFETY: as above, for the index buffer.
-        unsafe {
-            sys::rtcSetSharedGeometryBuffer(
-                raw,
-                sys::RTC_BUFFER_TYPE_INDEX,
-                0,
-                sys::RTC_FORMAT_UINT3,
-                geometry.indices.as_ptr().cast(),
-                0,
-                12,
-                triangle_count as usize,
-            );
-        }
-        geometry.device.check("rtcSetSharedGeometryBuffer(index)")?;
+        let vertex_ptr = geometry.vertices.as_ptr().cast();
+        let index_ptr = geometry.indices.as_ptr().cast();
+        geometry.share_buffer(
+            sys::RTC_BUFFER_TYPE_VERTEX,
+            sys::RTC_FORMAT_FLOAT3,
+            vertex_ptr,
+            vertex_count as usize,
+            "rtcSetSharedGeometryBuffer(vertex)",
+        )?;
+        geometry.share_buffer(
+            sys::RTC_BUFFER_TYPE_INDEX,
+            sys::RTC_FORMAT_UINT3,
+            index_ptr,
+            triangle_count as usize,
+            "rtcSetSharedGeometryBuffer(index)",
+        )?;
         Ok(geometry)
     }
 
@@ -129,6 +118,27 @@ impl TriangleGeometry {
             sys::rtcCommitGeometry(self.raw);
         }
         self.device.check("rtcCommitGeometry")
+    }
+
+    /// Hands Embree a buffer of `count` 12-byte items that `self` owns.
+    ///
+    /// Only called from [`Self::new`] with `self.vertices` (padded for a 16-byte load of
+    /// the last item) or `self.indices` (every index already checked in range).
+    fn share_buffer(
+        &self,
+        kind: sys::RTCBufferType,
+        format: sys::RTCFormat,
+        data: *const std::ffi::c_void,
+        count: usize,
+        what: &str,
+    ) -> Result<(), EmbreeError> {
+        // SAFETY: `raw` is live; `data` points into a buffer owned by `self` (which the
+        // Embree geometry never outlives, see Drop) holding `count` 12-byte items plus,
+        // for vertices, the padding of a 16-byte load; both buffers are 4-byte aligned.
+        unsafe {
+            sys::rtcSetSharedGeometryBuffer(self.raw, kind, 0, format, data, 0, 12, count);
+        }
+        self.device.check(what)
     }
 
     pub(crate) fn raw(&self) -> sys::RTCGeometry {

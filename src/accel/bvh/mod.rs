@@ -9,7 +9,7 @@
 //! - [`traverse`]: single-ray ordered closest hit and any hit.
 //! - [`packet`]: group traversal of up to 16 coherent rays.
 //! - [`simd`]: AVX2 / AVX-512 kernels behind run-time detection, scalar fallback
-//!   (the only `unsafe` code of the backend).
+//!   (the backend's only module with unchecked intrinsics code).
 //!
 //! Ties between triangles at exactly the same `t` (shared edges and vertices) go to the
 //! smaller (geometry id, primitive id): that makes every traversal order, packet width
