@@ -14,11 +14,14 @@ pub mod bench;
 pub mod camera;
 #[cfg(feature = "embree")]
 pub mod embree;
+pub mod environment;
 pub mod film;
 pub mod footprint;
+pub mod integrator;
 pub mod metrics;
 pub mod ray;
 pub mod render;
+pub mod sampling;
 pub mod scene;
 pub mod shading;
 pub mod texture;

@@ -7,6 +7,7 @@
 //! shadow rays.
 
 pub mod brdf;
+pub mod bsdf_sample;
 pub mod lights;
 pub mod material;
 pub mod normal_map;

@@ -1,0 +1,36 @@
+//! Light transport: the direct and path-tracing integrators.
+//!
+//! Both start from a shaded surface point (the primary hit, whose textures the caller
+//! filtered over the pixel bundle's footprint) and return the light it reflects
+//! towards the viewer. `direct` gathers light that arrives straight from emitters:
+//! punctual lights (deterministic shadow rays), the environment and emissive triangles
+//! (each sampled, combined with BSDF sampling by MIS). `path` continues the BSDF
+//! samples through the scene ([`path`]): next-event estimation at every vertex, MIS
+//! with the power heuristic throughout, Russian roulette, and ray-cone footprints
+//! ([`cone`]) so textures seen after the first bounce are SAT-filtered too.
+//!
+//! Pieces: [`emitters`] (area lights by power), [`surface`] (a hit turned into a
+//! shading point with its cone footprint), [`path`] (the estimator).
+
+pub mod cone;
+pub mod emitters;
+pub mod path;
+pub mod surface;
+
+pub use cone::RayCone;
+pub use emitters::Emitters;
+pub use path::{PathCounters, Tracer};
+pub use surface::ShadingPoint;
+
+/// Which estimator lights a surface.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum IntegratorKind {
+    /// Light arriving directly from lights, environment and emitters.
+    #[default]
+    Direct,
+    /// Full path tracing up to a maximum depth.
+    Path,
+}
+
+/// Default `--max-depth`.
+pub const DEFAULT_MAX_DEPTH: u32 = 8;

@@ -1,0 +1,313 @@
+//! The estimator: next-event estimation + BSDF sampling with MIS, along a path.
+//!
+//! At each vertex `x` with throughput `beta` (`beta = prod f cos / pdf` of the BSDF
+//! samples so far):
+//! 1. punctual lights: `beta f E cos V` (delta lights, no MIS, deterministic);
+//! 2. environment: one sample `l ~ p_env`, weight `w = p_env^2 / (p_env^2 + p_bsdf^2)`
+//!    (Veach's power heuristic), contribution `beta f L cos V w / p_env`;
+//! 3. emissive triangles: one point by power, `p_light = p_area d^2 / |cos theta_l|`,
+//!    same weighting;
+//! 4. a BSDF sample `l ~ p_bsdf`: `beta *= f cos / p_bsdf`; if it escapes, the
+//!    environment adds `beta L w_bsdf` with `w_bsdf = p_bsdf^2 / (p_bsdf^2 + p_env^2)`;
+//!    if it hits an emitter, `beta Le w_bsdf` against `p_light`. The two weights of the
+//!    same direction sum to one, so each light path is counted once.
+//!
+//! `direct` stops after step 4's first hit; `path` continues from it up to
+//! `max_depth` BSDF samples. Russian roulette from the third bounce on continues with
+//! probability `q = min(max(beta), 0.95)` and divides by it (unbiased). No step ever
+//! multiplies by more than `f cos / pdf`, which is at most the BRDF's albedo on
+//! average: a white furnace cannot gain energy.
+//!
+//! Secondary hits are shaded with textures filtered over the ray cone's footprint
+//! ([`super::cone`]), so the SAT filters reflections and indirect light as well.
+
+use super::cone::RayCone;
+use super::emitters::Emitters;
+use super::surface::{evaluate_hit, material_of, ShadingPoint};
+use super::IntegratorKind;
+use crate::accel::Accel;
+use crate::environment::Environment;
+use crate::footprint::UvFootprint;
+use crate::ray::{Hit, Ray};
+use crate::render::surface::interpolate;
+use crate::sampling::{power_heuristic, PixelSampler};
+use crate::scene::{AlphaMode, Light, Material, Scene};
+use crate::shading::{evaluate, incident};
+use crate::texture::PreparedTexture;
+use glam::Vec3;
+
+/// Most surfaces a ray passes (cut-outs, blends, culled back faces) before giving up.
+const MAX_LAYERS: usize = 16;
+
+/// Rays a tracer traced.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PathCounters {
+    /// Bounce rays (BSDF samples, and their continuations past cut-outs).
+    pub bounce_rays: u64,
+    /// Shadow rays.
+    pub shadow_rays: u64,
+}
+
+/// What lights a scene for the integrators, shared read-only by all threads.
+pub struct Tracer<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// Its accelerator.
+    pub accel: &'a dyn Accel,
+    /// Prepared textures (same index as the scene's).
+    pub textures: &'a [PreparedTexture],
+    /// Punctual lights.
+    pub lights: &'a [Light],
+    /// The environment, if any.
+    pub env: Option<&'a Environment>,
+    /// Emissive triangles.
+    pub emitters: &'a Emitters,
+    /// Direct or path.
+    pub kind: IntegratorKind,
+    /// Most BSDF samples along a path (`path` only).
+    pub max_depth: u32,
+    /// Trace shadow rays (else lights are unshadowed).
+    pub shadows: bool,
+    /// Whether any material is MASK or BLEND (visibility then evaluates alpha).
+    pub has_alpha: bool,
+    /// Material for meshes without one.
+    pub default_material: &'a Material,
+}
+
+/// Offset scale for ray origins: a few float ulps at the point's magnitude.
+fn offset_scale(p: Vec3) -> f32 {
+    2e-5 * (1.0 + p.abs().max_element())
+}
+
+impl Tracer<'_> {
+    fn mis(&self, a: f32, b: f32) -> f32 {
+        power_heuristic(1.0, a, 1.0, b)
+    }
+
+    fn env_pdf(&self, d: Vec3) -> f32 {
+        self.env.map_or(0.0, |e| e.pdf(d))
+    }
+
+    /// Fraction of light passing from `org` along unit `dir` over `(0, tfar)`: cut-outs
+    /// pass, blends let `1 - alpha` through, everything else blocks.
+    fn visibility(&self, org: Vec3, dir: Vec3, tfar: f32, c: &mut PathCounters) -> f32 {
+        if !self.shadows {
+            return 1.0;
+        }
+        let mut ray = Ray::segment(org, dir, 0.0, tfar);
+        c.shadow_rays += 1;
+        if !self.has_alpha {
+            return if self.accel.occluded(&ray) { 0.0 } else { 1.0 };
+        }
+        let mut trans = 1.0;
+        for _ in 0..MAX_LAYERS {
+            let Some(hit) = self.accel.intersect(&ray) else { return trans };
+            let Some((mesh, m)) = material_of(self.scene, self.default_material, hit.geom_id)
+            else {
+                return 0.0;
+            };
+            if m.alpha_mode == AlphaMode::Opaque {
+                return 0.0;
+            }
+            let Some(sp) = interpolate(mesh, &hit) else { return 0.0 };
+            let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
+            let mut a = m.base_color_factor.w * sp.color.w;
+            if let Some(t) = &m.base_color_texture {
+                if let (Some(fp), Some(tex)) =
+                    (fps.get(t.tex_coord).copied().flatten(), self.textures.get(t.texture))
+                {
+                    a *= tex.sample(&fp.transformed(&t.transform)).w;
+                }
+            }
+            let cover = match m.alpha_mode {
+                AlphaMode::Mask => f32::from(u8::from(a >= m.alpha_cutoff)),
+                _ => a.clamp(0.0, 1.0),
+            };
+            trans *= 1.0 - cover;
+            if trans < 1e-3 {
+                return 0.0;
+            }
+            ray.tnear = hit.t + hit.t.abs().max(1e-6) * 1e-5;
+            c.shadow_rays += 1;
+        }
+        0.0
+    }
+
+    /// Next-event estimation at `x` seen from `v`: punctual lights, one environment
+    /// sample and one emitter sample, each MIS-weighted against the BSDF.
+    fn direct(
+        &self,
+        x: &ShadingPoint,
+        v: Vec3,
+        s: &mut PixelSampler,
+        c: &mut PathCounters,
+    ) -> Vec3 {
+        let mut sum = Vec3::ZERO;
+        let eps = offset_scale(x.position);
+        let org = x.position + x.ng * eps;
+        for light in self.lights {
+            let Some(inc) = incident(light, x.position) else { continue };
+            let l = inc.to_light;
+            let n_l = x.n.dot(l);
+            if n_l <= 0.0 || x.ng.dot(l) <= 0.0 {
+                continue;
+            }
+            let f = x.brdf.eval(x.n, v, l);
+            if f == Vec3::ZERO {
+                continue;
+            }
+            let tfar =
+                if inc.distance.is_finite() { inc.distance * (1.0 - 1e-4) } else { f32::INFINITY };
+            sum += f * inc.irradiance * (n_l * self.visibility(org, l, tfar, c));
+        }
+        if let Some(env) = self.env {
+            let r = s.next_2d();
+            if let Some(es) = env.sample(r) {
+                let l = es.dir;
+                let n_l = x.n.dot(l);
+                if n_l > 0.0 && x.ng.dot(l) > 0.0 && es.radiance != Vec3::ZERO {
+                    let f = x.brdf.eval(x.n, v, l);
+                    if f != Vec3::ZERO {
+                        let w = self.mis(es.pdf, x.brdf.pdf(x.n, v, l));
+                        let vis = self.visibility(org, l, f32::INFINITY, c);
+                        sum += f * es.radiance * (n_l * w * vis / es.pdf);
+                    }
+                }
+            }
+        }
+        if !self.emitters.is_empty() {
+            let pick = s.next_2d();
+            let r = s.next_2d();
+            if let Some(e) = self.emitters.sample(self.scene, pick.x, r) {
+                let d = e.position - x.position;
+                let dist2 = d.length_squared();
+                let dist = dist2.sqrt();
+                let l = d / dist;
+                let cos_l = -e.normal.dot(l);
+                let n_l = x.n.dot(l);
+                if dist > 0.0 && n_l > 0.0 && x.ng.dot(l) > 0.0 && cos_l.abs() > 1e-6 {
+                    let le = self.emitted_at(e.geom_id, e.prim_id, e.bary, cos_l > 0.0);
+                    if le != Vec3::ZERO {
+                        let pdf = e.pdf_area * dist2 / cos_l.abs();
+                        let f = x.brdf.eval(x.n, v, l);
+                        let w = self.mis(pdf, x.brdf.pdf(x.n, v, l));
+                        let vis = self.visibility(org, l, dist * (1.0 - 1e-3), c);
+                        sum += f * le * (n_l * w * vis / pdf);
+                    }
+                }
+            }
+        }
+        sum
+    }
+
+    /// Emitted radiance of triangle `(geom, prim)` at barycentrics `bary` towards its
+    /// front (`front`) or back side (textures point-sampled).
+    fn emitted_at(&self, geom: u32, prim: u32, bary: glam::Vec2, front: bool) -> Vec3 {
+        let Some((mesh, m)) = material_of(self.scene, self.default_material, geom) else {
+            return Vec3::ZERO;
+        };
+        if !front && !m.double_sided {
+            return Vec3::ZERO;
+        }
+        let hit = Hit { t: 0.0, geom_id: geom, prim_id: prim, u: bary.x, v: bary.y, ng: Vec3::Z };
+        let Some(sp) = interpolate(mesh, &hit) else { return Vec3::ZERO };
+        let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
+        evaluate(m, sp.color, |t| {
+            let fp = fps.get(t.tex_coord).copied().flatten()?;
+            Some(self.textures.get(t.texture)?.sample(&fp.transformed(&t.transform)))
+        })
+        .emissive
+    }
+
+    /// Light reflected towards unit `v` by the surface point `x` (its own emission
+    /// excluded), with `cone` the ray cone arriving at it.
+    pub fn reflected(
+        &self,
+        x: &ShadingPoint,
+        v: Vec3,
+        cone: RayCone,
+        s: &mut PixelSampler,
+        c: &mut PathCounters,
+    ) -> Vec3 {
+        let max_depth = match self.kind {
+            IntegratorKind::Direct => 1,
+            IntegratorKind::Path => self.max_depth.max(1),
+        };
+        let mut sum = Vec3::ZERO;
+        let mut beta = Vec3::ONE;
+        let mut x = *x;
+        let mut v = v;
+        let mut cone = cone;
+        for depth in 0..max_depth {
+            sum += beta * self.direct(&x, v, s, c);
+            let lobe = s.next_2d();
+            let r = s.next_2d();
+            let Some(bs) = x.brdf.sample(x.n, v, lobe.x, r) else { break };
+            if x.ng.dot(bs.l) <= 0.0 {
+                break;
+            }
+            beta *= bs.weight;
+            if beta.max_element() <= 0.0 {
+                break;
+            }
+            cone = cone.scatter(x.curvature, x.brdf.alpha);
+            let org = x.position + x.ng * offset_scale(x.position);
+            let mut ray = Ray::new(org, bs.l);
+            let mut next = None;
+            for _ in 0..MAX_LAYERS {
+                c.bounce_rays += 1;
+                let Some(hit) = self.accel.intersect(&ray) else { break };
+                let at = cone.travel(hit.t);
+                let Some(eh) =
+                    evaluate_hit(self.scene, self.default_material, self.textures, &hit, bs.l, at)
+                else {
+                    ray.tnear = hit.t + hit.t.abs().max(1e-6) * 1e-5;
+                    continue;
+                };
+                let pass = if !eh.front && !eh.material.double_sided {
+                    true
+                } else {
+                    match eh.material.alpha_mode {
+                        AlphaMode::Opaque => false,
+                        AlphaMode::Mask => eh.alpha() < eh.material.alpha_cutoff,
+                        AlphaMode::Blend => s.next_1d() >= eh.alpha().clamp(0.0, 1.0),
+                    }
+                };
+                if pass {
+                    ray.tnear = hit.t + hit.t.abs().max(1e-6) * 1e-5;
+                    continue;
+                }
+                next = Some((hit, eh, at));
+                break;
+            }
+            let Some((hit, eh, at)) = next else {
+                if let Some(env) = self.env {
+                    let w = self.mis(bs.pdf, self.env_pdf(bs.l));
+                    sum += beta * env.radiance(bs.l) * w;
+                }
+                break;
+            };
+            let le = eh.emission();
+            if le != Vec3::ZERO {
+                let cos_l = eh.sp.ng.dot(-bs.l).abs();
+                let p_area = self.emitters.pdf_area(hit.geom_id, hit.prim_id);
+                let p_light = if cos_l > 1e-6 { p_area * hit.t * hit.t / cos_l } else { 0.0 };
+                sum += beta * le * self.mis(bs.pdf, p_light);
+            }
+            if depth + 1 >= max_depth {
+                break;
+            }
+            if depth >= 2 {
+                let q = beta.max_element().min(0.95);
+                if s.next_1d() >= q {
+                    break;
+                }
+                beta /= q;
+            }
+            x = eh.shading_point(bs.l);
+            v = -bs.l;
+            cone = at;
+        }
+        sum
+    }
+}

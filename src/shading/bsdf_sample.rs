@@ -1,0 +1,239 @@
+//! Importance sampling of the glTF metallic-roughness BRDF ([`MetalRoughBrdf`]).
+//!
+//! The BRDF is a diffuse lobe plus a GGX specular lobe. A direction is drawn from a
+//! mixture: with probability `p_spec` the specular lobe by visible-normal sampling
+//! (Heitz 2018, "Sampling the GGX Distribution of Visible Normals", JCGT 7(4),
+//! listing 1: the half-vector `h` has density `D_v(h) = G1(v) max(0, v.h) D(h) / (n.v)`,
+//! so the reflected `l = reflect(-v, h)` has `pdf = D_v(h) / (4 v.h) = G1(v) D(h) / (4 n.v)`),
+//! otherwise the diffuse lobe by cosine-weighted hemisphere sampling (`pdf = n.l / pi`).
+//! `p_spec` follows the two lobes' expected weights at normal `n` and view `v`:
+//! `Y(F(n.v)) / (Y(F(n.v)) + Y(c_diff (1 - F(n.v))))` (Y: luminance), clamped to
+//! `[0.1, 0.9]` when both lobes exist so neither is starved. The returned pdf is always
+//! the full mixture density, so MIS against light sampling sees the true density;
+//! the weight is `f(l, v) (n.l) / pdf` with the full BRDF.
+//!
+//! `G1(v) = 2 n.v / (n.v + sqrt(alpha^2 + (1 - alpha^2) (n.v)^2))` is Smith's masking for
+//! GGX, the separable factor that matches the specification's height-correlated
+//! visibility.
+
+use super::brdf::MetalRoughBrdf;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+
+/// Luminance weights (Rec. 709).
+const Y: Vec3 = Vec3::new(0.2126, 0.7152, 0.0722);
+
+/// One drawn direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BsdfSample {
+    /// Unit direction towards the incoming light (away from the surface).
+    pub l: Vec3,
+    /// `f(l, v) (n.l) / pdf`.
+    pub weight: Vec3,
+    /// Mixture density of `l` per steradian.
+    pub pdf: f32,
+}
+
+/// An orthonormal basis `(t, b, n)` around unit `n` (Duff et al. 2017, "Building an
+/// Orthonormal Basis, Revisited", JCGT 6(1)).
+pub fn basis(n: Vec3) -> (Vec3, Vec3) {
+    let sign = 1.0f32.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+/// Smith's GGX masking `G1` for `cos = n.w`.
+fn g1(alpha: f32, cos: f32) -> f32 {
+    let a2 = alpha * alpha;
+    2.0 * cos / (cos + (a2 + (1.0 - a2) * cos * cos).sqrt())
+}
+
+/// GGX distribution `D(h)` for `cos = n.h`.
+fn ggx_d(alpha: f32, cos: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let d = cos * cos * (a2 - 1.0) + 1.0;
+    a2 / (PI * d * d)
+}
+
+/// Heitz 2018, listing 1 (isotropic): a visible normal for local view `v` (z up).
+fn sample_vndf(v: Vec3, alpha: f32, r: Vec2) -> Vec3 {
+    let vh = Vec3::new(alpha * v.x, alpha * v.y, v.z).normalize();
+    let lensq = vh.x * vh.x + vh.y * vh.y;
+    let t1 = if lensq > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { Vec3::X };
+    let t2 = vh.cross(t1);
+    let rad = r.x.sqrt();
+    let phi = 2.0 * PI * r.y;
+    let p1 = rad * phi.cos();
+    let mut p2 = rad * phi.sin();
+    let s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
+    let nh = t1 * p1 + t2 * p2 + vh * (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt();
+    Vec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(0.0)).normalize_or(Vec3::Z)
+}
+
+impl MetalRoughBrdf {
+    /// Probability of choosing the specular lobe for view cosine `n_v`.
+    fn specular_probability(&self, n_v: f32) -> f32 {
+        let f = self.f0 + (Vec3::ONE - self.f0) * (1.0 - n_v.clamp(0.0, 1.0)).powi(5);
+        let s = f.dot(Y);
+        let d = ((Vec3::ONE - f) * self.c_diff).dot(Y);
+        if d <= 0.0 {
+            return 1.0;
+        }
+        if s <= 0.0 {
+            return 0.0;
+        }
+        (s / (s + d)).clamp(0.1, 0.9)
+    }
+
+    /// The mixture density of drawing `l` at normal `n`, view `v`.
+    pub fn pdf(&self, n: Vec3, v: Vec3, l: Vec3) -> f32 {
+        let (n_v, n_l) = (n.dot(v), n.dot(l));
+        if n_v <= 0.0 || n_l <= 0.0 {
+            return 0.0;
+        }
+        let ps = self.specular_probability(n_v);
+        let h = (v + l).normalize_or_zero();
+        let spec = if h == Vec3::ZERO {
+            0.0
+        } else {
+            g1(self.alpha, n_v) * ggx_d(self.alpha, n.dot(h).max(0.0)) / (4.0 * n_v)
+        };
+        ps * spec + (1.0 - ps) * n_l / PI
+    }
+
+    /// Draws an incoming direction for unit normal `n` and view `v` from three uniform
+    /// numbers (`lobe` picks the lobe, `r` the direction in it); `None` when the draw
+    /// falls below the surface (the sample then carries no light).
+    pub fn sample(&self, n: Vec3, v: Vec3, lobe: f32, r: Vec2) -> Option<BsdfSample> {
+        let n_v = n.dot(v);
+        if n_v <= 0.0 {
+            return None;
+        }
+        let (t, b) = basis(n);
+        let l = if lobe < self.specular_probability(n_v) {
+            let vl = Vec3::new(v.dot(t), v.dot(b), n_v);
+            let h = sample_vndf(vl, self.alpha, r);
+            let hw = t * h.x + b * h.y + n * h.z;
+            (2.0 * v.dot(hw) * hw - v).normalize_or_zero()
+        } else {
+            // Cosine-weighted (Malley's method: uniform disk projected up).
+            let rad = r.x.sqrt();
+            let phi = 2.0 * PI * r.y;
+            let (x, y) = (rad * phi.cos(), rad * phi.sin());
+            t * x + b * y + n * (1.0 - r.x).max(0.0).sqrt()
+        };
+        let n_l = n.dot(l);
+        if n_l <= 0.0 {
+            return None;
+        }
+        let pdf = self.pdf(n, v, l);
+        if pdf <= 0.0 || !pdf.is_finite() {
+            return None;
+        }
+        let weight = self.eval(n, v, l) * (n_l / pdf);
+        weight.is_finite().then_some(BsdfSample { l, weight, pdf })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stratified(k: u32, n: u32) -> Vec2 {
+        Vec2::new((k as f32 + 0.5) / n as f32, k.reverse_bits() as f32 / 2f32.powi(32))
+    }
+
+    #[test]
+    fn basis_is_orthonormal() {
+        for n in [Vec3::Z, -Vec3::Z, Vec3::new(0.3, -0.8, 0.1).normalize()] {
+            let (t, b) = basis(n);
+            assert!(t.dot(b).abs() < 1e-6 && t.dot(n).abs() < 1e-6 && b.dot(n).abs() < 1e-6);
+            assert!((t.length() - 1.0).abs() < 1e-6 && (b.length() - 1.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn pdf_integrates_to_one_and_vndf_is_normalised() {
+        let n = Vec3::Z;
+        for (rough, metal) in [(0.3, 0.0), (0.7, 1.0), (1.0, 0.0)] {
+            let brdf = MetalRoughBrdf::new(Vec3::new(0.8, 0.5, 0.2), metal, rough);
+            let v = Vec3::new(0.6, 0.0, 0.8);
+            let m = 400;
+            let mut sum = 0.0;
+            for i in 0..m {
+                for j in 0..4 * m {
+                    let ct = (i as f32 + 0.5) / m as f32;
+                    let phi = (j as f32 + 0.5) / (4 * m) as f32 * 2.0 * PI;
+                    let st = (1.0 - ct * ct).sqrt();
+                    let l = Vec3::new(st * phi.cos(), st * phi.sin(), ct);
+                    sum += brdf.pdf(n, v, l) * (2.0 * PI / (4 * m * m) as f32);
+                }
+            }
+            // Below 1 by the mass of specular reflections under the horizon (about
+            // a fifth for a rough metal seen at 37 degrees), never above.
+            assert!(sum > 0.75 && sum < 1.0 + 2e-3, "rough {rough}: {sum}");
+            // The visible-normal density itself integrates to 1 over the half-vectors.
+            let a = brdf.alpha;
+            let mut vn = 0.0;
+            for i in 0..m {
+                for j in 0..4 * m {
+                    // In theta (not cos theta): resolves the sharp lobes near the pole.
+                    let th = (i as f32 + 0.5) / m as f32 * 0.5 * PI;
+                    let phi = (j as f32 + 0.5) / (4 * m) as f32 * 2.0 * PI;
+                    let (st, ct) = th.sin_cos();
+                    let h = Vec3::new(st * phi.cos(), st * phi.sin(), ct);
+                    let d_v = g1(a, v.z) * v.dot(h).max(0.0) * ggx_d(a, ct) / v.z;
+                    vn += d_v * st * (PI * PI / (4 * m * m) as f32);
+                }
+            }
+            assert!((vn - 1.0).abs() < 5e-3, "rough {rough}: VNDF {vn}");
+        }
+    }
+
+    #[test]
+    fn sample_estimates_match_quadrature() {
+        // E[weight] = integral of f cos (the directional albedo), by quadrature.
+        let n = Vec3::Z;
+        let v = Vec3::new(0.5, 0.0, 0.866).normalize();
+        for (rough, metal) in [(0.25, 1.0), (0.6, 0.0), (0.9, 0.5)] {
+            let brdf = MetalRoughBrdf::new(Vec3::new(0.9, 0.6, 0.3), metal, rough);
+            let m = 512;
+            let mut quad = Vec3::ZERO;
+            for i in 0..m {
+                for j in 0..m {
+                    let ct = (i as f32 + 0.5) / m as f32;
+                    let phi = (j as f32 + 0.5) / m as f32 * 2.0 * PI;
+                    let st = (1.0 - ct * ct).sqrt();
+                    let l = Vec3::new(st * phi.cos(), st * phi.sin(), ct);
+                    quad += brdf.eval(n, v, l) * ct;
+                }
+            }
+            quad *= 2.0 * PI / (m * m) as f32;
+            let k = 1 << 16;
+            let mut est = Vec3::ZERO;
+            for s in 0..k {
+                let lobe = ((s as u64 * 2_654_435_761) % k as u64) as f32 / k as f32;
+                if let Some(b) = brdf.sample(n, v, lobe, stratified(s, k)) {
+                    assert!((b.pdf - brdf.pdf(n, v, b.l)).abs() <= 1e-3 * b.pdf);
+                    est += b.weight;
+                }
+            }
+            est /= k as f32;
+            assert!((est - quad).abs().max_element() < 0.01, "rough {rough}: {est} vs {quad}");
+        }
+    }
+
+    #[test]
+    fn mirror_samples_reflect() {
+        let brdf = MetalRoughBrdf::new(Vec3::ONE, 1.0, 0.0);
+        let v = Vec3::new(0.6, 0.0, 0.8);
+        let s = brdf.sample(Vec3::Z, v, 0.5, Vec2::new(0.3, 0.7)).unwrap();
+        assert!((s.l - Vec3::new(-0.6, 0.0, 0.8)).length() < 1e-2, "{}", s.l);
+        assert!(s.weight.max_element() <= 1.0 + 1e-3);
+    }
+}
