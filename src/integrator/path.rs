@@ -72,6 +72,9 @@ pub struct Tracer<'a> {
     pub has_alpha: bool,
     /// Material for meshes without one.
     pub default_material: &'a Material,
+    /// Shade every surface as Lambertian with its base colour (the white-furnace
+    /// reference, not a glTF material).
+    pub lambertian: bool,
 }
 
 /// Offset scale for ray origins: a few float ulps at the point's magnitude.
@@ -304,10 +307,134 @@ impl Tracer<'_> {
                 }
                 beta /= q;
             }
-            x = eh.shading_point(bs.l);
+            x = eh.shading_point(bs.l, self.lambertian);
             v = -bs.l;
             cone = at;
         }
         sum
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::accel::bvh::Bvh;
+    use crate::scene::Mesh;
+    use glam::{Vec2, Vec4};
+    use std::f32::consts::PI;
+
+    /// A UV sphere of radius `r` at `c` with smooth normals (counter-clockwise outside).
+    pub(crate) fn uv_sphere(c: Vec3, r: f32, stacks: u32, slices: u32, material: usize) -> Mesh {
+        let mut positions = Vec::new();
+        let mut normals = Vec::new();
+        let mut texcoords = Vec::new();
+        for i in 0..=stacks {
+            let th = PI * i as f32 / stacks as f32;
+            for j in 0..=slices {
+                let ph = 2.0 * PI * j as f32 / slices as f32;
+                let n = Vec3::new(th.sin() * ph.cos(), th.cos(), -th.sin() * ph.sin());
+                positions.push(c + n * r);
+                normals.push(n);
+                texcoords.push(Vec2::new(j as f32 / slices as f32, i as f32 / stacks as f32));
+            }
+        }
+        let mut indices = Vec::new();
+        let w = slices + 1;
+        for i in 0..stacks {
+            for j in 0..slices {
+                let (a, b, c2, d) =
+                    (i * w + j, i * w + j + 1, (i + 1) * w + j, (i + 1) * w + j + 1);
+                if i != 0 {
+                    indices.push([a, c2, b]);
+                }
+                if i + 1 != stacks {
+                    indices.push([b, c2, d]);
+                }
+            }
+        }
+        Mesh {
+            name: "sphere".into(),
+            positions,
+            normals,
+            texcoords: [Some(texcoords), None],
+            indices,
+            material,
+            ..Mesh::default()
+        }
+    }
+
+    /// Mean radiance seen on a white sphere in a uniform radiance-1 environment.
+    fn furnace(metallic: f32, roughness: f32, lambertian: bool) -> (f32, f32) {
+        let mut scene = Scene::default();
+        scene.materials.push(Material {
+            base_color_factor: Vec4::ONE,
+            metallic_factor: metallic,
+            roughness_factor: roughness,
+            ..Material::default()
+        });
+        scene.meshes.push(uv_sphere(Vec3::ZERO, 1.0, 24, 48, 0));
+        let accel = Bvh::build(&scene.triangle_meshes()).unwrap();
+        let env = Environment::uniform(Vec3::ONE);
+        let emitters = Emitters::default();
+        let default_material = Material::default();
+        let tracer = Tracer {
+            scene: &scene,
+            accel: &accel,
+            textures: &[],
+            lights: &[],
+            env: Some(&env),
+            emitters: &emitters,
+            kind: IntegratorKind::Path,
+            max_depth: 8,
+            shadows: true,
+            has_alpha: false,
+            default_material: &default_material,
+            lambertian,
+        };
+        let mut c = PathCounters::default();
+        let (mut sum, mut n, mut max) = (0.0f64, 0u32, 0.0f32);
+        let eye = Vec3::new(0.0, 0.0, 4.0);
+        for py in 0..12u32 {
+            for px in 0..12u32 {
+                let target = Vec3::new(px as f32 / 5.5 - 1.0, py as f32 / 5.5 - 1.0, 0.0) * 0.95;
+                let dir = (target - eye).normalize();
+                let Some(hit) = accel.intersect(&Ray::new(eye, dir)) else { continue };
+                let cone = RayCone { width: 1e-3, spread: 1e-3 };
+                let eh = evaluate_hit(&scene, &default_material, &[], &hit, dir, cone).unwrap();
+                let x = eh.shading_point(dir, lambertian);
+                let mut s = PixelSampler::new(1, px, py);
+                let mut pixel = 0.0;
+                for i in 0..64 {
+                    s.start(i);
+                    pixel += tracer
+                        .reflected(&x, -dir, cone, &mut s, &mut c)
+                        .dot(Vec3::splat(1.0 / 3.0));
+                }
+                pixel /= 64.0;
+                max = max.max(pixel);
+                sum += f64::from(pixel);
+                n += 1;
+            }
+        }
+        assert!(n > 80 && c.bounce_rays > 0 && c.shadow_rays > 0);
+        let mean = (sum / f64::from(n)) as f32;
+        eprintln!("furnace metallic {metallic} roughness {roughness} lambertian {lambertian}: mean {mean}, max {max}");
+        (mean, max)
+    }
+
+    #[test]
+    fn lambertian_white_furnace_is_one() {
+        let (mean, max) = furnace(0.0, 1.0, true);
+        assert!((mean - 1.0).abs() < 0.005, "{mean}");
+        assert!(max < 1.08, "{max}");
+    }
+
+    #[test]
+    fn gltf_white_furnace_loses_a_little_and_never_gains() {
+        let (mean, max) = furnace(0.0, 0.5, false);
+        assert!((0.90..=1.02).contains(&mean), "dielectric {mean}");
+        assert!(max < 1.08, "{max}");
+        let (mean, _) = furnace(1.0, 0.5, false);
+        assert!((0.85..=1.0).contains(&mean), "metal {mean}");
     }
 }

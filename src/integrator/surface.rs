@@ -114,16 +114,22 @@ pub fn evaluate_hit<'s>(
 }
 
 impl EvaluatedHit<'_> {
-    /// The shading point seen along unit `dir`.
-    pub fn shading_point(&self, dir: Vec3) -> ShadingPoint {
+    /// The shading point seen along unit `dir`; `lambertian` replaces the glTF BRDF
+    /// by a Lambertian one of the base colour (the white-furnace reference).
+    pub fn shading_point(&self, dir: Vec3, lambertian: bool) -> ShadingPoint {
         let v = -dir;
         let (ng, n) = shading_frame(&self.sp, self.material, &self.params, v, self.front);
         let p = &self.params;
+        let base = p.base_color.truncate();
         ShadingPoint {
             position: self.sp.position,
             ng,
             n,
-            brdf: MetalRoughBrdf::new(p.base_color.truncate(), p.metallic, p.roughness),
+            brdf: if lambertian {
+                MetalRoughBrdf::lambertian(base)
+            } else {
+                MetalRoughBrdf::new(base, p.metallic, p.roughness)
+            },
             curvature: hit_curvature(self.mesh, self.sp.prim_id),
         }
     }

@@ -30,6 +30,8 @@ pub struct MetalRoughBrdf {
     pub roughness: f32,
     /// `alpha = roughness^2`, at least `MIN_ALPHA`.
     pub alpha: f32,
+    /// Whether the specular lobe exists: false only for [`MetalRoughBrdf::lambertian`].
+    pub specular: bool,
 }
 
 impl MetalRoughBrdf {
@@ -43,6 +45,19 @@ impl MetalRoughBrdf {
             f0: Vec3::splat(0.04).lerp(base, metallic),
             roughness,
             alpha: (roughness * roughness).max(MIN_ALPHA),
+            specular: true,
+        }
+    }
+
+    /// A pure Lambertian reflector `f = albedo / pi` (no specular lobe, no Fresnel):
+    /// not a glTF material, the reference case of the white furnace test.
+    pub fn lambertian(albedo: Vec3) -> Self {
+        Self {
+            c_diff: albedo.max(Vec3::ZERO),
+            f0: Vec3::ZERO,
+            roughness: 1.0,
+            alpha: 1.0,
+            specular: false,
         }
     }
 
@@ -53,6 +68,9 @@ impl MetalRoughBrdf {
         let n_v = n.dot(v);
         if n_l <= 0.0 || n_v <= 0.0 {
             return Vec3::ZERO;
+        }
+        if !self.specular {
+            return self.c_diff / PI;
         }
         let h = (l + v).normalize_or_zero();
         if h == Vec3::ZERO {

@@ -78,6 +78,9 @@ fn sample_vndf(v: Vec3, alpha: f32, r: Vec2) -> Vec3 {
 impl MetalRoughBrdf {
     /// Probability of choosing the specular lobe for view cosine `n_v`.
     fn specular_probability(&self, n_v: f32) -> f32 {
+        if !self.specular {
+            return 0.0;
+        }
         let f = self.f0 + (Vec3::ONE - self.f0) * (1.0 - n_v.clamp(0.0, 1.0)).powi(5);
         let s = f.dot(Y);
         let d = ((Vec3::ONE - f) * self.c_diff).dot(Y);
