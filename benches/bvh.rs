@@ -2,7 +2,7 @@
 //! bvh 0.13 and (feature `embree`) Embree, traced on the same rays in the same run, one
 //! thread. Embree's best bundle strategy is the shared-corner grid in 16-wide coherent
 //! packets: the `packet16` rays below are that grid's layout (4x4 blocks of
-//! neighbouring pixel-spaced rays, `crate::camera::grid::block_slot`).
+//! neighbouring pixel-spaced rays, `crate::render::layout::block_slot`).
 //!
 //! Scenes: DamagedHelmet (positions and indices read here with the `gltf` crate, node
 //! transforms applied) and a generated displaced sphere of 1.5 M triangles.

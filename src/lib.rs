@@ -17,6 +17,7 @@ pub mod embree;
 pub mod film;
 pub mod footprint;
 pub mod metrics;
+pub mod raster;
 pub mod ray;
 pub mod render;
 pub mod scene;

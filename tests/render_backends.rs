@@ -2,9 +2,9 @@
 //! neighbouring rays) gives the same film, AOVs included, as five rays per pixel, for
 //! Embree and the BVH; and the two backends agree closely with each other.
 
-use satrender::camera::grid::TraceMode;
 use satrender::camera::Camera;
-use satrender::film::Film;
+use satrender::film::{Film, BACKGROUND_DEPTH};
+use satrender::render::trace::TraceMode;
 use satrender::render::{build_accel, Backend, RenderSettings, Renderer};
 use satrender::scene::{load, LoadOptions, Scene};
 use satrender::texture::FilterKind;
@@ -39,7 +39,7 @@ fn check_modes_agree(backend: Backend) -> Film {
     let scene = helmet();
     let shared = render(&scene, backend, TraceMode::SharedCorners);
     let five = render(&scene, backend, TraceMode::PerPixel);
-    let covered = shared.pixels().iter().filter(|p| p.rgba.w > 0.0).count();
+    let covered = shared.pixels().iter().filter(|p| p.surface.depth < BACKGROUND_DEPTH).count();
     assert!(covered > 1000, "the helmet is in view: {covered} pixels");
     assert!(shared == five, "{backend:?}: shared-corner and five-ray films differ");
     shared

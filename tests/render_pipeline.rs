@@ -3,9 +3,10 @@
 
 use glam::{Mat4, Vec3, Vec4};
 use satrender::accel::brute::BruteForce;
-use satrender::camera::grid::{PixelRect, TraceMode};
 use satrender::camera::{Camera, CameraModel};
-use satrender::film::Film;
+use satrender::film::{Film, BACKGROUND_DEPTH};
+use satrender::raster::PixelRect;
+use satrender::render::trace::TraceMode;
 use satrender::render::{RenderSettings, RenderStats, Renderer};
 use satrender::scene::{AlphaMode, Light, LightKind, Material, Mesh, Scene};
 use satrender::texture::FilterKind;
@@ -121,7 +122,7 @@ fn shared_corner_grid_equals_five_rays_per_pixel() {
     // Shared corners trace fewer rays: 2 per pixel plus tile edges versus 5.
     assert!(sa.camera_rays < sb.camera_rays / 2, "{} vs {}", sa.camera_rays, sb.camera_rays);
     // The image is not trivial: sky, floor in light and shadow, the tilted quad.
-    let covered = a.pixels().iter().filter(|p| p.rgba.w == 1.0).count();
+    let covered = a.pixels().iter().filter(|p| p.surface.depth < BACKGROUND_DEPTH).count();
     assert!(covered > 1000 && covered < 61 * 37, "{covered}");
 }
 
@@ -231,19 +232,19 @@ fn alpha_mask_cut_outs_are_seen_through_and_cast_no_shadow() {
     let left = film.get(5, 15).unwrap();
     let right = film.get(25, 15).unwrap();
     // Left: through the hole to the lit white floor (depth 3). Right: the red card (depth 2).
-    assert!((left.depth - 3.0).abs() < 1e-4, "{}", left.depth);
+    assert!((left.surface.depth - 3.0).abs() < 1e-4, "{}", left.surface.depth);
     assert!(
         (left.rgba.y - 0.3085).abs() < 1e-3,
         "lit floor seen through the cut-out: {}",
         left.rgba
     );
-    assert!((right.depth - 2.0).abs() < 1e-4);
+    assert!((right.surface.depth - 2.0).abs() < 1e-4);
     assert!(
         right.rgba.x > 0.3 && right.rgba.y < 0.004,
         "red card, white specular only: {}",
         right.rgba
     );
-    assert_eq!(right.albedo, Vec3::new(1.0, 0.0, 0.0));
+    assert_eq!(right.surface.albedo, Vec3::new(1.0, 0.0, 0.0));
 }
 
 #[test]
@@ -254,7 +255,7 @@ fn nan_free_and_counted() {
     let s = scene(vec![m], vec![white()], vec![sun(Vec3::new(0.0, -1.0, 0.0), 1.0)]);
     let cam = camera(16, 16);
     let (film, stats) = render(&s, &cam, &RenderSettings::default());
-    assert!(film.pixels().iter().all(|p| p.rgba.is_finite() && p.normal.is_finite()));
+    assert!(film.pixels().iter().all(|p| p.rgba.is_finite() && p.surface.normal.is_finite()));
     assert_eq!(stats.nonfinite, 0);
 }
 
@@ -288,6 +289,6 @@ fn alpha_blend_composites_over_the_background_and_tints_shadows() {
     assert!((p.rgba.x - r).abs() < 1e-3 && (p.rgba.y - g).abs() < 1e-3, "{} vs {r} {g}", p.rgba);
     assert!((p.rgba.w - 1.0).abs() < 1e-6);
     // AOVs come from the first surface.
-    assert!((p.depth - 2.0).abs() < 1e-4);
-    assert_eq!(p.albedo, Vec3::new(1.0, 0.0, 0.0));
+    assert!((p.surface.depth - 2.0).abs() < 1e-4);
+    assert_eq!(p.surface.albedo, Vec3::new(1.0, 0.0, 0.0));
 }

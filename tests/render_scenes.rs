@@ -9,7 +9,7 @@
 use glam::Vec3;
 use satrender::accel::brute::BruteForce;
 use satrender::camera::Camera;
-use satrender::film::Film;
+use satrender::film::{Film, BACKGROUND_DEPTH};
 use satrender::render::{RenderSettings, Renderer};
 use satrender::scene::{load, LoadOptions, Scene};
 use satrender::texture::FilterKind;
@@ -49,7 +49,11 @@ fn mean_and_std(v: &[f32]) -> (f32, f32) {
 /// Albedo of pixels on the plane farther than 25 m: the last few rows below the
 /// horizon, where a pixel's footprint spans tens of checks along the view.
 fn far_albedo(film: &Film) -> Vec<f32> {
-    film.pixels().iter().filter(|p| p.rgba.w == 1.0 && p.depth > 25.0).map(|p| p.albedo.x).collect()
+    film.pixels()
+        .iter()
+        .filter(|p| p.surface.depth < BACKGROUND_DEPTH && p.surface.depth > 25.0)
+        .map(|p| p.surface.albedo.x)
+        .collect()
 }
 
 #[test]
@@ -115,8 +119,8 @@ fn wrap_modes_follow_gltf() {
         let px = ((x + half_x) / (2.0 * half_x) * w as f32) as u32;
         let py = ((1.2 - y) / 2.4 * h as f32) as u32;
         let p = film.get(px, py).unwrap();
-        assert_eq!(p.rgba.w, 1.0, "plane {k} at uv {u},{v}");
-        p.albedo
+        assert!(p.surface.depth < BACKGROUND_DEPTH, "plane {k} at uv {u},{v}");
+        p.surface.albedo
     };
     let close = |a: Vec3, b: Vec3| (a - b).abs().max_element() < 0.05;
     let v = 0.9;

@@ -4,16 +4,15 @@
 //! renderer). Each tile holds its rays in one of three orders, split into segments
 //! that a [`super::Strategy`] traces at its widths, plus for every pixel the indices
 //! of its five bundle rays (centre, then corners in raster order), so results can be
-//! compared pixel by pixel whatever the order.
+//! compared pixel by pixel whatever the order. The renderer's two orders (bundles and
+//! the shared grid) come from the renderer's own layout, [`crate::render::layout`],
+//! so the benchmark times exactly what the renderer traces.
 
-use crate::camera::grid::block_slot;
 use crate::camera::Camera;
+use crate::raster::PixelRect;
 use crate::ray::Ray;
-use glam::Vec2;
+use crate::render::layout::{per_pixel_rays, per_pixel_slots, SharedGrid};
 use std::ops::Range;
-
-/// Side of a square block of the shared-corner grid (4x4 = 16 rays, Embree's widest packet).
-pub const BLOCK: usize = 4;
 
 /// How a tile's rays are ordered.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -24,7 +23,7 @@ pub enum RayOrder {
     CornersThenCentres,
     /// The tile's `(w+1) x (h+1)` distinct corner rays, then its `w x h` centre rays,
     /// each in 4x4 blocks padded to whole blocks: the renderer's shared-corner grid
-    /// ([`crate::camera::grid`]).
+    /// ([`SharedGrid`]).
     SharedGrid,
 }
 
@@ -83,14 +82,11 @@ pub struct FrameRays {
 impl FrameRays {
     /// Lays out every pixel's bundle from `camera` in `order`, in tiles of `tile` pixels.
     pub fn new(camera: &Camera, width: u32, height: u32, tile: u32, order: RayOrder) -> Self {
-        let tile = tile.max(1);
-        let mut tiles = Vec::new();
-        for y0 in (0..height).step_by(tile as usize) {
-            for x0 in (0..width).step_by(tile as usize) {
-                let size = (tile.min(width - x0), tile.min(height - y0));
-                tiles.push(TileRays::new(camera, (x0, y0), size, order));
-            }
-        }
+        let tiles = PixelRect::full(width, height)
+            .tiles(tile)
+            .into_iter()
+            .map(|rect| TileRays::new(camera, rect, order))
+            .collect();
         Self { order, width, height, tiles }
     }
 
@@ -107,28 +103,24 @@ impl FrameRays {
 }
 
 impl TileRays {
-    /// Lays out the tile at `origin` of `size` pixels.
-    pub fn new(camera: &Camera, origin: (u32, u32), size: (u32, u32), order: RayOrder) -> Self {
-        let (w, h) = (size.0 as usize, size.1 as usize);
-        let n = w * h;
-        let pixel = |i: usize| (origin.0 + (i % w) as u32, origin.1 + (i / w) as u32);
-        let mut rays = Vec::new();
-        let mut slots = Vec::with_capacity(n);
-        let mut active = 5 * n;
-        let segments = match order {
+    /// Lays out the tile `rect`.
+    pub fn new(camera: &Camera, rect: PixelRect, order: RayOrder) -> Self {
+        let pixels =
+            || (rect.y0..rect.y1).flat_map(move |y| (rect.x0..rect.x1).map(move |x| (x, y)));
+        let to_u32 = |s: [usize; 5]| s.map(|k| k as u32);
+        let n = rect.area() as usize;
+        let (rays, slots, active, segments) = match order {
             RayOrder::Bundles => {
-                for i in 0..n {
-                    let (x, y) = pixel(i);
-                    rays.extend(camera.bundle(x, y));
-                    let b = 5 * i as u32;
-                    slots.push([b, b + 1, b + 2, b + 3, b + 4]);
-                }
-                vec![Segment { kind: SegmentKind::Bundles, range: 0..rays.len() }]
+                let rays = per_pixel_rays(camera, rect);
+                let slots = pixels().map(|(x, y)| to_u32(per_pixel_slots(rect, x, y))).collect();
+                let seg = Segment { kind: SegmentKind::Bundles, range: 0..rays.len() };
+                (rays, slots, 5 * n, vec![seg])
             }
             RayOrder::CornersThenCentres => {
+                let mut rays = Vec::with_capacity(5 * n);
                 let mut centres = Vec::with_capacity(n);
-                for i in 0..n {
-                    let (x, y) = pixel(i);
+                let mut slots = Vec::with_capacity(n);
+                for (i, (x, y)) in pixels().enumerate() {
                     let [c, rest @ ..] = camera.bundle(x, y);
                     rays.extend(rest);
                     centres.push(c);
@@ -136,43 +128,27 @@ impl TileRays {
                     slots.push([(4 * n + i) as u32, b, b + 1, b + 2, b + 3]);
                 }
                 rays.extend(centres);
-                vec![
+                let segs = vec![
                     Segment { kind: SegmentKind::Corners, range: 0..4 * n },
                     Segment { kind: SegmentKind::Centres, range: 4 * n..5 * n },
-                ]
+                ];
+                (rays, slots, 5 * n, segs)
             }
             RayOrder::SharedGrid => {
-                // The renderer's layout (`camera::grid`): corners, then centres, each
-                // in 4x4 blocks padded with inactive rays to whole blocks.
-                let (cw, ch) = (w as u32 + 1, h as u32 + 1);
-                let (cbx, pbx) = (cw.div_ceil(BLOCK as u32), (w as u32).div_ceil(BLOCK as u32));
-                let corner_slots = (cbx * ch.div_ceil(BLOCK as u32)) as usize * BLOCK * BLOCK;
-                let centre_slots =
-                    (pbx * (h as u32).div_ceil(BLOCK as u32)) as usize * BLOCK * BLOCK;
-                rays = vec![Ray::INACTIVE; corner_slots + centre_slots];
-                let at = |i: u32, j: u32| Vec2::new((origin.0 + i) as f32, (origin.1 + j) as f32);
-                for j in 0..ch {
-                    for i in 0..cw {
-                        rays[block_slot(i, j, cbx)] = camera.ray(at(i, j));
-                    }
-                }
-                for j in 0..h as u32 {
-                    for i in 0..w as u32 {
-                        rays[corner_slots + block_slot(i, j, pbx)] =
-                            camera.ray(at(i, j) + Vec2::splat(0.5));
-                    }
-                }
-                let c = |i: u32, j: u32| block_slot(i, j, cbx) as u32;
-                for j in 0..h as u32 {
-                    for i in 0..w as u32 {
-                        let centre = (corner_slots + block_slot(i, j, pbx)) as u32;
-                        slots.push([centre, c(i, j), c(i + 1, j), c(i + 1, j + 1), c(i, j + 1)]);
-                    }
-                }
-                active = (cw * ch) as usize + n;
-                vec![Segment { kind: SegmentKind::Grid, range: 0..rays.len() }]
+                let grid = SharedGrid::new(rect);
+                let rays = grid.rays(camera);
+                let slots = pixels().map(|(x, y)| to_u32(grid.bundle_slots(x, y))).collect();
+                let seg = Segment { kind: SegmentKind::Grid, range: 0..rays.len() };
+                (rays, slots, grid.active() as usize, vec![seg])
             }
         };
-        Self { origin, size, rays, active, segments, slots }
+        Self {
+            origin: (rect.x0, rect.y0),
+            size: (rect.width(), rect.height()),
+            rays,
+            active,
+            segments,
+            slots,
+        }
     }
 }

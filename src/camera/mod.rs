@@ -7,10 +7,12 @@
 //! (spec section 3.10): the camera looks down its local -Z with +Y up.
 //!
 //! Every ray is a pure function of its raster position, so a corner shared by four
-//! pixels is the bit-identical ray whichever pixel asks; [`grid`] relies on that to
-//! trace each corner once.
+//! pixels is the bit-identical ray whichever pixel asks; the renderer's shared-corner
+//! grid ([`crate::render::trace`]) relies on that to trace each corner once.
+//!
+//! This module only says where rays go (cameras, bundles, sample positions); tracing
+//! them and laying them out in memory is the renderer's ([`crate::render::layout`]).
 
-pub mod grid;
 pub mod samples;
 
 use crate::footprint::CameraSpread;

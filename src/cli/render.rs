@@ -7,12 +7,16 @@
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use satrender::camera::grid::{PixelRect, TraceMode};
 use satrender::camera::{camera_aspect, resolve_resolution, Camera};
 use satrender::film::exr::{write_exr, ExrOptions};
 use satrender::film::preview::write_png;
 use satrender::film::{check_output_path, Aov};
-use satrender::render::{build_accel, thread_pool, Backend, RenderSettings, Renderer};
+use satrender::raster::PixelRect;
+use satrender::render::refine::MAX_AA_DEPTH;
+use satrender::render::trace::TraceMode;
+use satrender::render::{
+    build_accel, thread_pool, AaMode, Backend, Background, RenderSettings, Renderer,
+};
 use satrender::scene::{self, LoadOptions, Scene};
 use satrender::texture::FilterKind;
 use std::io::IsTerminal;
@@ -66,6 +70,36 @@ pub enum TraceArg {
     PerPixel,
 }
 
+/// Antialiasing modes (`--aa`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum AaArg {
+    /// Edge pixels found from their bundle are subdivided 2x2, to --aa-depth levels.
+    Adaptive,
+    /// One bundle per pixel, no refinement.
+    Off,
+}
+
+/// Backgrounds (`--background`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BackgroundArg {
+    /// The sky colour (the default rig's sky; black for files with lights), opaque.
+    Sky,
+    /// Opaque black.
+    Black,
+    /// RGB = 0, A = 0: alpha is the coverage of geometry, for compositing.
+    Transparent,
+}
+
+impl From<BackgroundArg> for Background {
+    fn from(b: BackgroundArg) -> Self {
+        match b {
+            BackgroundArg::Sky => Background::Sky,
+            BackgroundArg::Black => Background::Black,
+            BackgroundArg::Transparent => Background::Transparent,
+        }
+    }
+}
+
 /// Arguments of `satrender render`.
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -97,7 +131,7 @@ pub struct RenderArgs {
     /// Samples per pixel: N jittered sub-pixel bundles (1: the pixel's own bundle).
     #[arg(long, default_value_t = 1)]
     pub spp: u32,
-    /// AOVs, comma separated: albedo, N, Z, uv, footprint, case, or all.
+    /// AOVs, comma separated: albedo, N, Z, uv, footprint, case, aa, or all.
     #[arg(long, value_name = "LIST", default_value = "")]
     pub aov: String,
     /// Also write a tone-mapped sRGB PNG preview.
@@ -118,6 +152,21 @@ pub struct RenderArgs {
     /// Turn off shadow rays.
     #[arg(long)]
     pub no_shadows: bool,
+    /// Antialiasing of geometric edges: adaptive refinement of edge pixels (only at
+    /// --spp 1) or off.
+    #[arg(long, value_enum, default_value_t = AaArg::Off)]
+    pub aa: AaArg,
+    /// Levels of 2x2 subdivision for --aa adaptive (2: up to 4x4 sub-pixels).
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(0..=MAX_AA_DEPTH as i64))]
+    pub aa_depth: u32,
+    /// Turn off specular antialiasing (GGX roughness widened by the normal variation
+    /// inside the footprint; never applied with --filter nearest).
+    #[arg(long)]
+    pub no_specular_aa: bool,
+    /// What rays that hit nothing see; colour is premultiplied, so sky and black are
+    /// opaque (A = 1) and transparent writes RGB = 0, A = 0.
+    #[arg(long, value_enum, default_value_t = BackgroundArg::Sky)]
+    pub background: BackgroundArg,
     /// Bundle tracing strategy (same image either way).
     #[arg(long, value_enum, default_value_t = TraceArg::Shared)]
     pub trace: TraceArg,
@@ -241,7 +290,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
             TraceArg::Shared => TraceMode::SharedCorners,
             TraceArg::PerPixel => TraceMode::PerPixel,
         },
+        aa: match args.aa {
+            AaArg::Adaptive => AaMode::Adaptive { depth: args.aa_depth },
+            AaArg::Off => AaMode::Off,
+        },
         shadows: !args.no_shadows,
+        background: args.background.into(),
+        specular_aa: !args.no_specular_aa,
         tile_size: 16,
         threads: args.threads,
     };
@@ -303,8 +358,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(p) = &args.preview {
         write_png(&film, p, args.exposure)?;
     }
+    let pixels = stats.pixels.max(1) as f64;
     say(0, &format!(
-        "rendered {}x{} ({} spp, {}, {}) in {:.3} s: {:.3} M bundles/s, {:.3} M rays/s ({} camera + {} shadow rays) -> {}",
+        "rendered {}x{} ({} spp, {}, {}) in {:.3} s: {:.3} M bundles/s, {:.3} M rays/s ({} camera + {} shadow rays); aa: {} pixels refined ({:.2}%), {:.3} extra camera rays/pixel, {:.3} shadow-edge rays/pixel -> {}",
         film.window.width(),
         film.window.height(),
         args.spp,
@@ -315,6 +371,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         stats.rays_per_second() / 1e6,
         stats.camera_rays,
         stats.shadow_rays,
+        stats.refined_pixels,
+        100.0 * stats.refined_pixels as f64 / pixels,
+        stats.refine_rays as f64 / pixels,
+        stats.probe_shadow_rays as f64 / pixels,
         args.output.display()
     ));
     Ok(())

@@ -2,17 +2,19 @@
 //!
 //! - Data window = the film's window (the `--crop` region), display window = the full
 //!   image, so a render-farm manager can assemble crops.
+//! - Channels and their values come from the AOV schema ([`super::aov`]).
 //! - `half`: beauty and the colour-like AOVs (`Albedo`, `N`) are stored as f16 after
 //!   clamping to the finite half range (+-65504); data AOVs (`Z`, `uv`,
-//!   `footprint.size`, `bundle.case`) always stay f32, where half precision would
-//!   destroy them.
+//!   `footprint.size`, `bundle.case`, `aa.samples`) always stay f32, where half
+//!   precision would destroy them.
 //! - Metadata: `software`, `worldToCamera` (OpenEXR's convention: left-handed camera
 //!   space with +Z the viewing direction, row-vector matrix), and the custom
 //!   attributes `satrender.spp` (int), `satrender.renderTime` (seconds, float) plus
 //!   any extra text attributes (filter, backend, scene).
 //! - Compression: ZIP over 16 scan lines (lossless).
 
-use super::{write_atomically, Aov, Film, FilmError, FilmPixel};
+use super::aov::{Channel, BEAUTY};
+use super::{write_atomically, Aov, Film, FilmError};
 use exr::prelude::*;
 use glam::{Mat4, Vec3};
 use std::path::Path;
@@ -46,19 +48,14 @@ fn clamp_half(v: f32) -> f32 {
     }
 }
 
-fn channel(
-    name: &str,
-    half: bool,
-    film: &Film,
-    get: impl Fn(&FilmPixel) -> f32,
-) -> AnyChannel<FlatSamples> {
-    let values = film.pixels().iter().map(get);
-    let samples = if half {
+fn channel(c: &Channel, half: bool, film: &Film) -> AnyChannel<FlatSamples> {
+    let values = film.pixels().iter().map(c.get);
+    let samples = if half && c.half {
         FlatSamples::F16(values.map(|v| f16::from_f32(clamp_half(v))).collect())
     } else {
         FlatSamples::F32(values.collect())
     };
-    AnyChannel::new(name, samples)
+    AnyChannel::new(c.name, samples)
 }
 
 /// The OpenEXR `worldToCamera` for a glTF-convention world-to-camera matrix: flip Z
@@ -81,34 +78,11 @@ pub fn write_exr(
             message: "empty image".into(),
         });
     }
-    let h = options.half;
-    let mut list: Vec<AnyChannel<FlatSamples>> = vec![
-        channel("R", h, film, |p| p.rgba.x),
-        channel("G", h, film, |p| p.rgba.y),
-        channel("B", h, film, |p| p.rgba.z),
-        channel("A", h, film, |p| p.rgba.w),
-    ];
-    for aov in &options.aovs {
-        match aov {
-            Aov::Albedo => {
-                list.push(channel("Albedo.R", h, film, |p| p.albedo.x));
-                list.push(channel("Albedo.G", h, film, |p| p.albedo.y));
-                list.push(channel("Albedo.B", h, film, |p| p.albedo.z));
-            }
-            Aov::Normal => {
-                list.push(channel("N.X", h, film, |p| p.normal.x));
-                list.push(channel("N.Y", h, film, |p| p.normal.y));
-                list.push(channel("N.Z", h, film, |p| p.normal.z));
-            }
-            Aov::Depth => list.push(channel("Z", false, film, |p| p.depth)),
-            Aov::Uv => {
-                list.push(channel("uv.U", false, film, |p| p.uv.x));
-                list.push(channel("uv.V", false, film, |p| p.uv.y));
-            }
-            Aov::Footprint => list.push(channel("footprint.size", false, film, |p| p.footprint)),
-            Aov::BundleCase => list.push(channel("bundle.case", false, film, |p| p.case)),
-        }
-    }
+    let list: Vec<AnyChannel<FlatSamples>> = BEAUTY
+        .iter()
+        .chain(options.aovs.iter().flat_map(|a| a.channels()))
+        .map(|c| channel(c, options.half, film))
+        .collect();
     let mut attrs = LayerAttributes {
         layer_position: Vec2(w.x0 as i32, w.y0 as i32),
         software_name: Some(Text::from(SOFTWARE)),
@@ -150,7 +124,8 @@ pub fn write_exr(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::grid::PixelRect;
+    use crate::film::{FilmPixel, VisibleSurface};
+    use crate::raster::PixelRect;
     use glam::Vec4;
 
     #[test]
@@ -161,7 +136,11 @@ mod tests {
         film.set(
             3,
             2,
-            FilmPixel { rgba: Vec4::new(1e6, 0.5, 0.25, 1.0), depth: 7.0, ..FilmPixel::default() },
+            FilmPixel {
+                rgba: Vec4::new(1e6, 0.5, 0.25, 1.0),
+                surface: VisibleSurface { depth: 7.0, ..VisibleSurface::BACKGROUND },
+                ..FilmPixel::default()
+            },
         );
         let opts = ExrOptions {
             aovs: vec![Aov::Depth, Aov::Normal],

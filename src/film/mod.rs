@@ -10,46 +10,28 @@ pub mod aov;
 pub mod exr;
 pub mod preview;
 
-pub use aov::Aov;
+pub use aov::{Aov, SurfaceAccumulator, VisibleSurface, BACKGROUND_DEPTH};
 
-use crate::camera::grid::PixelRect;
-use glam::{Vec2, Vec3, Vec4};
+use crate::raster::PixelRect;
+use glam::Vec4;
 use std::path::{Path, PathBuf};
 
-/// Depth written where nothing was hit (the largest finite value: infinities never
-/// reach the output).
-pub const BACKGROUND_DEPTH: f32 = f32::MAX;
-
-/// Everything stored for one pixel.
+/// Everything stored for one pixel: the beauty and the AOVs of [`aov`]'s schema.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilmPixel {
-    /// Beauty: premultiplied linear RGB and coverage.
+    /// Beauty: linear RGB premultiplied by alpha, and alpha (coverage; 1 on an opaque
+    /// background).
     pub rgba: Vec4,
-    /// Base colour x vertex colour (linear), averaged over the samples that hit.
-    pub albedo: Vec3,
-    /// World-space shading normal, averaged and renormalised; zero on background.
-    pub normal: Vec3,
-    /// Camera-space depth of the nearest sample's hit ([`BACKGROUND_DEPTH`] on background).
-    pub depth: f32,
-    /// TEXCOORD_0, averaged.
-    pub uv: Vec2,
-    /// Footprint size (sqrt of the TEXCOORD_0 footprint area, UV units), averaged.
-    pub footprint: f32,
-    /// Largest (most degraded) bundle case of the samples; -1 on background / no UVs.
-    pub case: f32,
+    /// The visible surface, combined over the pixel's samples
+    /// ([`aov::SurfaceAccumulator`]).
+    pub surface: VisibleSurface,
+    /// Sub-pixel bundles shaded for the pixel (the `aa.samples` AOV).
+    pub samples: f32,
 }
 
 impl Default for FilmPixel {
     fn default() -> Self {
-        Self {
-            rgba: Vec4::ZERO,
-            albedo: Vec3::ZERO,
-            normal: Vec3::ZERO,
-            depth: BACKGROUND_DEPTH,
-            uv: Vec2::ZERO,
-            footprint: 0.0,
-            case: -1.0,
-        }
+        Self { rgba: Vec4::ZERO, surface: VisibleSurface::BACKGROUND, samples: 0.0 }
     }
 }
 
@@ -199,7 +181,7 @@ mod tests {
         let mut f = Film::new(10, 8, PixelRect { x0: 2, y0: 3, x1: 5, y1: 7 });
         assert_eq!(f.pixels().len(), 12);
         assert!(f.get(1, 3).is_none());
-        let p = FilmPixel { depth: 2.0, ..FilmPixel::default() };
+        let p = FilmPixel { samples: 2.0, ..FilmPixel::default() };
         f.set(4, 6, p);
         assert_eq!(f.get(4, 6), Some(&p));
         assert_eq!(f.pixels()[11], p);

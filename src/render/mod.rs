@@ -2,30 +2,38 @@
 //!
 //! The image (or the crop window) is cut into square tiles that rayon renders in
 //! parallel on a pool of `threads` workers. Per tile: trace the bundles
-//! ([`crate::camera::grid`]; shared corner grid by default), then per pixel and sample
+//! ([`trace`], laid out by [`layout`]; shared corner grid by default), then per pixel and sample
 //! shade the bundle ([`shade`]) and average the samples into a [`FilmPixel`].
 //! Non-finite radiance is replaced by zero, counted and reported in [`RenderStats`].
 
 pub mod backend;
+pub mod background;
+pub mod layout;
+pub mod refine;
 pub mod shade;
 pub mod surface;
+pub mod trace;
 
 pub use backend::{build_accel, Backend};
-pub use shade::{SampleAov, SampleValue, ShadeContext, ShadeCounters};
+pub use background::Background;
+pub use refine::AaMode;
+pub use shade::{SampleValue, ShadeContext, ShadeCounters};
 
 use crate::accel::Accel;
-use crate::camera::grid::{PixelRect, TraceMode, TracedTile};
 use crate::camera::samples::SampleLayout;
 use crate::camera::Camera;
-use crate::film::{Film, FilmPixel, BACKGROUND_DEPTH};
+use crate::film::{Film, FilmPixel, SurfaceAccumulator};
+use crate::raster::PixelRect;
 use crate::ray::{Hit, Ray};
 use crate::scene::{AlphaMode, Material, Scene};
 use crate::shading::Lighting;
 use crate::texture::{FilterKind, PreparedTexture};
 use glam::Vec3;
 use rayon::prelude::*;
+use refine::Refiner;
 use std::sync::Mutex;
 use std::time::Instant;
+use trace::{TraceMode, TracedTile};
 
 /// Errors of the render stage.
 #[derive(Debug, thiserror::Error)]
@@ -73,8 +81,16 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Bundle tracing strategy (only used at 1 sample per pixel).
     pub trace: TraceMode,
+    /// Adaptive refinement of edge pixels ([`refine`]); only at 1 sample per pixel
+    /// (supersampled renders, the reference among them, are never refined).
+    pub aa: AaMode,
     /// Trace shadow rays.
     pub shadows: bool,
+    /// What rays that hit nothing see.
+    pub background: Background,
+    /// Specular antialiasing ([`crate::shading::specular_aa`]); never applied with the
+    /// nearest filter, whose supersampled renders are the unbiased reference.
+    pub specular_aa: bool,
     /// Tile edge in pixels.
     pub tile_size: u32,
     /// Worker threads (`None`: one per core).
@@ -88,7 +104,10 @@ impl Default for RenderSettings {
             spp: 1,
             seed: 0,
             trace: TraceMode::SharedCorners,
+            aa: AaMode::Off,
             shadows: true,
+            background: Background::Sky,
+            specular_aa: false,
             tile_size: 16,
             threads: None,
         }
@@ -104,8 +123,14 @@ pub struct RenderStats {
     pub pixels: u64,
     /// Bundles shaded (pixels x samples).
     pub bundles: u64,
-    /// Camera rays traced (bundle rays plus continuations).
+    /// Camera rays traced (bundle rays, refinement rays and continuations).
     pub camera_rays: u64,
+    /// Of `camera_rays`: rays added by adaptive refinement.
+    pub refine_rays: u64,
+    /// Of `shadow_rays`: rays of adaptive refinement's shadow-edge test.
+    pub probe_shadow_rays: u64,
+    /// Pixels that adaptive refinement subdivided.
+    pub refined_pixels: u64,
     /// Shadow rays traced.
     pub shadow_rays: u64,
     /// Samples whose radiance was NaN or infinite (replaced by zero).
@@ -131,6 +156,7 @@ pub struct Renderer<'a> {
     textures: Vec<PreparedTexture>,
     lighting: Lighting,
     default_material: Material,
+    filter: FilterKind,
 }
 
 /// A rayon pool of `threads` workers (`None`: rayon's default), each set up for the
@@ -156,6 +182,7 @@ impl<'a> Renderer<'a> {
             textures,
             lighting: Lighting::for_scene(scene),
             default_material: Material::default(),
+            filter,
         }
     }
 
@@ -193,6 +220,8 @@ impl<'a> Renderer<'a> {
             shadows: settings.shadows,
             has_alpha,
             default_material: &self.default_material,
+            background: settings.background,
+            specular_aa: settings.specular_aa && self.filter != FilterKind::Nearest,
         };
         // Tiles are aligned to the full image's tile grid, so a crop's tiles are
         // the same as the full render's where they overlap (not needed for
@@ -206,7 +235,7 @@ impl<'a> Renderer<'a> {
         let shared =
             Mutex::new((Film::new(camera.width, camera.height, window), RenderStats::default()));
         tiles.par_iter().for_each(|&rect| {
-            let (pixels, totals) = render_tile(&ctx, camera, rect, layout, settings.trace);
+            let (pixels, totals) = render_tile(&ctx, camera, rect, layout, settings);
             {
                 let mut guard = shared.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
                 let (film, stats) = &mut *guard;
@@ -219,6 +248,9 @@ impl<'a> Renderer<'a> {
                     }
                 }
                 stats.camera_rays += totals.camera_rays;
+                stats.refine_rays += totals.refine_rays;
+                stats.refined_pixels += totals.refined_pixels;
+                stats.probe_shadow_rays += totals.probe_shadow_rays;
                 stats.shadow_rays += totals.counters.shadow_rays;
                 stats.nonfinite += totals.nonfinite;
             }
@@ -236,6 +268,9 @@ impl<'a> Renderer<'a> {
 #[derive(Default)]
 struct TileTotals {
     camera_rays: u64,
+    refine_rays: u64,
+    probe_shadow_rays: u64,
+    refined_pixels: u64,
     counters: ShadeCounters,
     nonfinite: u64,
 }
@@ -246,25 +281,51 @@ fn render_tile(
     camera: &Camera,
     rect: PixelRect,
     layout: SampleLayout,
-    trace: TraceMode,
+    settings: &RenderSettings,
 ) -> (Vec<FilmPixel>, TileTotals) {
     let mut totals = TileTotals::default();
     let mut out = Vec::with_capacity(rect.area() as usize);
-    let mut samples = Vec::with_capacity(layout.spp() as usize);
     if layout.spp() == 1 {
-        let tile = TracedTile::trace(camera, ctx.accel, rect, trace);
+        let tile = TracedTile::trace(camera, ctx.accel, rect, settings.trace);
         totals.camera_rays += tile.rays_traced();
         let spread = camera.spread(1.0);
+        let depth = match settings.aa {
+            AaMode::Adaptive { depth } => depth,
+            AaMode::Off => 0,
+        };
+        let mut refiner = (depth > 0).then(|| Refiner::new(ctx, camera, rect, depth));
+        let mut edges = Vec::new();
         for y in rect.y0..rect.y1 {
             for x in rect.x0..rect.x1 {
                 let (rays, hits) = tile.bundle(x, y);
-                samples.clear();
-                samples.push(ctx.shade(&rays, &hits, spread, &mut totals.counters));
-                out.push(resolve(&mut samples, &mut totals.nonfinite));
+                if let Some(r) = refiner.as_mut() {
+                    r.seed(x, y, &rays, &hits);
+                    if r.is_edge(x, y) {
+                        edges.push((x, y));
+                        // Filled in below, once the tile's refinement rays are traced.
+                        out.push(FilmPixel::default());
+                        continue;
+                    }
+                }
+                let mut sample = [(ctx.shade(&rays, &hits, spread, &mut totals.counters), 1.0)];
+                out.push(resolve(&mut sample, 1, &mut totals.nonfinite));
             }
+        }
+        if let Some(r) = refiner.as_mut() {
+            let leaves = r.refine(&edges, &mut totals.counters);
+            for (&(x, y), (mut samples, cells)) in edges.iter().zip(leaves) {
+                let i = ((y - rect.y0) * rect.width() + (x - rect.x0)) as usize;
+                out[i] = resolve(&mut samples, cells, &mut totals.nonfinite);
+            }
+            totals.refine_rays = r.rays_traced();
+            totals.probe_shadow_rays = r.probe_shadow_rays();
+            totals.counters.shadow_rays += r.probe_shadow_rays();
+            totals.refined_pixels = edges.len() as u64;
+            totals.camera_rays += r.rays_traced();
         }
     } else {
         let n = layout.spp() as usize;
+        let mut samples = Vec::with_capacity(n);
         let mut rays: Vec<Ray> = Vec::with_capacity(n * 5);
         let mut hits: Vec<Option<Hit>> = vec![None; n * 5];
         for y in rect.y0..rect.y1 {
@@ -286,9 +347,9 @@ fn render_tile(
                     r.copy_from_slice(&rays[i * 5..i * 5 + 5]);
                     h.copy_from_slice(&hits[i * 5..i * 5 + 5]);
                     let spread = camera.spread(size.max_element());
-                    samples.push(ctx.shade(&r, &h, spread, &mut totals.counters));
+                    samples.push((ctx.shade(&r, &h, spread, &mut totals.counters), 1.0));
                 }
-                out.push(resolve(&mut samples, &mut totals.nonfinite));
+                out.push(resolve(&mut samples, layout.spp(), &mut totals.nonfinite));
             }
         }
     }
@@ -296,14 +357,15 @@ fn render_tile(
     (out, totals)
 }
 
-/// Averages a pixel's samples; non-finite radiance channels become 0 and are counted.
-fn resolve(samples: &mut [SampleValue], nonfinite: &mut u64) -> FilmPixel {
-    let n = samples.len().max(1) as f32;
+/// Combines a pixel's samples `(value, weight)` (weights: equal for `--spp N`, the
+/// sub-pixels' areas for refined pixels), which come from `bundles` sub-pixel bundles
+/// (the `aa.samples` AOV); non-finite radiance channels become 0 and are counted.
+fn resolve(samples: &mut [(SampleValue, f32)], bundles: u32, nonfinite: &mut u64) -> FilmPixel {
+    let mut weight = 0.0;
     let mut rgb = Vec3::ZERO;
     let mut alpha = 0.0;
-    let mut hit = 0.0f32;
-    let mut px = FilmPixel { depth: BACKGROUND_DEPTH, ..FilmPixel::default() };
-    for s in samples.iter_mut() {
+    let mut surface = SurfaceAccumulator::default();
+    for (s, w) in samples.iter_mut() {
         if !s.rgb.is_finite() || !s.alpha.is_finite() {
             *nonfinite += 1;
             s.rgb = Vec3::select(s.rgb.is_finite_mask(), s.rgb, Vec3::ZERO);
@@ -311,26 +373,17 @@ fn resolve(samples: &mut [SampleValue], nonfinite: &mut u64) -> FilmPixel {
                 s.alpha = 0.0;
             }
         }
-        rgb += s.rgb;
-        alpha += s.alpha;
-        if let Some(a) = s.aov.filter(|a| {
-            a.albedo.is_finite() && a.normal.is_finite() && a.depth.is_finite() && a.uv.is_finite()
-        }) {
-            hit += 1.0;
-            px.albedo += a.albedo;
-            px.normal += a.normal;
-            px.uv += a.uv;
-            px.footprint += if a.footprint.is_finite() { a.footprint } else { 0.0 };
-            px.depth = px.depth.min(a.depth);
-            px.case = px.case.max(a.case);
+        weight += *w;
+        rgb += *w * s.rgb;
+        alpha += *w * s.alpha;
+        if let Some(v) = &s.surface {
+            surface.add(v, *w);
         }
     }
-    if hit > 0.0 {
-        px.albedo /= hit;
-        px.normal = px.normal.normalize_or_zero();
-        px.uv /= hit;
-        px.footprint /= hit;
+    let weight = if weight > 0.0 { weight } else { 1.0 };
+    FilmPixel {
+        rgba: (rgb / weight).extend(alpha / weight),
+        surface: surface.finish(),
+        samples: bundles as f32,
     }
-    px.rgba = (rgb / n).extend(alpha / n);
-    px
 }

@@ -12,13 +12,15 @@
 //!   (`doubleSided: false` enables culling): rays pass through their back faces.
 //!   Double-sided back faces are shaded with flipped normals.
 
+use super::background::Background;
 use super::surface::{corner_sample, interpolate, SurfacePoint};
 use crate::accel::Accel;
 use crate::camera::RayBundle;
+use crate::film::VisibleSurface;
 use crate::footprint::{from_bundle, CameraSpread, SurfaceSample, UvFootprint};
 use crate::ray::{Hit, Ray};
 use crate::scene::{AlphaMode, Material, Scene};
-use crate::shading::{evaluate, incident, normal_map, Lighting, MetalRoughBrdf};
+use crate::shading::{evaluate, incident, normal_map, specular_aa, Lighting, MetalRoughBrdf};
 use crate::texture::PreparedTexture;
 use glam::{Vec2, Vec3, Vec4};
 
@@ -41,34 +43,23 @@ pub struct ShadeContext<'a> {
     pub has_alpha: bool,
     /// The glTF default material, for meshes whose material index is missing.
     pub default_material: &'a Material,
+    /// What rays that hit nothing see.
+    pub background: Background,
+    /// Widen GGX roughness by the normal variation inside the footprint
+    /// ([`crate::shading::specular_aa`]).
+    pub specular_aa: bool,
 }
 
 /// The value of one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SampleValue {
-    /// Radiance (premultiplied by coverage; background radiance where nothing was hit).
+    /// Radiance, premultiplied by `alpha` (surfaces by their coverage, then the
+    /// background by what is left of it).
     pub rgb: Vec3,
-    /// Coverage: accumulated surface opacity.
+    /// Accumulated opacity of surfaces and background (1 over an opaque background).
     pub alpha: f32,
-    /// AOVs of the first visible surface, `None` when the ray hit nothing.
-    pub aov: Option<SampleAov>,
-}
-
-/// Per-sample AOV values.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SampleAov {
-    /// Base colour (linear, x vertex colour) after filtering.
-    pub albedo: Vec3,
-    /// World-space shading normal (normal-mapped, facing the camera).
-    pub normal: Vec3,
-    /// Camera-space depth of the hit.
-    pub depth: f32,
-    /// TEXCOORD_0 at the hit (zero without one).
-    pub uv: Vec2,
-    /// `sqrt` of the TEXCOORD_0 footprint's area, in UV units (0 without UVs).
-    pub footprint: f32,
-    /// The footprint's [`crate::footprint::BundleCase`] as a number, -1 without UVs.
-    pub case: f32,
+    /// The first visible surface, `None` when the ray hit nothing.
+    pub surface: Option<VisibleSurface>,
 }
 
 /// Counters a tile accumulates.
@@ -175,6 +166,41 @@ impl ShadeContext<'_> {
         0.0
     }
 
+    /// Which of the first 32 lights reach the surface that `ray` hit at `hit` (bit `i`
+    /// for light `i`): the same shadow test as shading, used by antialiasing to find
+    /// shadow edges between the corners of a pixel. 0 for a hit the scene cannot
+    /// describe; all lights count as reaching when shadows are off.
+    pub fn light_mask(&self, ray: &Ray, hit: &Hit, counters: &mut ShadeCounters) -> u32 {
+        let Some((mesh, _)) = self.material(hit.geom_id) else { return 0 };
+        let Some(sp) = interpolate(mesh, hit) else { return 0 };
+        let ng = if sp.ng.dot(ray.dir) < 0.0 { sp.ng } else { -sp.ng };
+        let eps = offset_scale(sp.position);
+        let mut mask = 0;
+        for (i, light) in self.lighting.lights.iter().take(32).enumerate() {
+            let Some(inc) = incident(light, sp.position) else { continue };
+            if ng.dot(inc.to_light) <= 0.0 {
+                continue;
+            }
+            let lit = !self.shadows || {
+                let tfar = if inc.distance.is_finite() {
+                    inc.distance * (1.0 - 1e-4)
+                } else {
+                    f32::INFINITY
+                };
+                self.transmittance(sp.position + ng * eps, inc.to_light, tfar, counters) > 0.5
+            };
+            if lit {
+                mask |= 1 << i;
+            }
+        }
+        mask
+    }
+
+    /// The mesh and material of geometry `geom`, if the scene has it.
+    pub fn mesh_material(&self, geom: u32) -> Option<(&crate::scene::Mesh, &Material)> {
+        self.material(geom)
+    }
+
     /// Shades one bundle: `rays` and their first hits `hits`.
     pub fn shade(
         &self,
@@ -188,11 +214,13 @@ impl ShadeContext<'_> {
         let mut rgb = Vec3::ZERO;
         let mut alpha = 0.0f32;
         let mut trans = 1.0f32;
-        let mut aov = None;
+        let mut visible = None;
         for _ in 0..MAX_LAYERS {
             let Some(hit) = hits[0] else {
-                rgb += trans * self.lighting.background;
-                return SampleValue { rgb, alpha, aov };
+                let (bg, bg_alpha) = self.background.seen(self.lighting);
+                rgb += trans * bg;
+                alpha += trans * bg_alpha;
+                return SampleValue { rgb, alpha: alpha.min(1.0), surface: visible };
             };
             let surface = self
                 .material(hit.geom_id)
@@ -208,16 +236,19 @@ impl ShadeContext<'_> {
                 continue;
             }
             let fps = self.footprints(&rays, &hits, &sp, spread, material);
-            let params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
+            let mut params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
+            if self.specular_aa {
+                params.roughness = self.widened_roughness(&hits, mesh, material, &sp, &params);
+            }
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
                 let (color, normal) =
                     self.radiance(mesh, material, &sp, &params, &rays[0], front, counters);
                 rgb += trans * cover * color;
                 alpha += trans * cover;
-                if aov.is_none() {
+                if visible.is_none() {
                     let fp0 = fps[0];
-                    aov = Some(SampleAov {
+                    visible = Some(VisibleSurface {
                         albedo: params.base_color.truncate(),
                         normal,
                         depth: hit.t,
@@ -228,12 +259,37 @@ impl ShadeContext<'_> {
                 }
                 trans *= 1.0 - cover;
                 if trans < 1e-3 {
-                    return SampleValue { rgb, alpha: alpha.min(1.0), aov };
+                    return SampleValue { rgb, alpha: alpha.min(1.0), surface: visible };
                 }
             }
             self.advance(&mut rays, &mut hits, hit, counters);
         }
-        SampleValue { rgb, alpha: alpha.min(1.0), aov }
+        SampleValue { rgb, alpha: alpha.min(1.0), surface: visible }
+    }
+
+    /// The roughness widened by the bundle's curvature and the filtered normal map's
+    /// shortening ([`specular_aa`]).
+    fn widened_roughness(
+        &self,
+        hits: &[Option<Hit>; 5],
+        mesh: &crate::scene::Mesh,
+        material: &Material,
+        sp: &SurfacePoint,
+        params: &crate::shading::SurfaceParams,
+    ) -> f32 {
+        let corners: [Option<Vec3>; 4] = std::array::from_fn(|k| {
+            let h = hits[k + 1].filter(|h| h.geom_id == sp.geom_id)?;
+            interpolate(mesh, &h).map(|c| c.n)
+        });
+        let dn = specular_aa::bundle_normal_derivatives(sp.n, corners);
+        // Toksvig's length is that of the average of the map's own (unit) normals,
+        // before `normalTexture.scale` stretches x and y.
+        let s = material.normal_scale;
+        let length = params.normal_ts.map(|t| {
+            let unscaled = if s != 0.0 { t * Vec3::new(1.0 / s, 1.0 / s, 1.0) } else { t };
+            unscaled.length()
+        });
+        specular_aa::widen_roughness(params.roughness, dn, length)
     }
 
     /// Moves the centre ray past `hit`, and every corner ray that hit the same mesh

@@ -10,6 +10,7 @@ pub mod brdf;
 pub mod lights;
 pub mod material;
 pub mod normal_map;
+pub mod specular_aa;
 
 pub use brdf::MetalRoughBrdf;
 pub use lights::{incident, Incident, Lighting};

@@ -1,0 +1,426 @@
+//! Adaptive antialiasing: edge pixels found from their own bundle and subdivided
+//! (Whitted, "An Improved Illumination Model for Shaded Display", CACM 1980: adaptive
+//! subdivision of the pixel where its corner samples disagree).
+//!
+//! **Detection.** A pixel (or sub-pixel) is an edge when the five rays of its bundle
+//! disagree ([`disagree`]): some hit and some miss (silhouette), they hit different
+//! meshes or materials (object and material boundaries), a corner's depth is off the
+//! centre's tangent plane by more than [`DEPTH_JUMP`] (occlusion boundaries within one
+//! mesh), interpolated normals turn by more than [`NORMAL_ANGLE_DEG`] (creases), a
+//! corner lands on another UV chart ([`crate::footprint::validity`], seams), or the
+//! corners' shadow rays disagree about which lights they see (shadow edges; these
+//! shadow rays start at corners only, which are never shaded, so no shadow ray is
+//! traced twice). The test uses nothing but the cell's own rays, so whether a pixel is
+//! refined cannot depend on tiles, crops or threads.
+//!
+//! **Subdivision.** An edge cell is split 2x2. Its corners and centre are already
+//! traced; the new rays are the 4 edge midpoints and the 4 sub-cell centres. Sub-cells
+//! that still disagree are split again, down to `depth` levels (default 2: up to 4x4
+//! sub-pixels). Every point lives on one lattice of `2^(depth+1)` points per pixel side
+//! (raster positions `k / 2^(depth+1)`, exact in f32), indexed per tile, so a ray on an
+//! edge shared by two refined neighbours is traced once; [`Camera::ray`] is a pure
+//! function of the raster position, so the same point gives the bit-identical ray in
+//! every tile. New rays are gathered level by level over the whole tile and traced in
+//! 16-ray packets of neighbouring points.
+//!
+//! **Resolve.** Each leaf cell is shaded with its own bundle (centre and corners of the
+//! leaf), so its footprint, SAT filtering and specular antialiasing are those of its
+//! smaller area, and it is weighted by its area. Leaves of the finest level that still
+//! disagree also shade their corners (a quincunx).
+//! Alpha, i.e. coverage, follows.
+//!
+//! **Limitation.** An object that none of a pixel's five rays hits (thinner than the
+//! gap between the centre and the corners) is not seen: detection is in image space.
+//! Genetti, Gordon and Williams ("Adaptive supersampling in object space using pyramidal
+//! rays", Computer Graphics Forum 1998) test the pyramid between the rays against the
+//! objects instead; that needs a beam query the backends do not have. A test documents
+//! the limitation (`tests/antialias.rs`).
+
+use super::shade::{SampleValue, ShadeContext, ShadeCounters};
+use super::surface::{interpolate, SurfacePoint};
+use crate::accel::MAX_PACKET;
+use crate::camera::{Camera, RayBundle};
+use crate::footprint::validity::corner_is_valid;
+use crate::footprint::{SurfaceSample, UvMap};
+use crate::raster::PixelRect;
+use crate::ray::{Hit, Ray};
+use glam::Vec2;
+
+/// Largest accepted subdivision depth (16x16 sub-pixels; beyond it one pixel would
+/// cost more than a supersampled reference).
+pub const MAX_AA_DEPTH: u32 = 4;
+
+/// Relative depth jump that makes an edge: a corner hit farther than this fraction of
+/// its depth from where the centre's tangent plane predicts it. Curved surfaces depart
+/// from the plane only to second order within one pixel (far below 1% at any sensible
+/// resolution), while an occlusion boundary inside one mesh jumps by the gap between
+/// the parts, typically tens of percent; 2% sits well between.
+pub const DEPTH_JUMP: f32 = 0.02;
+
+/// Angle between the centre's and a corner's interpolated normals that makes an edge:
+/// smooth tessellated surfaces turn by a degree or two across a pixel, modelled
+/// creases (split vertex normals) by tens of degrees.
+pub const NORMAL_ANGLE_DEG: f32 = 20.0;
+
+/// `cos(NORMAL_ANGLE_DEG)`.
+const NORMAL_COS: f32 = 0.939_692_6;
+
+/// Whether and how deep pixels are refined.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AaMode {
+    /// Edge pixels are split 2x2, up to the given depth (0: nothing is refined).
+    Adaptive {
+        /// Subdivision levels (at most [`MAX_AA_DEPTH`]).
+        depth: u32,
+    },
+    /// One bundle per pixel: bit-identical to the renderer without refinement.
+    Off,
+}
+
+impl Default for AaMode {
+    fn default() -> Self {
+        AaMode::Adaptive { depth: 2 }
+    }
+}
+
+/// What detection knows about a traced point.
+#[derive(Clone, Copy)]
+struct Point {
+    ray: Ray,
+    hit: Option<Hit>,
+    /// Material index and interpolated surface of the hit (`None` on a miss or a hit
+    /// the scene cannot describe).
+    surface: Option<(usize, SurfacePoint)>,
+    /// Lights reaching the hit ([`ShadeContext::light_mask`]), computed when first
+    /// needed.
+    lights: Option<u32>,
+    /// The point shaded as a sample of its own (corners of the finest cells that still
+    /// disagree), computed when first needed.
+    shaded: Option<SampleValue>,
+}
+
+/// A square cell of the lattice: tile-local lattice coordinates of its top-left corner
+/// and its side in lattice steps; `pixel` is the tile-local pixel index it belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Cell {
+    pixel: u32,
+    x: u32,
+    y: u32,
+    size: u32,
+}
+
+impl Cell {
+    /// Centre, then corners in [`crate::camera::BUNDLE_OFFSETS`] order.
+    fn points(&self) -> [(u32, u32); 5] {
+        let (x, y, s, h) = (self.x, self.y, self.size, self.size / 2);
+        [(x + h, y + h), (x, y), (x + s, y), (x + s, y + s), (x, y + s)]
+    }
+
+    /// The points a split adds: edge midpoints, then the sub-cells' centres.
+    fn split_points(&self) -> [(u32, u32); 8] {
+        let (x, y, s) = (self.x, self.y, self.size);
+        let (h, q) = (s / 2, s / 4);
+        [
+            (x + h, y),
+            (x + s, y + h),
+            (x + h, y + s),
+            (x, y + h),
+            (x + q, y + q),
+            (x + 3 * q, y + q),
+            (x + 3 * q, y + 3 * q),
+            (x + q, y + 3 * q),
+        ]
+    }
+
+    fn children(&self) -> [Cell; 4] {
+        let h = self.size / 2;
+        let c = |x, y| Cell { pixel: self.pixel, x, y, size: h };
+        [c(self.x, self.y), c(self.x + h, self.y), c(self.x + h, self.y + h), c(self.x, self.y + h)]
+    }
+}
+
+const ABSENT: u32 = u32::MAX;
+
+/// The refinement state of one tile.
+pub struct Refiner<'c, 'a> {
+    ctx: &'c ShadeContext<'a>,
+    camera: &'c Camera,
+    rect: PixelRect,
+    /// Lattice steps per pixel side, `2^(depth+1)`.
+    scale: u32,
+    /// Lattice points per row, `width * scale + 1`.
+    stride: u32,
+    index: Vec<u32>,
+    points: Vec<Point>,
+    rays_traced: u64,
+    /// Shadow rays of the shadow-edge test (not of shading).
+    probes: ShadeCounters,
+}
+
+/// A refined pixel's samples `(value, weight)`, weights summing to 1, and the number
+/// of sub-pixel cells they come from.
+pub type Leaves = (Vec<(SampleValue, f32)>, u32);
+
+impl<'c, 'a> Refiner<'c, 'a> {
+    /// A refiner for tile `rect`, refining to `depth` levels (clamped to
+    /// [`MAX_AA_DEPTH`]).
+    pub fn new(ctx: &'c ShadeContext<'a>, camera: &'c Camera, rect: PixelRect, depth: u32) -> Self {
+        let scale = 2u32 << depth.min(MAX_AA_DEPTH);
+        let stride = rect.width() * scale + 1;
+        let rows = rect.height() * scale + 1;
+        Self {
+            ctx,
+            camera,
+            rect,
+            scale,
+            stride,
+            index: vec![ABSENT; stride as usize * rows as usize],
+            points: Vec::new(),
+            rays_traced: 0,
+            probes: ShadeCounters::default(),
+        }
+    }
+
+    /// Camera rays traced for refinement so far (each lattice point at most once).
+    pub fn rays_traced(&self) -> u64 {
+        self.rays_traced
+    }
+
+    /// Shadow rays traced by the shadow-edge test so far (from corners, once each).
+    pub fn probe_shadow_rays(&self) -> u64 {
+        self.probes.shadow_rays
+    }
+
+    fn point_index(&self, (x, y): (u32, u32)) -> usize {
+        (y * self.stride + x) as usize
+    }
+
+    fn describe(&self, ray: Ray, hit: Option<Hit>) -> Point {
+        let surface = hit.and_then(|h| {
+            let (mesh, _) = self.ctx.mesh_material(h.geom_id)?;
+            interpolate(mesh, &h).map(|sp| (mesh.material, sp))
+        });
+        Point { ray, hit, surface, lights: None, shaded: None }
+    }
+
+    fn insert(&mut self, at: (u32, u32), ray: Ray, hit: Option<Hit>) {
+        let i = self.point_index(at);
+        if self.index[i] == ABSENT {
+            self.index[i] = self.points.len() as u32;
+            let p = self.describe(ray, hit);
+            self.points.push(p);
+        }
+    }
+
+    fn pixel_cell(&self, x: u32, y: u32) -> Cell {
+        let (i, j) = (x - self.rect.x0, y - self.rect.y0);
+        Cell {
+            pixel: j * self.rect.width() + i,
+            x: i * self.scale,
+            y: j * self.scale,
+            size: self.scale,
+        }
+    }
+
+    /// Records pixel `(x, y)`'s already traced bundle.
+    pub fn seed(&mut self, x: u32, y: u32, rays: &RayBundle, hits: &[Option<Hit>; 5]) {
+        let cell = self.pixel_cell(x, y);
+        for (k, at) in cell.points().into_iter().enumerate() {
+            self.insert(at, rays[k], hits[k]);
+        }
+    }
+
+    /// Whether seeded pixel `(x, y)` is an edge pixel.
+    pub fn is_edge(&mut self, x: u32, y: u32) -> bool {
+        let cell = self.pixel_cell(x, y);
+        self.cell_disagrees(&cell)
+    }
+
+    fn cell_disagrees(&mut self, cell: &Cell) -> bool {
+        let idx = cell.points().map(|p| self.index[self.point_index(p)] as usize);
+        let pts = idx.map(|i| self.points[i]);
+        if disagree(&pts) {
+            return true;
+        }
+        // Shadow edges: only when every corner saw the same lit surface.
+        if pts[0].hit.is_none() || self.ctx.lighting.lights.is_empty() || !self.ctx.shadows {
+            return false;
+        }
+        let mut first = None;
+        for &i in &idx[1..] {
+            let p = self.points[i];
+            let Some(hit) = p.hit else { continue };
+            let mask = match p.lights {
+                Some(m) => m,
+                None => {
+                    let m = self.ctx.light_mask(&p.ray, &hit, &mut self.probes);
+                    self.points[i].lights = Some(m);
+                    m
+                }
+            };
+            if *first.get_or_insert(mask) != mask {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Traces the not yet traced lattice points among `wanted`, in 16-ray packets.
+    fn trace(&mut self, wanted: &[(u32, u32)]) {
+        let mut fresh = Vec::new();
+        for &p in wanted {
+            let i = self.point_index(p);
+            if self.index[i] == ABSENT {
+                // Reserve the slot so a point wanted twice is traced once.
+                self.index[i] = ABSENT - 1;
+                fresh.push(p);
+            }
+        }
+        let rays: Vec<Ray> =
+            fresh.iter().map(|&(x, y)| self.camera.ray(self.raster(x, y))).collect();
+        let mut hits = vec![None; rays.len()];
+        self.ctx.accel.intersect_packets(&rays, &mut hits, MAX_PACKET);
+        self.rays_traced += rays.len() as u64;
+        for (k, &at) in fresh.iter().enumerate() {
+            let i = self.point_index(at);
+            self.index[i] = self.points.len() as u32;
+            let p = self.describe(rays[k], hits[k]);
+            self.points.push(p);
+        }
+    }
+
+    /// Refines the edge pixels `pixels` (seeded, absolute coordinates): returns each
+    /// one's shaded sub-pixels, in the order given.
+    pub fn refine(&mut self, pixels: &[(u32, u32)], counters: &mut ShadeCounters) -> Vec<Leaves> {
+        let mut split: Vec<Cell> = pixels.iter().map(|&(x, y)| self.pixel_cell(x, y)).collect();
+        let mut leaves: Vec<Vec<Cell>> = vec![Vec::new(); split.len()];
+        let mut owner: Vec<usize> = (0..split.len()).collect();
+        while !split.is_empty() {
+            let wanted: Vec<(u32, u32)> = split.iter().flat_map(Cell::split_points).collect();
+            self.trace(&wanted);
+            let mut next = Vec::new();
+            let mut next_owner = Vec::new();
+            for (cell, &o) in split.iter().zip(&owner) {
+                for child in cell.children() {
+                    // A cell of side 2 has its centre on the finest lattice step and
+                    // cannot be split again: it is a leaf at the maximum depth.
+                    if child.size >= 4 && self.cell_disagrees(&child) {
+                        next.push(child);
+                        next_owner.push(o);
+                    } else {
+                        leaves[o].push(child);
+                    }
+                }
+            }
+            split = next;
+            owner = next_owner;
+        }
+        leaves
+            .iter()
+            .map(|cells| {
+                let mut out = Vec::with_capacity(cells.len());
+                for c in cells {
+                    self.shade_leaf(c, &mut out, counters);
+                }
+                (out, cells.len() as u32)
+            })
+            .collect()
+    }
+
+    /// Shades leaf cell `c` into `out` as `(sample, weight)` pairs. A leaf whose rays
+    /// agree is its centre's sample with the leaf's bundle, weighted by its area. A
+    /// leaf of the finest level whose rays still disagree is resolved with all five:
+    /// the centre (half the weight) and each corner shaded as a point sample (an
+    /// eighth each), a quincunx; for an edge straight across the leaf this bounds the
+    /// coverage error by a quarter of the leaf instead of half, which is what keeps a
+    /// straight edge within 1/16 of a pixel at depth 2.
+    fn shade_leaf(
+        &mut self,
+        c: &Cell,
+        out: &mut Vec<(SampleValue, f32)>,
+        counters: &mut ShadeCounters,
+    ) {
+        let idx = c.points().map(|p| self.index[self.point_index(p)] as usize);
+        let rays = idx.map(|i| self.points[i].ray);
+        let hits = idx.map(|i| self.points[i].hit);
+        let side = c.size as f32 / self.scale as f32;
+        let spread = self.camera.spread(side);
+        let area = side * side;
+        let centre = self.ctx.shade(&rays, &hits, spread, counters);
+        if c.size > 2 || !disagree(&idx.map(|i| self.points[i])) {
+            out.push((centre, area));
+            return;
+        }
+        out.push((centre, 0.5 * area));
+        for (k, &i) in idx.iter().enumerate().skip(1) {
+            let v = match self.points[i].shaded {
+                Some(v) => v,
+                None => {
+                    // A bundle of the leaf's size centred on the corner; its own corner
+                    // rays are not traced (the footprint intersects them with the
+                    // hit's tangent plane), so the value depends on the point alone,
+                    // whichever leaf asks first.
+                    let (x, y) = c.points()[k];
+                    let at = self.raster(x, y);
+                    let bundle = self.camera.sub_bundle(at, Vec2::splat(side));
+                    let hit = [self.points[i].hit, None, None, None, None];
+                    let v = self.ctx.shade(&bundle, &hit, spread, counters);
+                    self.points[i].shaded = Some(v);
+                    v
+                }
+            };
+            out.push((v, 0.125 * area));
+        }
+    }
+
+    /// Raster position of tile-local lattice point `(x, y)` (exact: the lattice step is
+    /// a power of two).
+    fn raster(&self, x: u32, y: u32) -> Vec2 {
+        let s = self.scale as f32;
+        Vec2::new(self.rect.x0 as f32 + x as f32 / s, self.rect.y0 as f32 + y as f32 / s)
+    }
+}
+
+/// Whether a cell's five points (centre first) disagree geometrically: hit against
+/// miss, different meshes or materials, a depth jump off the centre's tangent plane,
+/// turned normals, or another UV chart.
+fn disagree(pts: &[Point; 5]) -> bool {
+    let c = &pts[0];
+    if pts[1..].iter().any(|p| p.hit.is_some() != c.hit.is_some()) {
+        return true;
+    }
+    let Some((c_mat, c_sp)) = c.surface else {
+        // All miss (or the centre hit is not describable: nothing to compare).
+        return pts[1..].iter().any(|p| p.surface.is_some());
+    };
+    let center_uv = c_sp.center_surface(0);
+    let map = center_uv.map(|cs| UvMap::new(cs.dpdu, cs.dpdv));
+    for p in &pts[1..] {
+        let (Some((mat, sp)), Some(hit)) = (p.surface, p.hit) else { return true };
+        if mat != c_mat || sp.geom_id != c_sp.geom_id {
+            return true;
+        }
+        // Where the corner ray meets the centre's tangent plane (rays are
+        // `org + t dir`, so `t` is comparable with the hit's).
+        let denom = p.ray.dir.dot(c_sp.ng);
+        let predicted = (c_sp.position - p.ray.org).dot(c_sp.ng) / denom;
+        if !(predicted.is_finite() && (hit.t - predicted).abs() <= DEPTH_JUMP * predicted.abs()) {
+            return true;
+        }
+        if c_sp.n.dot(sp.n) < NORMAL_COS {
+            return true;
+        }
+        if let (Some(cs), Some(map), Some(uv)) = (&center_uv, &map, sp.uv[0]) {
+            let corner = SurfaceSample {
+                geom_id: sp.geom_id,
+                prim_id: sp.prim_id,
+                position: sp.position,
+                uv,
+            };
+            if !corner_is_valid(cs, map, &corner) {
+                return true;
+            }
+        }
+    }
+    false
+}
