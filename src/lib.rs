@@ -19,6 +19,7 @@ pub mod film;
 pub mod footprint;
 pub mod integrator;
 pub mod metrics;
+pub mod raster;
 pub mod ray;
 pub mod render;
 pub mod sampling;

@@ -11,6 +11,7 @@ pub mod bsdf_sample;
 pub mod lights;
 pub mod material;
 pub mod normal_map;
+pub mod specular_aa;
 
 pub use brdf::MetalRoughBrdf;
 pub use lights::{incident, Incident, Lighting};
