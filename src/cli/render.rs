@@ -8,9 +8,11 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use satrender::camera::{camera_aspect, resolve_resolution, Camera};
+use satrender::environment::{self, Rotation};
 use satrender::film::exr::{write_exr, ExrOptions};
 use satrender::film::preview::write_png;
 use satrender::film::{check_output_path, Aov};
+use satrender::integrator::{IntegratorKind, DEFAULT_MAX_DEPTH};
 use satrender::raster::PixelRect;
 use satrender::render::refine::MAX_AA_DEPTH;
 use satrender::render::trace::TraceMode;
@@ -88,6 +90,17 @@ pub enum BackgroundArg {
     Black,
     /// RGB = 0, A = 0: alpha is the coverage of geometry, for compositing.
     Transparent,
+    /// The environment map (--env), filtered over each pixel's footprint, opaque.
+    Env,
+}
+
+/// Integrators (`--integrator`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum IntegratorArg {
+    /// Light straight from lights, environment and emissive surfaces.
+    Direct,
+    /// Path tracing with next-event estimation and MIS.
+    Path,
 }
 
 impl From<BackgroundArg> for Background {
@@ -96,6 +109,7 @@ impl From<BackgroundArg> for Background {
             BackgroundArg::Sky => Background::Sky,
             BackgroundArg::Black => Background::Black,
             BackgroundArg::Transparent => Background::Transparent,
+            BackgroundArg::Env => Background::Env,
         }
     }
 }
@@ -165,8 +179,32 @@ pub struct RenderArgs {
     pub no_specular_aa: bool,
     /// What rays that hit nothing see; colour is premultiplied, so sky and black are
     /// opaque (A = 1) and transparent writes RGB = 0, A = 0.
-    #[arg(long, value_enum, default_value_t = BackgroundArg::Sky)]
-    pub background: BackgroundArg,
+    /// Default: env with --env, else sky.
+    #[arg(long, value_enum)]
+    pub background: Option<BackgroundArg>,
+    /// Environment map lighting the scene: equirectangular OpenEXR (.exr) or Radiance
+    /// (.hdr); u = 0.5 + atan2(x, -z) / 2pi, v = acos(y) / pi, so the map's centre is
+    /// seen looking along -Z. Replaces the default sun and sky.
+    #[arg(long, value_name = "FILE")]
+    pub env: Option<PathBuf>,
+    /// Multiplier of the environment's radiance.
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub env_intensity: f32,
+    /// Rotation of the environment about +Y, degrees (90 brings the map's +X to -Z).
+    #[arg(long, default_value_t = 0.0, value_name = "DEG", allow_negative_numbers = true)]
+    pub env_rotate: f32,
+    /// Integrator: direct (deterministic for punctual lights; an environment is
+    /// sampled) or path (global illumination; the default sky becomes a sampled,
+    /// shadowed environment).
+    #[arg(long, value_enum, default_value_t = IntegratorArg::Direct)]
+    pub integrator: IntegratorArg,
+    /// Most bounces of the path integrator.
+    #[arg(long, default_value_t = DEFAULT_MAX_DEPTH, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub max_depth: u32,
+    /// Shade non-metals as pure Lambertian reflectors of their base colour (reference
+    /// mode for the white furnace and the Mitsuba cross-check; not glTF).
+    #[arg(long)]
+    pub lambertian_dielectrics: bool,
     /// Bundle tracing strategy (same image either way).
     #[arg(long, value_enum, default_value_t = TraceArg::Shared)]
     pub trace: TraceArg,
@@ -281,6 +319,21 @@ pub fn run(args: RenderArgs) -> Result<()> {
         say(1, "no camera in the file: framing the scene from the front");
     }
 
+    if !(args.env_intensity.is_finite() && args.env_intensity >= 0.0) {
+        bail!("--env-intensity must be a finite number >= 0");
+    }
+    if !args.env_rotate.is_finite() {
+        bail!("--env-rotate must be a finite number of degrees");
+    }
+    if args.env.is_none() && args.background == Some(BackgroundArg::Env) {
+        bail!("--background env needs --env FILE");
+    }
+    let mut env = match &args.env {
+        Some(p) => {
+            Some(environment::load(p, args.env_intensity, Rotation::from_degrees(args.env_rotate))?)
+        }
+        None => None,
+    };
     let pool = thread_pool(args.threads)?;
     let settings = RenderSettings {
         crop: args.crop,
@@ -295,7 +348,16 @@ pub fn run(args: RenderArgs) -> Result<()> {
             AaArg::Off => AaMode::Off,
         },
         shadows: !args.no_shadows,
-        background: args.background.into(),
+        background: args
+            .background
+            .unwrap_or(if args.env.is_some() { BackgroundArg::Env } else { BackgroundArg::Sky })
+            .into(),
+        integrator: match args.integrator {
+            IntegratorArg::Direct => IntegratorKind::Direct,
+            IntegratorArg::Path => IntegratorKind::Path,
+        },
+        max_depth: args.max_depth,
+        lambertian_dielectrics: args.lambertian_dielectrics,
         specular_aa: !args.no_specular_aa,
         tile_size: 16,
         threads: args.threads,
@@ -306,13 +368,33 @@ pub fn run(args: RenderArgs) -> Result<()> {
         let accel = build_accel(&scene, backend)?;
         say(1, &format!("{} built in {:.2} s", backend.name(), t_build.elapsed().as_secs_f64()));
         let t_tex = Instant::now();
-        let renderer = Renderer::new(&scene, accel.as_ref(), filter);
+        let mut renderer = Renderer::new(&scene, accel.as_ref(), filter);
+        renderer.set_environment(env.take(), settings.integrator);
         say(
             1,
             &format!("textures prepared for {filter:?} in {:.2} s", t_tex.elapsed().as_secs_f64()),
         );
-        if renderer.lighting().is_default {
+        if let Some(e) = renderer.environment() {
+            let (w, h) = e.size();
+            say(1, &format!("environment {} ({w}x{h})", e.name()));
+            if args.spp < 64 {
+                say(
+                    0,
+                    &format!(
+                        "satrender: note: environment and area light are sampled; {} spp is noisy, \
+                         a clean image needs about 64-256 spp (--spp)",
+                        args.spp
+                    ),
+                );
+            }
+        } else if renderer.lighting().is_default {
             say(1, "no lights in the file: default sun and sky");
+        }
+        if !renderer.emitters().is_empty() {
+            say(
+                1,
+                &format!("{} emissive triangles sampled as area lights", renderer.emitters().len()),
+            );
         }
         let window = settings.crop.unwrap_or(PixelRect::full(width, height));
         let bar = if !args.quiet && std::io::stderr().is_terminal() {

@@ -17,6 +17,9 @@ pub mod emitters;
 pub mod path;
 pub mod surface;
 
+#[cfg(test)]
+mod render_tests;
+
 pub use cone::RayCone;
 pub use emitters::Emitters;
 pub use path::{PathCounters, Tracer};

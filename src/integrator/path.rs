@@ -72,8 +72,8 @@ pub struct Tracer<'a> {
     pub has_alpha: bool,
     /// Material for meshes without one.
     pub default_material: &'a Material,
-    /// Shade every surface as Lambertian with its base colour (the white-furnace
-    /// reference, not a glTF material).
+    /// Shade non-metals as Lambertian with their base colour (the white-furnace and
+    /// cross-check reference, not a glTF material; see [`super::surface::brdf_for`]).
     pub lambertian: bool,
 }
 

@@ -50,6 +50,18 @@ pub fn shading_frame(
     (ng, n)
 }
 
+/// The BRDF of material inputs `p`; with `lambertian_dielectrics`, a non-metal
+/// (`metallic` 0) is a pure Lambertian reflector of its base colour instead (the
+/// white-furnace and Mitsuba cross-check reference; metals keep their GGX lobe).
+pub fn brdf_for(p: &SurfaceParams, lambertian_dielectrics: bool) -> MetalRoughBrdf {
+    let base = p.base_color.truncate();
+    if lambertian_dielectrics && p.metallic <= 0.0 {
+        MetalRoughBrdf::lambertian(base)
+    } else {
+        MetalRoughBrdf::new(base, p.metallic, p.roughness)
+    }
+}
+
 /// Curvature of the hit triangle from its vertex normals (0 without normals).
 pub fn hit_curvature(mesh: &Mesh, prim: u32) -> f32 {
     let Some(t) = mesh.indices.get(prim as usize) else { return 0.0 };
@@ -114,22 +126,16 @@ pub fn evaluate_hit<'s>(
 }
 
 impl EvaluatedHit<'_> {
-    /// The shading point seen along unit `dir`; `lambertian` replaces the glTF BRDF
-    /// by a Lambertian one of the base colour (the white-furnace reference).
+    /// The shading point seen along unit `dir` (`lambertian`: see [`brdf_for`]).
     pub fn shading_point(&self, dir: Vec3, lambertian: bool) -> ShadingPoint {
         let v = -dir;
         let (ng, n) = shading_frame(&self.sp, self.material, &self.params, v, self.front);
         let p = &self.params;
-        let base = p.base_color.truncate();
         ShadingPoint {
             position: self.sp.position,
             ng,
             n,
-            brdf: if lambertian {
-                MetalRoughBrdf::lambertian(base)
-            } else {
-                MetalRoughBrdf::new(base, p.metallic, p.roughness)
-            },
+            brdf: brdf_for(p, lambertian),
             curvature: hit_curvature(self.mesh, self.sp.prim_id),
         }
     }

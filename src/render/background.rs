@@ -21,13 +21,16 @@ pub enum Background {
     Black,
     /// Nothing: `RGB = 0, A = 0`.
     Transparent,
+    /// The environment map (`--env`), averaged over the pixel's footprint on it,
+    /// opaque; the sky radiance when no map is loaded.
+    Env,
 }
 
 impl Background {
     /// Premultiplied radiance and alpha seen by a ray that hits nothing.
     pub fn seen(self, lighting: &Lighting) -> (Vec3, f32) {
         match self {
-            Background::Sky => (lighting.background, 1.0),
+            Background::Sky | Background::Env => (lighting.background, 1.0),
             Background::Black => (Vec3::ZERO, 1.0),
             Background::Transparent => (Vec3::ZERO, 0.0),
         }

@@ -22,9 +22,12 @@ pub use shade::{SampleValue, ShadeContext, ShadeCounters};
 use crate::accel::Accel;
 use crate::camera::samples::SampleLayout;
 use crate::camera::Camera;
+use crate::environment::Environment;
 use crate::film::{Film, FilmPixel, SurfaceAccumulator};
+use crate::integrator::{Emitters, IntegratorKind, Tracer};
 use crate::raster::PixelRect;
 use crate::ray::{Hit, Ray};
+use crate::sampling::PixelSampler;
 use crate::scene::{AlphaMode, Material, Scene};
 use crate::shading::Lighting;
 use crate::texture::{FilterKind, PreparedTexture};
@@ -91,6 +94,12 @@ pub struct RenderSettings {
     /// Specular antialiasing ([`crate::shading::specular_aa`]); never applied with the
     /// nearest filter, whose supersampled renders are the unbiased reference.
     pub specular_aa: bool,
+    /// Which estimator lights surfaces ([`crate::integrator`]).
+    pub integrator: IntegratorKind,
+    /// Most bounces of the path integrator.
+    pub max_depth: u32,
+    /// Shade non-metals as pure Lambertian (white furnace / cross-check reference).
+    pub lambertian_dielectrics: bool,
     /// Tile edge in pixels.
     pub tile_size: u32,
     /// Worker threads (`None`: one per core).
@@ -108,6 +117,9 @@ impl Default for RenderSettings {
             shadows: true,
             background: Background::Sky,
             specular_aa: false,
+            integrator: IntegratorKind::Direct,
+            max_depth: crate::integrator::DEFAULT_MAX_DEPTH,
+            lambertian_dielectrics: false,
             tile_size: 16,
             threads: None,
         }
@@ -157,6 +169,8 @@ pub struct Renderer<'a> {
     lighting: Lighting,
     default_material: Material,
     filter: FilterKind,
+    env: Option<Environment>,
+    emitters: Emitters,
 }
 
 /// A rayon pool of `threads` workers (`None`: rayon's default), each set up for the
@@ -183,7 +197,43 @@ impl<'a> Renderer<'a> {
             lighting: Lighting::for_scene(scene),
             default_material: Material::default(),
             filter,
+            env: None,
+            emitters: Emitters::new(scene, &Material::default()),
         }
+    }
+
+    /// Sets the environment light and adapts the lights to the integrator:
+    /// - with a map, the map replaces the default rig (its sun and flat sky) and the
+    ///   flat ambient term; a file's own lights stay;
+    /// - without one, under [`IntegratorKind::Path`] the default rig's flat sky becomes
+    ///   a constant environment of the same radiance, sampled and shadowed (contact
+    ///   shadows), while [`IntegratorKind::Direct`] keeps the noise-free flat ambient.
+    pub fn set_environment(&mut self, env: Option<Environment>, integrator: IntegratorKind) {
+        match env {
+            Some(env) => {
+                if self.lighting.is_default {
+                    self.lighting.lights.clear();
+                }
+                self.lighting.ambient = Vec3::ZERO;
+                self.lighting.background = env.mean_radiance();
+                self.env = Some(env);
+            }
+            None if integrator == IntegratorKind::Path && self.lighting.is_default => {
+                self.env = Some(Environment::uniform(self.lighting.ambient));
+                self.lighting.ambient = Vec3::ZERO;
+            }
+            None => self.env = None,
+        }
+    }
+
+    /// The environment light, if any.
+    pub fn environment(&self) -> Option<&Environment> {
+        self.env.as_ref()
+    }
+
+    /// Emissive triangles (area lights).
+    pub fn emitters(&self) -> &Emitters {
+        &self.emitters
     }
 
     /// The lights in use.
@@ -212,6 +262,23 @@ impl<'a> Renderer<'a> {
             });
         }
         let has_alpha = self.scene.materials.iter().any(|m| m.alpha_mode != AlphaMode::Opaque);
+        // Sampled light needs the tracer: always for `path`, for `direct` when an
+        // environment is loaded (else `direct` stays the deterministic punctual shader).
+        let use_tracer = settings.integrator == IntegratorKind::Path || self.env.is_some();
+        let tracer = use_tracer.then(|| Tracer {
+            scene: self.scene,
+            accel: self.accel,
+            textures: &self.textures,
+            lights: &self.lighting.lights,
+            env: self.env.as_ref(),
+            emitters: &self.emitters,
+            kind: settings.integrator,
+            max_depth: settings.max_depth,
+            shadows: settings.shadows,
+            has_alpha,
+            default_material: &self.default_material,
+            lambertian: settings.lambertian_dielectrics,
+        });
         let ctx = ShadeContext {
             scene: self.scene,
             accel: self.accel,
@@ -222,6 +289,8 @@ impl<'a> Renderer<'a> {
             default_material: &self.default_material,
             background: settings.background,
             specular_aa: settings.specular_aa && self.filter != FilterKind::Nearest,
+            env: self.env.as_ref(),
+            tracer: tracer.as_ref(),
         };
         // Tiles are aligned to the full image's tile grid, so a crop's tiles are
         // the same as the full render's where they overlap (not needed for
@@ -307,7 +376,9 @@ fn render_tile(
                         continue;
                     }
                 }
-                let mut sample = [(ctx.shade(&rays, &hits, spread, &mut totals.counters), 1.0)];
+                let mut sampler = PixelSampler::new(settings.seed, x, y);
+                let v = ctx.shade(&rays, &hits, spread, &mut sampler, &mut totals.counters);
+                let mut sample = [(v, 1.0)];
                 out.push(resolve(&mut sample, 1, &mut totals.nonfinite));
             }
         }
@@ -341,13 +412,16 @@ fn render_tile(
                 ctx.accel.intersect_packets(&rays, &mut hits, crate::accel::MAX_PACKET);
                 totals.camera_rays += rays.len() as u64;
                 samples.clear();
+                let mut sampler = PixelSampler::new(settings.seed, x, y);
                 for (i, size) in sizes.iter().enumerate() {
+                    sampler.start(i as u32);
                     let mut r = [Ray::INACTIVE; 5];
                     let mut h = [None; 5];
                     r.copy_from_slice(&rays[i * 5..i * 5 + 5]);
                     h.copy_from_slice(&hits[i * 5..i * 5 + 5]);
                     let spread = camera.spread(size.max_element());
-                    samples.push((ctx.shade(&r, &h, spread, &mut totals.counters), 1.0));
+                    let v = ctx.shade(&r, &h, spread, &mut sampler, &mut totals.counters);
+                    samples.push((v, 1.0));
                 }
                 out.push(resolve(&mut samples, layout.spp(), &mut totals.nonfinite));
             }

@@ -346,7 +346,10 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let side = c.size as f32 / self.scale as f32;
         let spread = self.camera.spread(side);
         let area = side * side;
-        let centre = self.ctx.shade(&rays, &hits, spread, counters);
+        // Sampled light (environment, paths) draws from the sequence of the leaf's
+        // own raster position, so a leaf's value does not depend on visiting order.
+        let mut sampler = self.leaf_sampler(rays[0].dir);
+        let centre = self.ctx.shade(&rays, &hits, spread, &mut sampler, counters);
         if c.size > 2 || !disagree(&idx.map(|i| self.points[i])) {
             out.push((centre, area));
             return;
@@ -364,7 +367,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
                     let at = self.raster(x, y);
                     let bundle = self.camera.sub_bundle(at, Vec2::splat(side));
                     let hit = [self.points[i].hit, None, None, None, None];
-                    let v = self.ctx.shade(&bundle, &hit, spread, counters);
+                    let mut sampler = self.leaf_sampler(bundle[0].dir);
+                    let v = self.ctx.shade(&bundle, &hit, spread, &mut sampler, counters);
                     self.points[i].shaded = Some(v);
                     v
                 }
@@ -375,6 +379,15 @@ impl<'c, 'a> Refiner<'c, 'a> {
 
     /// Raster position of tile-local lattice point `(x, y)` (exact: the lattice step is
     /// a power of two).
+    /// The sample sequence of a leaf, keyed by its centre ray's direction.
+    fn leaf_sampler(&self, dir: glam::Vec3) -> crate::sampling::PixelSampler {
+        crate::sampling::PixelSampler::new(
+            u64::from(dir.z.to_bits()),
+            dir.x.to_bits(),
+            dir.y.to_bits(),
+        )
+    }
+
     fn raster(&self, x: u32, y: u32) -> Vec2 {
         let s = self.scale as f32;
         Vec2::new(self.rect.x0 as f32 + x as f32 / s, self.rect.y0 as f32 + y as f32 / s)

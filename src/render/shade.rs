@@ -16,11 +16,15 @@ use super::background::Background;
 use super::surface::{corner_sample, interpolate, SurfacePoint};
 use crate::accel::Accel;
 use crate::camera::RayBundle;
+use crate::environment::Environment;
 use crate::film::VisibleSurface;
 use crate::footprint::{from_bundle, CameraSpread, SurfaceSample, UvFootprint};
+use crate::integrator::surface::{brdf_for, shading_frame};
+use crate::integrator::{PathCounters, RayCone, ShadingPoint, Tracer};
 use crate::ray::{Hit, Ray};
+use crate::sampling::PixelSampler;
 use crate::scene::{AlphaMode, Material, Scene};
-use crate::shading::{evaluate, incident, normal_map, specular_aa, Lighting, MetalRoughBrdf};
+use crate::shading::{evaluate, incident, specular_aa, Lighting, MetalRoughBrdf};
 use crate::texture::PreparedTexture;
 use glam::{Vec2, Vec3, Vec4};
 
@@ -48,6 +52,11 @@ pub struct ShadeContext<'a> {
     /// Widen GGX roughness by the normal variation inside the footprint
     /// ([`crate::shading::specular_aa`]).
     pub specular_aa: bool,
+    /// The environment map, if one is loaded (background [`Background::Env`]).
+    pub env: Option<&'a Environment>,
+    /// The integrator for sampled light (environment, area lights, bounces); `None`:
+    /// punctual lights and the flat ambient term only, deterministic.
+    pub tracer: Option<&'a Tracer<'a>>,
 }
 
 /// The value of one sample.
@@ -207,6 +216,7 @@ impl ShadeContext<'_> {
         rays: &RayBundle,
         hits: &[Option<Hit>; 5],
         spread: CameraSpread,
+        sampler: &mut PixelSampler,
         counters: &mut ShadeCounters,
     ) -> SampleValue {
         let mut rays = *rays;
@@ -217,7 +227,13 @@ impl ShadeContext<'_> {
         let mut visible = None;
         for _ in 0..MAX_LAYERS {
             let Some(hit) = hits[0] else {
-                let (bg, bg_alpha) = self.background.seen(self.lighting);
+                let (bg, bg_alpha) = match (self.background, self.env) {
+                    (Background::Env, Some(env)) => {
+                        let corners = [rays[1].dir, rays[2].dir, rays[3].dir, rays[4].dir];
+                        (env.radiance_filtered(rays[0].dir, &corners), 1.0)
+                    }
+                    _ => self.background.seen(self.lighting),
+                };
                 rgb += trans * bg;
                 alpha += trans * bg_alpha;
                 return SampleValue { rgb, alpha: alpha.min(1.0), surface: visible };
@@ -242,8 +258,9 @@ impl ShadeContext<'_> {
             }
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
-                let (color, normal) =
-                    self.radiance(mesh, material, &sp, &params, &rays[0], front, counters);
+                let (color, normal) = self.radiance(
+                    mesh, material, &sp, &params, &rays[0], hit.t, front, spread, sampler, counters,
+                );
                 rgb += trans * cover * color;
                 alpha += trans * cover;
                 if visible.is_none() {
@@ -338,32 +355,43 @@ impl ShadeContext<'_> {
         })
     }
 
-    /// Outgoing radiance towards the camera and the shading normal used.
+    /// Outgoing radiance towards the camera and the shading normal used. With a
+    /// tracer, everything but the surface's own emission comes from it (the primary
+    /// cone: the pixel's spread at the hit distance `t`).
     #[allow(clippy::too_many_arguments)]
     fn radiance(
         &self,
-        _mesh: &crate::scene::Mesh,
+        mesh: &crate::scene::Mesh,
         material: &Material,
         sp: &SurfacePoint,
         params: &crate::shading::SurfaceParams,
         ray: &Ray,
+        t: f32,
         front: bool,
+        spread: CameraSpread,
+        sampler: &mut PixelSampler,
         counters: &mut ShadeCounters,
     ) -> (Vec3, Vec3) {
         let v = (-ray.dir).normalize_or(Vec3::Z);
-        let mut n = sp.n;
-        if let (Some(ts), Some(t)) = (
-            params.normal_ts,
-            material.normal_texture.as_ref().and_then(|t| sp.tangent_for(t.tex_coord)),
-        ) {
-            n = normal_map::perturb(n, t, ts);
-        }
-        let (ng, mut n) = if front { (sp.ng, n) } else { (-sp.ng, -n) };
-        // Interpolated or mapped normals can face away from the viewer at
-        // silhouettes; bend them back to just above the horizon.
-        let nv = n.dot(v);
-        if nv < 1e-3 {
-            n = (n + v * (1e-3 - nv)).normalize_or(ng);
+        let (ng, n) = shading_frame(sp, material, params, v, front);
+        if let Some(tracer) = self.tracer {
+            let x = ShadingPoint {
+                position: sp.position,
+                ng,
+                n,
+                brdf: brdf_for(params, tracer.lambertian),
+                curvature: crate::integrator::surface::hit_curvature(mesh, sp.prim_id),
+            };
+            let dist = t * ray.dir.length();
+            let cone = RayCone {
+                width: spread.pixel_angle * dist + spread.pixel_size,
+                spread: spread.pixel_angle,
+            };
+            let mut pc = PathCounters::default();
+            let color = params.emissive + tracer.reflected(&x, v, cone, sampler, &mut pc);
+            counters.shadow_rays += pc.shadow_rays;
+            counters.extra_rays += pc.bounce_rays;
+            return (color, n);
         }
         let brdf =
             MetalRoughBrdf::new(params.base_color.truncate(), params.metallic, params.roughness);
