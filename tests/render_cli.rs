@@ -70,6 +70,7 @@ fn default_scene_renders_to_exr_with_aovs_and_preview() {
         "N.Z",
         "R",
         "Z",
+        "aa.samples",
         "bundle.case",
         "footprint.size",
         "uv.U",
@@ -89,10 +90,12 @@ fn default_scene_renders_to_exr_with_aovs_and_preview() {
         layer.attributes.other.get(&Text::from("satrender.spp")),
         Some(AttributeValue::I32(2))
     ));
-    // Something was hit, and the sky is there too.
+    // Something was hit, and the sky is there too (opaque: colour is premultiplied).
     let a = layer.channel_data.list.iter().find(|c| c.name == *"A").unwrap();
-    let a: Vec<f32> = a.sample_data.values_as_f32().collect();
-    let covered = a.iter().filter(|&&x| x > 0.5).count();
+    assert!(a.sample_data.values_as_f32().all(|a| a == 1.0));
+    let z = layer.channel_data.list.iter().find(|c| c.name == *"Z").unwrap();
+    let z: Vec<f32> = z.sample_data.values_as_f32().collect();
+    let covered = z.iter().filter(|&&z| z < f32::MAX).count();
     assert!(covered > 80 * 45 / 4 && covered < 80 * 45, "{covered}");
     let preview = image::open(&png).unwrap();
     assert_eq!((preview.width(), preview.height()), (80, 45));
