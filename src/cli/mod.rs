@@ -1,6 +1,7 @@
 //! Command-line front end. `anyhow` lives here and nowhere else: each subcommand
 //! turns the library's typed errors into one message and a non-zero exit.
 
+mod assemble;
 mod bench;
 mod diff;
 mod info;
@@ -27,6 +28,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Compare two EXR images (RMSE, PSNR, relative MSE, FLIP).
     Diff(diff::DiffArgs),
+    /// Join the tiles of a farm render (crop EXRs) into one frame, checked and exact.
+    Assemble(assemble::AssembleArgs),
 }
 
 /// Parses arguments, runs the subcommand, prints any error and returns the exit code.
@@ -45,6 +48,7 @@ pub fn main() -> ExitCode {
         Command::Info(a) => info::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Diff(a) => diff::run(a),
+        Command::Assemble(a) => assemble::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

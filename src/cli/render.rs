@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use satrender::camera::grid::{PixelRect, TraceMode};
 use satrender::camera::{camera_aspect, resolve_resolution, Camera};
+use satrender::film::assemble::farm_tile;
 use satrender::film::exr::{write_exr, ExrOptions};
 use satrender::film::preview::write_png;
 use satrender::film::{check_output_path, Aov};
@@ -109,6 +110,13 @@ pub struct RenderArgs {
     /// Render only pixels [X0, X1) x [Y0, Y1) (written as the EXR data window).
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_crop)]
     pub crop: Option<PixelRect>,
+    /// Render only tile I (0-based, row-major) of the --tiles split, as a crop aligned to
+    /// the renderer's tile grid; join the tiles with `satrender assemble`.
+    #[arg(long, value_name = "I", requires = "tiles", conflicts_with = "crop")]
+    pub tile: Option<u32>,
+    /// Split the frame into NX columns by NY rows of tiles (used with --tile).
+    #[arg(long, value_name = "NX,NY", value_parser = parse_tiles, requires = "tile")]
+    pub tiles: Option<(u32, u32)>,
     /// Store beauty and colour AOVs as half floats (clamped to the half range).
     #[arg(long)]
     pub half: bool,
@@ -129,16 +137,27 @@ pub struct RenderArgs {
     pub quiet: bool,
 }
 
-fn parse_crop(s: &str) -> std::result::Result<PixelRect, String> {
-    let v: Vec<u32> = s
-        .split(',')
+/// Comma-separated non-negative integers; `form` (e.g. `X0,Y0,X1,Y1`) names them in errors.
+fn parse_numbers(s: &str, form: &str) -> std::result::Result<Vec<u32>, String> {
+    s.split(',')
         .map(|p| p.trim().parse::<u32>())
         .collect::<std::result::Result<_, _>>()
-        .map_err(|e| format!("expected X0,Y0,X1,Y1 (non-negative integers): {e}"))?;
-    match v[..] {
+        .map_err(|e| format!("expected {form} (non-negative integers): {e}"))
+}
+
+fn parse_crop(s: &str) -> std::result::Result<PixelRect, String> {
+    match parse_numbers(s, "X0,Y0,X1,Y1")?[..] {
         [x0, y0, x1, y1] if x1 > x0 && y1 > y0 => Ok(PixelRect { x0, y0, x1, y1 }),
         [_, _, _, _] => Err("crop needs X1 > X0 and Y1 > Y0".into()),
         _ => Err("expected four numbers X0,Y0,X1,Y1".into()),
+    }
+}
+
+fn parse_tiles(s: &str) -> std::result::Result<(u32, u32), String> {
+    match parse_numbers(s, "NX,NY")?[..] {
+        [nx, ny] if nx > 0 && ny > 0 => Ok((nx, ny)),
+        [_, _] => Err("--tiles needs at least one column and one row".into()),
+        _ => Err("expected two numbers NX,NY".into()),
     }
 }
 
@@ -178,6 +197,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
+    }
+    if let (Some(index), Some((cols, rows))) = (args.tile, args.tiles) {
+        if u64::from(index) >= u64::from(cols) * u64::from(rows) {
+            bail!(
+                "--tile {index} does not exist: --tiles {cols},{rows} has tiles 0 to {}",
+                u64::from(cols) * u64::from(rows) - 1
+            );
+        }
     }
     let aovs = Aov::parse_list(&args.aov).map_err(|e| anyhow!(e))?;
     let backend = match &args.backend {
@@ -233,7 +260,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
 
     let pool = thread_pool(args.threads)?;
-    let settings = RenderSettings {
+    let mut settings = RenderSettings {
         crop: args.crop,
         spp: args.spp,
         seed: args.seed,
@@ -245,6 +272,17 @@ pub fn run(args: RenderArgs) -> Result<()> {
         tile_size: 16,
         threads: args.threads,
     };
+    if let (Some(index), Some((cols, rows))) = (args.tile, args.tiles) {
+        let rect = farm_tile(width, height, settings.tile_size, cols, rows, index)?;
+        say(
+            1,
+            &format!(
+                "tile {index} of {cols}x{rows}: pixels {},{} to {},{}",
+                rect.x0, rect.y0, rect.x1, rect.y1
+            ),
+        );
+        settings.crop = Some(rect);
+    }
     let filter: FilterKind = args.filter.into();
     let (film, stats) = pool.install(|| -> Result<_> {
         let t_build = Instant::now();

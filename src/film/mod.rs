@@ -7,6 +7,7 @@
 //! so a failed write never leaves a partial image behind.
 
 pub mod aov;
+pub mod assemble;
 pub mod exr;
 pub mod preview;
 
