@@ -191,12 +191,8 @@ fn busy() -> Scene {
         Vec2::new(13.0, 11.0),
         Vec2::new(-1.0, 11.0),
     ]);
-    let mut card = quad([
-        Vec2::new(2.3, 1.2),
-        Vec2::new(9.6, 2.7),
-        Vec2::new(8.1, 8.4),
-        Vec2::new(3.2, 7.7),
-    ]);
+    let mut card =
+        quad([Vec2::new(2.3, 1.2), Vec2::new(9.6, 2.7), Vec2::new(8.1, 8.4), Vec2::new(3.2, 7.7)]);
     for p in &mut card.positions {
         p.z = 1.0 + 0.1 * p.x;
     }
