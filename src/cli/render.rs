@@ -213,6 +213,10 @@ pub struct RenderArgs {
     /// mode for the white furnace and the Mitsuba cross-check; not glTF).
     #[arg(long)]
     pub lambertian_dielectrics: bool,
+    /// Do not importance-sample the environment: only BSDF samples find it (for
+    /// comparing sampling strategies; noisier).
+    #[arg(long)]
+    pub no_env_sampling: bool,
     /// Bundle tracing strategy (same image either way).
     #[arg(long, value_enum, default_value_t = TraceArg::Shared)]
     pub trace: TraceArg,
@@ -385,6 +389,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         },
         max_depth: args.max_depth,
         lambertian_dielectrics: args.lambertian_dielectrics,
+        env_sampling: !args.no_env_sampling,
         specular_aa: !args.no_specular_aa,
         tile_size: 16,
         threads: args.threads,

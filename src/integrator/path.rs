@@ -72,6 +72,9 @@ pub struct Tracer<'a> {
     pub has_alpha: bool,
     /// Material for meshes without one.
     pub default_material: &'a Material,
+    /// Sample the environment in next-event estimation and weight by MIS; false:
+    /// BSDF sampling alone finds it (the comparison of the convergence check).
+    pub env_sampling: bool,
     /// Shade non-metals as Lambertian with their base colour (the white-furnace and
     /// cross-check reference, not a glTF material; see [`super::surface::brdf_for`]).
     pub lambertian: bool,
@@ -88,6 +91,9 @@ impl Tracer<'_> {
     }
 
     fn env_pdf(&self, d: Vec3) -> f32 {
+        if !self.env_sampling {
+            return 0.0;
+        }
         self.env.map_or(0.0, |e| e.pdf(d))
     }
 
@@ -163,7 +169,7 @@ impl Tracer<'_> {
                 if inc.distance.is_finite() { inc.distance * (1.0 - 1e-4) } else { f32::INFINITY };
             sum += f * inc.irradiance * (n_l * self.visibility(org, l, tfar, c));
         }
-        if let Some(env) = self.env {
+        if let Some(env) = self.env.filter(|_| self.env_sampling) {
             let r = s.next_2d();
             if let Some(es) = env.sample(r) {
                 let l = es.dir;
@@ -389,6 +395,7 @@ pub(crate) mod tests {
             shadows: true,
             has_alpha: false,
             default_material: &default_material,
+            env_sampling: true,
             lambertian,
         };
         let mut c = PathCounters::default();

@@ -100,6 +100,8 @@ pub struct RenderSettings {
     pub max_depth: u32,
     /// Shade non-metals as pure Lambertian (white furnace / cross-check reference).
     pub lambertian_dielectrics: bool,
+    /// Importance-sample the environment (with MIS); false: BSDF sampling only.
+    pub env_sampling: bool,
     /// Tile edge in pixels.
     pub tile_size: u32,
     /// Worker threads (`None`: one per core).
@@ -120,6 +122,7 @@ impl Default for RenderSettings {
             integrator: IntegratorKind::Direct,
             max_depth: crate::integrator::DEFAULT_MAX_DEPTH,
             lambertian_dielectrics: false,
+            env_sampling: true,
             tile_size: 16,
             threads: None,
         }
@@ -277,6 +280,7 @@ impl<'a> Renderer<'a> {
             shadows: settings.shadows,
             has_alpha,
             default_material: &self.default_material,
+            env_sampling: settings.env_sampling,
             lambertian: settings.lambertian_dielectrics,
         });
         let ctx = ShadeContext {
