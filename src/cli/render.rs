@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use satrender::camera::grid::{PixelRect, TraceMode};
 use satrender::camera::{camera_aspect, resolve_resolution, Camera};
-use satrender::film::exr::{write_exr, ExrOptions};
+use satrender::film::exr::{write_exr, ExrCompression, ExrOptions};
 use satrender::film::preview::write_png;
 use satrender::film::{check_output_path, Aov};
 use satrender::render::{build_accel, thread_pool, Backend, RenderSettings, Renderer};
@@ -112,6 +112,9 @@ pub struct RenderArgs {
     /// Store beauty and colour AOVs as half floats (clamped to the half range).
     #[arg(long)]
     pub half: bool,
+    /// EXR compression of the scan-line blocks (dwaa is lossy for colour channels).
+    #[arg(long, value_enum, default_value_t = ExrCompression::Zip)]
+    pub compression: ExrCompression,
     /// Seed of the sub-pixel jitter.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -298,6 +301,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         render_seconds: stats.seconds,
         world_to_camera: camera.world_to_camera(),
         extra,
+        compression: args.compression,
     };
     write_exr(&film, &args.output, &exr_options)?;
     if let Some(p) = &args.preview {

@@ -10,7 +10,12 @@
 //!   space with +Z the viewing direction, row-vector matrix), and the custom
 //!   attributes `satrender.spp` (int), `satrender.renderTime` (seconds, float) plus
 //!   any extra text attributes (filter, backend, scene).
-//! - Compression: ZIP over 16 scan lines (lossless).
+//! - Layout: scan lines, increasing Y (what compositing readers stream fastest; tiles
+//!   only pay off for random access into huge images). Compression is chosen with
+//!   [`ExrCompression`]: ZIP over 16-line blocks by default (lossless), PIZ (lossless
+//!   wavelet, 32-line blocks, good on noisy renders), DWAA (lossy DCT over 32-line blocks;
+//!   OpenEXR's DWA compresses only channels it classifies as colour — `R`, `G`, `B`
+//!   and the like — lossily and the others losslessly) or none.
 
 use super::{write_atomically, Aov, Film, FilmError, FilmPixel};
 use exr::prelude::*;
@@ -32,6 +37,33 @@ pub struct ExrOptions {
     pub world_to_camera: Mat4,
     /// Extra `satrender.<key>` text attributes.
     pub extra: Vec<(String, String)>,
+    /// Compression of the scan-line blocks.
+    pub compression: ExrCompression,
+}
+
+/// Compression of the written file (OpenEXR's names).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExrCompression {
+    /// Deflate over 16 scan lines (lossless; the default).
+    #[default]
+    Zip,
+    /// Wavelet + Huffman over 32 scan lines (lossless).
+    Piz,
+    /// DCT over 32 scan lines (lossy for colour channels, default quality 45).
+    Dwaa,
+    /// Uncompressed.
+    None,
+}
+
+impl ExrCompression {
+    fn to_exr(self) -> Compression {
+        match self {
+            Self::Zip => Compression::ZIP16,
+            Self::Piz => Compression::PIZ,
+            Self::Dwaa => Compression::DWAA(None),
+            Self::None => Compression::Uncompressed,
+        }
+    }
 }
 
 /// Software name written to the file.
@@ -130,7 +162,12 @@ pub fn write_exr(
             attrs.other.insert(key, AttributeValue::Text(val));
         }
     }
-    let encoding = Encoding { compression: Compression::ZIP16, ..Encoding::default() };
+    // Scan lines in increasing Y (not the crate's default 64x64 tiles).
+    let encoding = Encoding {
+        compression: options.compression.to_exr(),
+        blocks: Blocks::ScanLines,
+        line_order: LineOrder::Increasing,
+    };
     let layer = Layer::new(
         (w.width() as usize, w.height() as usize),
         attrs,
@@ -170,6 +207,7 @@ mod tests {
             render_seconds: 1.5,
             world_to_camera: Mat4::IDENTITY,
             extra: vec![("filter".into(), "sat".into())],
+            compression: ExrCompression::Zip,
         };
         write_exr(&film, &path, &opts).unwrap();
         let img = read()
@@ -199,5 +237,82 @@ mod tests {
         ));
         // Only the final file remains.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    /// Every `--compression` writes scan-line blocks with that compression, and reads
+    /// back with its channels: exact for the lossless ones, close for DWAA's colour and
+    /// exact for its data channel `Z` (DWA leaves channels it does not classify as
+    /// colour lossless).
+    #[test]
+    fn every_compression_writes_scanlines_that_read_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let (w, h) = (37u32, 45u32);
+        let mut film = Film::new(w, h, PixelRect::full(w, h));
+        for y in 0..h {
+            for x in 0..w {
+                let v = ((x * 7 + y * 13) % 17) as f32 / 16.0;
+                let p = FilmPixel {
+                    rgba: Vec4::new(v, 0.5 * v + 0.25, 1.0 - v, 1.0),
+                    depth: 1.0 + (x * h + y) as f32 * 0.37,
+                    ..FilmPixel::default()
+                };
+                film.set(x, y, p);
+            }
+        }
+        let cases = [
+            (ExrCompression::Zip, Compression::ZIP16),
+            (ExrCompression::Piz, Compression::PIZ),
+            (ExrCompression::Dwaa, Compression::DWAA(None)),
+            (ExrCompression::None, Compression::Uncompressed),
+        ];
+        for (choice, expect) in cases {
+            let path = dir.path().join(format!("{choice:?}.exr"));
+            let opts = ExrOptions {
+                aovs: vec![Aov::Depth],
+                half: false,
+                spp: 1,
+                render_seconds: 0.0,
+                world_to_camera: Mat4::IDENTITY,
+                extra: vec![],
+                compression: choice,
+            };
+            write_exr(&film, &path, &opts).unwrap();
+            let meta = MetaData::read_from_file(&path, false).unwrap();
+            let header = &meta.headers[0];
+            assert_eq!(header.blocks, exr::meta::BlockDescription::ScanLines, "{choice:?}");
+            assert_eq!(header.line_order, LineOrder::Increasing, "{choice:?}");
+            assert!(
+                std::mem::discriminant(&header.compression) == std::mem::discriminant(&expect),
+                "{choice:?}: {:?}",
+                header.compression
+            );
+            let img = read()
+                .no_deep_data()
+                .largest_resolution_level()
+                .all_channels()
+                .first_valid_layer()
+                .all_attributes()
+                .from_file(&path)
+                .unwrap();
+            let channels = &img.layer_data.channel_data.list;
+            let names: Vec<String> = channels.iter().map(|c| c.name.to_string()).collect();
+            assert_eq!(names, ["A", "B", "G", "R", "Z"], "{choice:?}");
+            let get = |name: &str| -> Vec<f32> {
+                let c = channels.iter().find(|c| c.name == *name).unwrap();
+                c.sample_data.values_as_f32().collect()
+            };
+            let lossy = choice == ExrCompression::Dwaa;
+            for (name, want) in [
+                ("R", film.pixels().iter().map(|p| p.rgba.x).collect::<Vec<_>>()),
+                ("Z", film.pixels().iter().map(|p| p.depth).collect()),
+            ] {
+                let got = get(name);
+                assert_eq!(got.len(), want.len());
+                let worst =
+                    got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+                let tolerance = if lossy && name == "R" { 0.05 } else { 0.0 };
+                assert!(worst <= tolerance, "{choice:?} {name}: worst error {worst}");
+            }
+        }
     }
 }
