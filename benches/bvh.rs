@@ -215,7 +215,6 @@ fn bench_scene(c: &mut Criterion, scene: &Scene) {
 
     #[cfg(feature = "embree")]
     let embree = {
-        satrender::accel::prepare_thread();
         let e = satrender::accel::embree_backend::EmbreeAccel::build(&views).expect("embree build");
         let es = e.stats();
         eprintln!(
@@ -409,11 +408,7 @@ fn par_packets(a: &dyn Accel, rays: &[Ray], hits: &mut [Option<Hit>], width: usi
     use rayon::prelude::*;
     static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
     let pool = POOL.get_or_init(|| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .start_handler(|_| satrender::accel::prepare_thread())
-            .build()
-            .expect("two-thread pool")
+        rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("two-thread pool")
     });
     let chunk = 64 * width;
     pool.install(|| {

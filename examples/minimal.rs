@@ -8,8 +8,9 @@ use satrender::embree::{self, Device, EmbreeError, Scene, SceneOptions, Triangle
 use satrender::ray::Ray;
 
 fn main() -> Result<(), EmbreeError> {
-    // Embree's advice for every thread that traces: flush denormals to zero.
-    embree::set_denormals_flush();
+    // Embree's tutorials also set flush-to-zero / denormals-are-zero on tracing threads;
+    // satrender does not (it measured no gain, see docs/performance.md, and Rust code
+    // must not run with MXCSR changed behind the compiler's back).
 
     // A device is Embree's factory for scenes and geometries. Errors reported by Embree
     // come back as `Err(EmbreeError)` instead of a callback.

@@ -6,7 +6,7 @@
 use glam::Vec3;
 use satrender::accel::brute::BruteForce;
 use satrender::accel::embree_backend::{EmbreeAccel, EmbreeOptions};
-use satrender::accel::{prepare_thread, Accel, AccelError, TriangleMesh};
+use satrender::accel::{Accel, AccelError, TriangleMesh};
 use satrender::embree::{
     BuildQuality, CommittedScene, Device, EmbreeError, RayHitPacket16, RayHitPacket4,
     RayHitPacket8, RayPacket, Scene, SceneOptions, TriangleGeometry,
@@ -372,15 +372,10 @@ fn committed_scene_is_traced_from_rayon_threads() {
     let acc = EmbreeAccel::build(&[TriangleMesh { positions: &pos, indices: &idx }]).unwrap();
     let rays = random_rays(&mut rng, 20_000);
     let sequential: Vec<Option<Hit>> = rays.iter().map(|r| acc.intersect(r)).collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(4)
-        .start_handler(|_| prepare_thread())
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(4).build().unwrap();
     let parallel: Vec<Option<Hit>> = pool.install(|| {
         rays.par_chunks(64)
             .flat_map_iter(|chunk| {
-                assert!(satrender::embree::denormals_flushed() || !cfg!(target_arch = "x86_64"));
                 let mut hits = vec![None; chunk.len()];
                 acc.intersect_packets(chunk, &mut hits, 16);
                 hits

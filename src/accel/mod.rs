@@ -92,15 +92,6 @@ pub fn validate_meshes(meshes: &[TriangleMesh<'_>]) -> Result<(), AccelError> {
     Ok(())
 }
 
-/// Prepares the calling thread for tracing: sets flush-to-zero and denormals-are-zero
-/// (Embree's advice; see `crate::embree::set_denormals_flush`) when the `embree`
-/// feature is on, otherwise does nothing. Meant for rayon's
-/// `ThreadPoolBuilder::start_handler(|_| prepare_thread())` and the main thread.
-pub fn prepare_thread() {
-    #[cfg(feature = "embree")]
-    crate::embree::set_denormals_flush();
-}
-
 /// Facts about a built structure, for `info` and the benchmark tables.
 #[derive(Clone, Debug, Default)]
 pub struct AccelStats {

@@ -22,7 +22,6 @@
 //! ```
 
 mod compat;
-mod denormals;
 mod device;
 mod error;
 mod geometry;
@@ -30,7 +29,6 @@ mod packet;
 mod scene;
 pub(crate) mod sys;
 
-pub use denormals::{denormals_flushed, set_denormals_flush};
 pub use device::{header_version, Device};
 pub use error::EmbreeError;
 pub use geometry::TriangleGeometry;

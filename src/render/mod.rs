@@ -133,14 +133,17 @@ pub struct Renderer<'a> {
     default_material: Material,
 }
 
-/// A rayon pool of `threads` workers (`None`: rayon's default), each set up for the
-/// accelerator on start.
+/// A rayon pool of `threads` workers (`None`: rayon's default).
+///
+/// The workers keep the default IEEE floating-point environment: no flush-to-zero or
+/// denormals-are-zero (Embree's performance advice), which bought nothing measurable
+/// here and would make the BVH's image depend on whether Embree is compiled in
+/// (measurements in docs/performance.md).
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RenderError> {
     let n = threads.unwrap_or(0);
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .thread_name(|i| format!("satrender-{i}"))
-        .start_handler(|_| crate::accel::prepare_thread())
         .build()
         .map_err(|e| RenderError::Threads { threads: n, message: e.to_string() })
 }
