@@ -8,11 +8,16 @@
 //! [`shading`] evaluates glTF PBR with shadow rays; [`film`] writes EXR and PNG.
 //! [`metrics`] compares images.
 #![warn(missing_docs)]
+// `unsafe` is allowed in exactly two places, each block with a `// SAFETY:` line: the
+// Embree FFI wrapper and the BVH's SIMD kernels (`accel::bvh::simd`). The compiler
+// enforces it; nothing else may opt out.
+#![deny(unsafe_code)]
 
 pub mod accel;
 pub mod bench;
 pub mod camera;
 #[cfg(feature = "embree")]
+#[allow(unsafe_code)]
 pub mod embree;
 pub mod film;
 pub mod footprint;

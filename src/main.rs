@@ -1,4 +1,5 @@
 //! The `satrender` command line: `render`, `info`, `bench` and `diff`.
+#![forbid(unsafe_code)]
 
 mod cli;
 

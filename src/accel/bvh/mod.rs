@@ -18,6 +18,7 @@
 pub mod build;
 pub mod node;
 pub mod packet;
+#[allow(unsafe_code)] // SIMD intrinsics; every block has its SAFETY line.
 pub mod simd;
 pub mod traverse;
 pub mod triangle;
