@@ -3,7 +3,6 @@
 //! Embree and the BVH; and the two backends agree closely with each other.
 
 use satrender::camera::grid::TraceMode;
-use satrender::camera::Camera;
 use satrender::film::Film;
 use satrender::render::{build_accel, Backend, RenderSettings, Renderer};
 use satrender::scene::{load, LoadOptions, Scene};
@@ -29,7 +28,7 @@ fn helmet() -> Scene {
 
 fn render(scene: &Scene, backend: Backend, trace: TraceMode) -> Film {
     let accel = build_accel(scene, backend).unwrap();
-    let cam = Camera::from_scene(&scene.cameras[0], 120, 90);
+    let cam = satrender::camera::choose::default_camera(scene, 120, 90);
     let r = Renderer::new(scene, accel.as_ref(), FilterKind::Sat);
     let settings = RenderSettings { trace, ..RenderSettings::default() };
     r.render(&cam, &settings, &|_| {}).unwrap().0
@@ -64,4 +63,52 @@ fn embree_shared_corners_equal_five_rays_and_match_the_bvh() {
         .filter(|(p, q)| (p.rgba - q.rgba).abs().max_element() > 1e-3)
         .count();
     assert!(differ * 200 < e.pixels().len(), "{differ} pixels differ between Embree and the BVH");
+}
+
+/// Whether this thread computes IEEE denormals (no flush-to-zero, no denormals-are-zero).
+fn keeps_denormals() -> bool {
+    use std::hint::black_box;
+    let ftz_off = black_box(f32::MIN_POSITIVE) * black_box(0.5) > 0.0;
+    let daz_off = black_box(f32::from_bits(1)) * black_box(1.0e30) > 0.0;
+    ftz_off && daz_off
+}
+
+/// Building and tracing Embree leaves the render threads' floating-point environment
+/// alone, so the BVH's film is the same before and after Embree ran on those threads —
+/// and therefore the same in builds with and without the `embree` feature (nothing else
+/// in the BVH path depends on the feature; `scripts/ftz-identity.sh` compares the two
+/// builds' files directly).
+#[cfg(feature = "embree")]
+#[test]
+fn embree_leaves_the_floating_point_environment_and_the_bvh_film_alone() {
+    use rayon::prelude::*;
+    let scene = helmet();
+    let pool = satrender::render::thread_pool(Some(2)).unwrap();
+    let bvh_film = || pool.install(|| render(&scene, Backend::Bvh, TraceMode::SharedCorners));
+    let on_workers = || pool.install(|| (0..64).into_par_iter().all(|_| keeps_denormals()));
+    assert!(keeps_denormals() && on_workers(), "denormals are flushed before Embree ran");
+    let before = bvh_film();
+    let embree = pool.install(|| render(&scene, Backend::Embree, TraceMode::SharedCorners));
+    assert!(embree.pixels().iter().any(|p| p.rgba.w > 0.0));
+    assert!(keeps_denormals() && on_workers(), "Embree left flush-to-zero set");
+    assert!(bvh_film() == before, "the BVH film changed after Embree ran");
+}
+
+/// Issue 13: the default view of a file without cameras is a three-quarter view from
+/// above, so a flat model is never edge-on: TwoSidedPlane (a plane in z = 0) fills
+/// well over 5% of the frame.
+#[test]
+fn a_flat_model_fills_the_default_view() {
+    let path = models_dir().join("features/TwoSidedPlane/glTF/TwoSidedPlane.gltf");
+    if !path.exists() {
+        eprintln!("skipped: {} not found", path.display());
+        return;
+    }
+    let scene = load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(scene.cameras.is_empty());
+    let film = render(&scene, Backend::Bvh, TraceMode::SharedCorners);
+    let covered = film.pixels().iter().filter(|p| p.rgba.w > 0.0).count();
+    let share = covered as f64 / film.pixels().len() as f64;
+    eprintln!("TwoSidedPlane covers {:.1}% of the default view", share * 100.0);
+    assert!(share > 0.05, "{share}");
 }

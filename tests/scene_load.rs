@@ -51,9 +51,8 @@ fn damaged_helmet_glb_counts() {
     assert!(mesh.tangents.is_some(), "normal-mapped mesh without TANGENT gets generated tangents");
     assert!(mesh.texcoords[0].is_some());
     assert_eq!(mesh.normals.len(), mesh.positions.len());
-    // The file has no camera: one framing camera is made up.
-    assert_eq!(s.cameras.len(), 1);
-    assert_eq!(s.cameras[0].name, scene::load::DEFAULT_CAMERA_NAME);
+    // The file has no camera: none is made up (camera::choose makes the default view).
+    assert!(s.cameras.is_empty());
     // Bounds: the accessor min/max rotated by the node's +90 degree X rotation.
     assert!(
         (s.bounds.min - Vec3::new(-0.94746, -0.90099, -1.18716)).abs().max_element() < 1e-4,
@@ -1011,8 +1010,7 @@ fn cameras_lights_and_scene_selection() {
     let only = LoadOptions { scene: Some("mesh only".into()), ..LoadOptions::default() };
     let s = load_from_slice(&bytes, "t.glb", None, &only).unwrap_or_else(|e| panic!("{e}"));
     assert!(s.lights.is_empty());
-    assert_eq!(s.cameras.len(), 1, "a framing camera when the scene has none");
-    assert_eq!(s.cameras[0].name, scene::load::DEFAULT_CAMERA_NAME);
+    assert!(s.cameras.is_empty(), "no camera in that scene, and none made up");
     let missing = LoadOptions { scene: Some("nope".into()), ..LoadOptions::default() };
     assert_mentions(
         &error_of(load_from_slice(&bytes, "t.glb", None, &missing)),

@@ -69,13 +69,10 @@ impl BenchConfig {
     }
 }
 
-/// The camera the renderer would use: the scene's first camera, else one framing the
-/// scene's bounds.
+/// The camera `satrender render` uses without camera flags
+/// ([`crate::camera::choose::default_camera`]).
 pub fn scene_camera(scene: &Scene, width: u32, height: u32) -> Camera {
-    match scene.cameras.first() {
-        Some(c) => Camera::from_scene(c, width, height),
-        None => Camera::framing(&scene.bounds, width, height),
-    }
+    crate::camera::choose::default_camera(scene, width, height)
 }
 
 /// Traces `frame` into `hits` (one vector per tile) with `strategy`'s widths on `pool`.

@@ -10,12 +10,13 @@
 //! pixels is the bit-identical ray whichever pixel asks; [`grid`] relies on that to
 //! trace each corner once.
 
+pub mod choose;
 pub mod grid;
 pub mod samples;
 
 use crate::footprint::CameraSpread;
 use crate::ray::Ray;
-use crate::scene::{Aabb, Projection, SceneCamera};
+use crate::scene::{Projection, SceneCamera};
 use glam::{Mat4, Vec2, Vec3};
 
 /// The five rays of one pixel (or sub-pixel sample): centre, then corners in raster order.
@@ -104,7 +105,8 @@ impl Camera {
     pub fn from_scene(camera: &SceneCamera, width: u32, height: u32) -> Self {
         let (model, znear, zfar) = match camera.projection {
             Projection::Perspective { yfov, znear, zfar, .. } => {
-                let yfov = if yfov.is_finite() && yfov > 1e-4 && yfov < 3.1 { yfov } else { 0.8 };
+                // Clamped (with a warning) by `choose::choose_camera`.
+                let yfov = choose::usable_yfov(yfov).0;
                 (
                     CameraModel::Perspective { tan_half_fov_y: (0.5 * yfov).tan() },
                     znear,
@@ -117,32 +119,6 @@ impl Camera {
             }
         };
         Self::new(model, camera.camera_to_world, width, height, znear, zfar)
-    }
-
-    /// A perspective camera (40 degree vertical field of view) that frames `bounds`
-    /// from the front (+Z, the glTF "front" direction), slightly above, looking at
-    /// the box's centre, far enough back that its bounding sphere fits the image.
-    pub fn framing(bounds: &Aabb, width: u32, height: u32) -> Self {
-        let (center, radius) = if bounds.is_empty() || !bounds.diagonal().is_finite() {
-            (Vec3::ZERO, 1.0)
-        } else {
-            (bounds.center(), (0.5 * bounds.diagonal()).max(1e-6))
-        };
-        let yfov = 40f32.to_radians();
-        let aspect = width as f32 / height.max(1) as f32;
-        let half_min = (0.5 * yfov).min(((0.5 * yfov).tan() * aspect).atan());
-        let distance = radius / half_min.sin() * 1.05;
-        let dir = Vec3::new(0.0, 0.25, 1.0).normalize();
-        let eye = center + dir * distance;
-        let world_to_camera = glam::camera::rh::view::look_at_mat4(eye, center, Vec3::Y);
-        Self::new(
-            CameraModel::Perspective { tan_half_fov_y: (0.5 * yfov).tan() },
-            world_to_camera.inverse(),
-            width,
-            height,
-            (distance - radius).max(distance * 1e-4) * 0.5,
-            f32::INFINITY,
-        )
     }
 
     /// A camera from its parts.
@@ -302,15 +278,5 @@ mod tests {
         assert_eq!(resolve_resolution(Some(100), None, 2.0), (100, 50));
         assert_eq!(resolve_resolution(None, Some(100), 2.0), (200, 100));
         assert_eq!(resolve_resolution(Some(3), Some(4), 2.0), (3, 4));
-    }
-
-    #[test]
-    fn framing_sees_the_box() {
-        let b = Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) };
-        let c = Camera::framing(&b, 64, 64);
-        let r = c.ray(Vec2::new(32.0, 32.0));
-        // The centre ray passes through the box centre.
-        let t = -r.org.dot(r.dir) / r.dir.length_squared();
-        assert!(r.at(t).length() < 1e-4);
     }
 }

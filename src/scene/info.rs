@@ -21,7 +21,7 @@ pub struct SceneInfo {
     pub materials: Vec<String>,
     /// Decoded textures.
     pub textures: Vec<TextureInfo>,
-    /// Cameras (a framing default when the file has none).
+    /// Cameras of the file (`satrender info` also prints the camera `render` would use).
     pub cameras: Vec<CameraInfo>,
     /// Lights.
     pub lights: Vec<LightInfo>,

@@ -288,9 +288,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Decoded textures, shared by every material that uses them.
     pub textures: Vec<Arc<Texture>>,
-    /// Cameras from the file, in the order their nodes are visited; when the file has
-    /// none, one default camera that frames the scene
-    /// ([`load::framing_camera`]).
+    /// Cameras from the file, in the order their nodes are visited (empty when it has
+    /// none: `crate::camera::choose` then makes the default view).
     pub cameras: Vec<SceneCamera>,
     /// Lights from the file.
     pub lights: Vec<Light>,
@@ -311,8 +310,9 @@ impl Scene {
         self.meshes.iter().map(Mesh::triangle_mesh).collect()
     }
 
-    /// The camera chosen by `selector`: an index into [`Scene::cameras`] or a camera
-    /// name; `None` picks the first camera (the loader always provides one).
+    /// The file camera chosen by `selector`: an index into [`Scene::cameras`] or a
+    /// camera name; `None` picks the first. `crate::camera::choose::choose_camera` is
+    /// the one place that decides which camera renders (with aimed and default views).
     pub fn camera(&self, selector: Option<&str>) -> Option<&SceneCamera> {
         match selector {
             None => self.cameras.first(),

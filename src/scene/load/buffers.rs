@@ -5,7 +5,6 @@ use super::error::{Diag, SceneError};
 use super::uri::{self, Resolved};
 use gltf::json::Root;
 use std::borrow::Cow;
-use std::path::Path;
 
 /// The loaded bytes of every buffer of a document.
 pub(crate) struct Buffers<'a> {
@@ -18,7 +17,7 @@ impl<'a> Buffers<'a> {
     pub fn load(
         root: &Root,
         bin: Option<&'a [u8]>,
-        base: Option<&Path>,
+        base: Option<uri::Base<'_>>,
         max_bytes: u64,
         diag: &Diag,
     ) -> Result<Self, SceneError> {

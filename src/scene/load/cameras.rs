@@ -1,18 +1,14 @@
 //! Cameras (spec 3.10): perspective and orthographic projections placed by their
-//! nodes, and a default camera that frames the scene when the file has none.
+//! nodes. A file without cameras gets none here: the default view is chosen, with every
+//! other camera decision, in `crate::camera::choose`.
 
 use super::error::{Diag, SceneError};
 use super::nodes::Placed;
-use crate::scene::{Aabb, Projection, SceneCamera};
+use crate::scene::{Projection, SceneCamera};
 use glam::{Mat4, Vec3};
 use gltf::json::camera::Type;
 use gltf::json::validation::Checked;
 use gltf::json::Root;
-
-/// Name given to the camera made up when the file has none.
-pub const DEFAULT_CAMERA_NAME: &str = "default (frames the scene)";
-/// Vertical field of view of the default camera: 45 degrees.
-const DEFAULT_YFOV: f32 = std::f32::consts::FRAC_PI_4;
 
 /// The rigid part of `m`: its axes orthonormalised (Gram-Schmidt from -Z, the view
 /// direction, then +Y), scale removed, translation kept.
@@ -125,50 +121,9 @@ pub(crate) fn cameras(
     Ok(out)
 }
 
-/// A perspective camera on the +Z side of `bounds` looking down -Z at its centre,
-/// far enough that the bounding sphere fits the 45-degree vertical field of view.
-pub fn framing_camera(bounds: &Aabb) -> SceneCamera {
-    let (center, radius) = if bounds.is_empty() {
-        (Vec3::ZERO, 1.0)
-    } else {
-        (bounds.center(), (bounds.diagonal() * 0.5).max(1e-3))
-    };
-    // The sphere touches the view cone when distance * sin(yfov / 2) = radius.
-    let distance = radius / (DEFAULT_YFOV * 0.5).sin();
-    let eye = center + Vec3::Z * distance;
-    SceneCamera {
-        name: DEFAULT_CAMERA_NAME.to_owned(),
-        projection: Projection::Perspective {
-            yfov: DEFAULT_YFOV,
-            aspect_ratio: None,
-            znear: (distance - radius).max(distance * 1e-3),
-            zfar: Some(distance + radius * 2.0),
-        },
-        camera_to_world: Mat4::from_translation(eye),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn framing_camera_sees_the_whole_box() {
-        let b = Aabb { min: Vec3::new(-1.0, -2.0, -3.0), max: Vec3::new(3.0, 2.0, 1.0) };
-        let cam = framing_camera(&b);
-        let eye = cam.camera_to_world.w_axis.truncate();
-        for corner in 0..8 {
-            let p = Vec3::new(
-                if corner & 1 == 0 { b.min.x } else { b.max.x },
-                if corner & 2 == 0 { b.min.y } else { b.max.y },
-                if corner & 4 == 0 { b.min.z } else { b.max.z },
-            );
-            let d = p - eye;
-            // Inside the 45-degree cone around -Z.
-            let angle = d.angle_between(-Vec3::Z);
-            assert!(angle <= DEFAULT_YFOV * 0.5 + 1e-4, "corner {p} at {angle}");
-        }
-    }
 
     #[test]
     fn rigid_removes_scale() {

@@ -17,7 +17,7 @@ use gltf::json::Root;
 use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
 use rayon::prelude::*;
 use std::io::Cursor;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// What fetching and decoding one image gave.
@@ -41,7 +41,7 @@ fn fetch(
     root: &Root,
     buffers: &Buffers<'_>,
     index: usize,
-    base: Option<&Path>,
+    base: Option<uri::Base<'_>>,
     max_bytes: u64,
     diag: &Diag,
 ) -> Result<Result<Vec<u8>, PathBuf>, SceneError> {
@@ -228,7 +228,7 @@ pub(crate) fn load_textures(
     root: &Root,
     buffers: &Buffers<'_>,
     keys: &[TextureKey],
-    base: Option<&Path>,
+    base: Option<uri::Base<'_>>,
     max_bytes: u64,
     diag: &mut Diag,
 ) -> Result<Vec<Option<Arc<Texture>>>, SceneError> {

@@ -27,7 +27,6 @@ mod tangents;
 mod topology;
 mod uri;
 
-pub use cameras::{framing_camera, DEFAULT_CAMERA_NAME};
 pub use error::SceneError;
 
 use super::{Aabb, Material, Scene};
@@ -75,6 +74,10 @@ pub struct LoadOptions {
     /// Largest accepted number of world-space triangles after instancing (a node graph
     /// can multiply a small mesh into billions; refused before anything is built).
     pub max_triangles: u64,
+    /// Let relative URIs with `..` reach files outside the scene file's folder tree
+    /// (refused by default, so a downloaded scene cannot read arbitrary files; absolute
+    /// paths and remote schemes are refused either way).
+    pub allow_outside_uris: bool,
 }
 
 impl Default for LoadOptions {
@@ -84,6 +87,7 @@ impl Default for LoadOptions {
             scene: None,
             max_bytes: 1 << 30,
             max_triangles: DEFAULT_MAX_TRIANGLES,
+            allow_outside_uris: false,
         }
     }
 }
@@ -110,6 +114,7 @@ pub fn load_from_slice(
     let expect_glb = Path::new(name).extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     let parts = container::split(bytes, expect_glb, &diag)?;
     let root = container::parse_json(parts.json, &diag)?;
+    let base = base.map(|dir| uri::Base { dir, allow_outside: options.allow_outside_uris });
     let buffers = buffers::Buffers::load(&root, parts.bin, base, options.max_bytes, &diag)?;
 
     // Materials first: they decide which images are decoded and in which colour
@@ -189,10 +194,7 @@ pub fn load_from_slice(
     for p in meshes.iter().flat_map(|m| &m.positions) {
         bounds.grow(*p);
     }
-    let mut cameras = cameras::cameras(&root, &placed, &diag)?;
-    if cameras.is_empty() {
-        cameras.push(framing_camera(&bounds));
-    }
+    let cameras = cameras::cameras(&root, &placed, &diag)?;
     let lights = lights::lights(&root, &placed, &diag)?;
     Ok(Scene {
         source: name.to_owned(),

@@ -2,6 +2,14 @@
 //! decoded in memory, relative references percent-decoded and resolved against the
 //! scene's directory.
 //!
+//! A relative reference must stay inside the scene's folder tree: `textures/a.png` and
+//! `textures/../a.png` are fine, `../shared/a.png` is refused unless
+//! [`super::LoadOptions::allow_outside_uris`] is set (`--allow-outside-uris`), so a
+//! downloaded scene cannot read `../../../../etc/passwd` or `~/.ssh/...` as an "image".
+//! The check is lexical (on the URI's path components, before the file system is
+//! asked), so it does not depend on what exists; symbolic links inside the folder are
+//! followed as the user placed them.
+//!
 //! Decoding is done here rather than by the `gltf` importer, which panics on a percent
 //! escape that is not UTF-8.
 
@@ -21,10 +29,36 @@ pub(crate) enum Resolved {
     File(PathBuf),
 }
 
+/// Where relative URIs resolve, and whether they may leave that folder.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Base<'a> {
+    /// The scene file's directory.
+    pub dir: &'a Path,
+    /// Let `..` climb above `dir`.
+    pub allow_outside: bool,
+}
+
+/// Whether `relative` climbs above its starting folder at any point (`a/../../b` does,
+/// `a/../b` does not).
+fn leaves_folder(relative: &Path) -> bool {
+    let mut depth: i64 = 0;
+    for c in relative.components() {
+        match c {
+            std::path::Component::ParentDir => depth -= 1,
+            std::path::Component::Normal(_) => depth += 1,
+            _ => {}
+        }
+        if depth < 0 {
+            return true;
+        }
+    }
+    false
+}
+
 /// Resolves `uri` (found at JSON path `json_path`) against `base`.
 pub(crate) fn resolve(
     uri: &str,
-    base: Option<&Path>,
+    base: Option<Base<'_>>,
     json_path: &str,
     max_bytes: u64,
     diag: &Diag,
@@ -56,7 +90,15 @@ pub(crate) fn resolve(
         ));
     }
     match base {
-        Some(dir) => Ok(Resolved::File(dir.join(relative))),
+        Some(b) if !b.allow_outside && leaves_folder(relative) => Err(diag.json(
+            json_path,
+            format!(
+                "URI '{uri}' leads outside the scene's folder '{}'; pass --allow-outside-uris \
+                 (LoadOptions::allow_outside_uris) if the scene may read files there",
+                b.dir.display()
+            ),
+        )),
+        Some(b) => Ok(Resolved::File(b.dir.join(relative))),
         None => Err(diag.json(
             json_path,
             format!("URI '{uri}' is a relative path, but the scene was loaded from memory without a base directory"),
@@ -143,15 +185,37 @@ mod tests {
         Diag::new("test.gltf", false)
     }
 
+    fn inside(dir: &str) -> Option<Base<'_>> {
+        Some(Base { dir: Path::new(dir), allow_outside: false })
+    }
+
+    #[test]
+    fn dot_dot_may_not_leave_the_scene_folder_unless_allowed() {
+        for ok in ["a.png", "t/a.png", "t/../a.png", "./t/./../t/a.png", "t%2F..%2Fa.png"] {
+            let r = resolve(ok, inside("/d"), "images[0].uri", 1 << 20, &diag());
+            assert!(matches!(r, Ok(Resolved::File(_))), "{ok} was refused");
+        }
+        for bad in ["../a.png", "t/../../a.png", "../../../../etc/passwd", "..%2F..%2Fetc%2Fpasswd"]
+        {
+            let err = resolve(bad, inside("/d"), "images[0].uri", 1 << 20, &diag())
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(
+                err.contains("images[0].uri") && err.contains("outside the scene's folder"),
+                "{bad}: {err}"
+            );
+            let allowed = Some(Base { dir: Path::new("/d"), allow_outside: true });
+            match resolve(bad, allowed, "images[0].uri", 1 << 20, &diag()) {
+                Ok(Resolved::File(p)) => assert!(p.starts_with("/d")),
+                _ => panic!("{bad} refused although allowed"),
+            }
+        }
+    }
+
     #[test]
     fn percent_escapes_decode_to_utf8_paths() {
-        let r = resolve(
-            "my%20model%C3%A9.bin",
-            Some(Path::new("/d")),
-            "buffers[0].uri",
-            1 << 20,
-            &diag(),
-        );
+        let r = resolve("my%20model%C3%A9.bin", inside("/d"), "buffers[0].uri", 1 << 20, &diag());
         match r {
             Ok(Resolved::File(p)) => assert_eq!(p, Path::new("/d/my modelé.bin")),
             _ => panic!("expected a file path"),
@@ -160,7 +224,7 @@ mod tests {
 
     #[test]
     fn non_utf8_escape_is_an_error_not_a_panic() {
-        let err = resolve("bad%FF.bin", Some(Path::new("/d")), "buffers[0].uri", 1 << 20, &diag())
+        let err = resolve("bad%FF.bin", inside("/d"), "buffers[0].uri", 1 << 20, &diag())
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
