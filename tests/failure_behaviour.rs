@@ -182,7 +182,10 @@ fn interrupt(signal: &str) {
 }
 
 /// Waits for the render to start writing (a second file appears beside the previous
-/// `out.exr`), then sends `signal`: the half-written temporary must not survive.
+/// `out.exr`), freezes it there with SIGSTOP, queues `signal` and lets it continue: the
+/// signal is handled with the whole write still ahead (it cannot race the rename, as a
+/// signal sent to a running writer could), and the half-written temporary must not
+/// survive.
 fn interrupt_while_writing(signal: &str) {
     let dir = scene_dir();
     let out_dir = dir.path().join("out");
@@ -197,7 +200,9 @@ fn interrupt_while_writing(signal: &str) {
     while child.alive() && Instant::now() < deadline {
         if let Some(f) = listing(&out_dir).into_iter().find(|f| f != "out.exr") {
             seen = Some(f);
+            child.signal("STOP");
             child.signal(signal);
+            child.signal("CONT");
             break;
         }
         std::thread::sleep(Duration::from_micros(200));
@@ -206,11 +211,7 @@ fn interrupt_while_writing(signal: &str) {
     let Some(temp) = seen else {
         panic!("never saw the write phase (no temporary file appeared)\n{}", run.describe());
     };
-    if run.success() {
-        // The write finished before the signal landed: nothing to judge.
-        eprintln!("the render finished writing before SIG{signal} arrived; inconclusive");
-        return;
-    }
+    assert!(!run.success(), "exit 0 after SIG{signal} during the write\n{}", run.describe());
     let kept = std::fs::read(out_dir.join("out.exr")).unwrap_or_default();
     assert_eq!(kept, PREVIOUS, "the previous out.exr was changed");
     assert_eq!(

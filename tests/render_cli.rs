@@ -172,9 +172,241 @@ fn bad_output_path_fails_before_rendering() {
         "-o",
         dir.path().join("x.exr").to_str().unwrap(),
         "--crop",
-        "0,0,5000,10",
+        "5000,0,5010,10",
     ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("crop"));
     assert!(files_in(dir.path()).is_empty());
+}
+
+fn stderr_of(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A glTF with one triangle in the z = 0 plane, `extra` JSON members merged at the top
+/// level, written as `name` into `dir` (embedded buffer).
+fn triangle_gltf(dir: &Path, name: &str, extra: serde_json::Value) -> std::path::PathBuf {
+    use base64::Engine;
+    let mut bin = Vec::new();
+    for v in [[-1.0f32, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]] {
+        for c in v {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let data = base64::engine::general_purpose::STANDARD.encode(&bin);
+    let mut json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": 36, "uri": format!("data:application/octet-stream;base64,{data}")}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                        "min": [-1.0, -1.0, 0.0], "max": [1.0, 1.0, 0.0]}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0
+    });
+    if let (Some(j), Some(e)) = (json.as_object_mut(), extra.as_object()) {
+        for (k, v) in e {
+            j.insert(k.clone(), v.clone());
+        }
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn an_os_error_is_printed_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.exr");
+    let o = satrender(&["render", "/no/such/scene.glb", "-o", out.to_str().unwrap()]);
+    let err = stderr_of(&o);
+    assert!(!o.status.success());
+    assert_eq!(err.matches("os error 2").count(), 1, "{err}");
+}
+
+#[test]
+fn preview_on_the_output_path_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.exr");
+    let same = dir.path().join(".").join("a.exr");
+    let o = satrender(&[
+        "render",
+        "-o",
+        out.to_str().unwrap(),
+        "--preview",
+        same.to_str().unwrap(),
+        "--width",
+        "8",
+    ]);
+    let err = stderr_of(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("same file"), "{err}");
+    assert!(files_in(dir.path()).is_empty());
+}
+
+#[test]
+fn crop_partly_outside_is_clipped_with_a_warning_and_diff_says_what_it_compares() {
+    let dir = tempfile::tempdir().unwrap();
+    let crop = dir.path().join("crop.exr");
+    let full = dir.path().join("full.exr");
+    let size = ["--width", "40", "--height", "30"];
+    let mut args = vec!["render", "-o", crop.to_str().unwrap(), "--crop", "30,20,60,50"];
+    args.extend(size);
+    let o = satrender(&args);
+    let err = stderr_of(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("reaches outside") && err.contains("30,20,40,30"), "{err}");
+    let img = read_exr(&crop);
+    assert_eq!(img.layer_data[0].attributes.layer_position, Vec2(30, 20));
+    assert_eq!(img.layer_data[0].size, Vec2(10, 10));
+    // Entirely outside: refused.
+    let mut args = vec!["render", "-o", full.to_str().unwrap(), "--crop", "50,0,60,10"];
+    args.extend(size);
+    let o = satrender(&args);
+    assert!(!o.status.success() && stderr_of(&o).contains("outside"), "{}", stderr_of(&o));
+    // diff full vs crop warns that the crop's missing pixels count as transparent black.
+    let mut args = vec!["render", "-o", full.to_str().unwrap()];
+    args.extend(size);
+    assert!(satrender(&args).status.success());
+    let o = satrender(&["diff", full.to_str().unwrap(), crop.to_str().unwrap()]);
+    let err = stderr_of(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("stores 100 of its 40x30 pixels") && err.contains("transparent black"),
+        "{err}"
+    );
+    let o = satrender(&["diff", full.to_str().unwrap(), full.to_str().unwrap()]);
+    assert!(!stderr_of(&o).contains("warning"), "{}", stderr_of(&o));
+}
+
+#[test]
+fn an_empty_scene_renders_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("empty.gltf");
+    std::fs::write(&scene, br#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[]}],"scene":0}"#)
+        .unwrap();
+    let out = dir.path().join("e.exr");
+    let o = satrender(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "8",
+    ]);
+    let err = stderr_of(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("no triangles"), "{err}");
+}
+
+#[test]
+fn info_says_which_camera_and_lights_render_uses() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = triangle_gltf(dir.path(), "t.gltf", serde_json::json!({}));
+    let o = satrender(&["info", scene.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    assert!(text.contains("default sun and sky"), "{text}");
+    assert!(text.contains("default view") && text.contains("the file has no camera"), "{text}");
+    let o = satrender(&["info", scene.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["default_lights"], true);
+    assert_eq!(v["render_camera"]["from_file"], false);
+    // With a light, the default rig is not used.
+    let lit = triangle_gltf(
+        dir.path(),
+        "lit.gltf",
+        serde_json::json!({
+            "extensionsUsed": ["KHR_lights_punctual"],
+            "extensions": {"KHR_lights_punctual": {"lights": [{"type": "directional"}]}},
+            "nodes": [{"mesh": 0}, {"extensions": {"KHR_lights_punctual": {"light": 0}}}],
+            "scenes": [{"nodes": [0, 1]}]
+        }),
+    );
+    let o = satrender(&["info", lit.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["default_lights"], false, "{}", stderr_of(&o));
+}
+
+#[test]
+fn uris_stay_inside_the_scene_folder_unless_allowed() {
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("scene");
+    std::fs::create_dir(&sub).unwrap();
+    std::fs::write(dir.path().join("outside.bin"), [0u8; 4]).unwrap();
+    let scene = triangle_gltf(
+        &sub,
+        "s.gltf",
+        serde_json::json!({"buffers": [
+            {"byteLength": 36, "uri": "data:application/octet-stream;base64,AACAvwAAgL8AAAAAAACAPwAAgL8AAAAAAAAAAAAAgD8AAAAA"},
+            {"byteLength": 4, "uri": "../outside.bin"}
+        ]}),
+    );
+    let o = satrender(&["info", scene.to_str().unwrap()]);
+    let err = stderr_of(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("buffers[1].uri") && err.contains("outside the scene's folder"), "{err}");
+    assert!(err.contains("--allow-outside-uris"), "{err}");
+    let o = satrender(&["info", scene.to_str().unwrap(), "--allow-outside-uris"]);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+}
+
+#[test]
+fn a_too_wide_yfov_is_clamped_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = triangle_gltf(
+        dir.path(),
+        "wide.gltf",
+        serde_json::json!({
+            "cameras": [{"type": "perspective", "perspective": {"yfov": 3.12, "znear": 0.01}}],
+            "nodes": [{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 2.0]}],
+            "scenes": [{"nodes": [0, 1]}]
+        }),
+    );
+    let out = dir.path().join("w.exr");
+    let o = satrender(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "8",
+    ]);
+    let err = stderr_of(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("yfov 3.12") && err.contains("using 3.1"), "{err}");
+}
+
+#[test]
+fn camera_flags_aim_and_pick() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.exr");
+    let o = out.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["render", "-o", o, "--width", "16", "--height", "16"];
+        args.extend(extra);
+        satrender(&args)
+    };
+    for ok in [
+        &["--orbit", "0,90"][..],
+        &["--orbit", "-30,20,12", "--fov", "30"],
+        &["--look-from", "3,-2,4", "--look-at", "0,0,0", "--up", "0,1,0"],
+        &["--scene", "0"],
+    ] {
+        let r = run(ok);
+        assert!(r.status.success(), "{ok:?}: {}", stderr_of(&r));
+    }
+    for (bad, says) in [
+        (&["--look-from", "1,2,3"][..], "--look-at"),
+        (&["--look-from", "1,1,1", "--look-at", "1,1,1"], "same point"),
+        (&["--orbit", "10"], "AZIMUTH,ELEVATION"),
+        (&["--orbit", "10,10", "--camera", "0"], "cannot be used with"),
+        (&["--scene", "7"], "scene"),
+        (&["--fov", "190"], "--fov"),
+    ] {
+        let r = run(bad);
+        assert!(!r.status.success(), "{bad:?} accepted");
+        assert!(stderr_of(&r).contains(says), "{bad:?}: {}", stderr_of(&r));
+    }
 }

@@ -42,6 +42,17 @@ pub fn run(args: DiffArgs) -> anyhow::Result<()> {
     anyhow::ensure!(args.exposure.is_finite(), "--exposure must be finite");
     let reference = read_beauty(&args.reference)?;
     let test = read_beauty(&args.test)?;
+    for image in [&reference, &test] {
+        let total = image.width * image.height;
+        if image.stored_pixels < total {
+            eprintln!(
+                "satrender: warning: {} stores {} of its {}x{} pixels (a crop); the others \
+                 are compared as transparent black (OpenEXR's rule for pixels outside the \
+                 data window), so they count as error wherever the other image has content",
+                image.name, image.stored_pixels, image.width, image.height
+            );
+        }
+    }
     let options = CompareOptions { exposure: args.exposure, ..CompareOptions::default() };
     let comparison = compare(&reference, &test, &options)?;
     if let Some(path) = &args.heatmap {

@@ -49,8 +49,46 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("satrender: error: {e:#}");
+            eprintln!("satrender: error: {}", error_chain(&e));
             ExitCode::FAILURE
         }
+    }
+}
+
+/// The error and its causes joined by `": "`, skipping a cause whose text the message
+/// already contains (the library's errors print their OS error themselves, and
+/// anyhow's `{:#}` would repeat it: "x.glb: No such file (os error 2): No such file
+/// (os error 2)").
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_chain;
+    use anyhow::Context;
+
+    #[test]
+    fn an_os_error_is_printed_once() {
+        let os = std::io::Error::from(std::io::ErrorKind::NotFound);
+        let film = satrender::film::FilmError::Io { path: "out/x.exr".into(), source: os };
+        let e = Err::<(), _>(film).context("output").unwrap_err();
+        let text = error_chain(&e);
+        assert_eq!(
+            text,
+            format!("output: out/x.exr: {}", std::io::Error::from(std::io::ErrorKind::NotFound))
+        );
+        assert_eq!(text.matches("not found").count(), 1, "{text}");
     }
 }

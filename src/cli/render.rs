@@ -7,13 +7,13 @@
 use anyhow::{anyhow, bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use satrender::camera::choose::{choose_camera, Aim, CameraRequest};
 use satrender::camera::grid::{PixelRect, TraceMode};
-use satrender::camera::{camera_aspect, resolve_resolution, Camera};
 use satrender::film::exr::{write_exr, ExrCompression, ExrOptions};
 use satrender::film::preview::write_png;
 use satrender::film::{check_output_path, Aov};
 use satrender::render::{build_accel, thread_pool, Backend, RenderSettings, Renderer};
-use satrender::scene::{self, LoadOptions, Scene};
+use satrender::scene::{self, LoadOptions};
 use satrender::texture::FilterKind;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -81,9 +81,36 @@ pub struct RenderArgs {
     #[arg(long)]
     pub height: Option<u32>,
     /// Camera: index or name of a glTF camera (default: the first; without any, a
-    /// framing camera looking at the scene from the front).
-    #[arg(long)]
+    /// three-quarter view from above that frames the scene's bounds).
+    #[arg(long, conflicts_with_all = ["look_from", "orbit"])]
     pub camera: Option<String>,
+    /// Aim a perspective camera: its position (with --look-at).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, requires = "look_at",
+          allow_hyphen_values = true, conflicts_with = "orbit")]
+    pub look_from: Option<glam::Vec3>,
+    /// The point the aimed camera looks at (with --look-from).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, requires = "look_from",
+          allow_hyphen_values = true)]
+    pub look_at: Option<glam::Vec3>,
+    /// Up direction of the aimed camera (default 0,1,0).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, requires = "look_from",
+          allow_hyphen_values = true)]
+    pub up: Option<glam::Vec3>,
+    /// A camera orbiting the centre of the scene's bounds: degrees around +Y from the
+    /// front (+Z), degrees above the horizon, and a distance (default: frame the bounds).
+    #[arg(long, value_name = "AZ,EL[,DIST]", value_parser = parse_orbit,
+          allow_hyphen_values = true)]
+    pub orbit: Option<(f32, f32, Option<f32>)>,
+    /// Vertical field of view in degrees (generated cameras, or overriding a
+    /// perspective glTF camera's).
+    #[arg(long, value_name = "DEG")]
+    pub fov: Option<f32>,
+    /// Scene of the file to render, by index or name (default: the file's default scene).
+    #[arg(long = "scene", value_name = "INDEX|NAME", alias = "scene-name")]
+    pub scene_name: Option<String>,
+    /// Let buffer and image URIs with `..` reach files outside the scene's folder.
+    #[arg(long)]
+    pub allow_outside_uris: bool,
     /// Texture filter.
     #[arg(long, value_enum, default_value_t = FilterArg::Sat)]
     pub filter: FilterArg,
@@ -145,25 +172,57 @@ fn parse_crop(s: &str) -> std::result::Result<PixelRect, String> {
     }
 }
 
-/// Picks the camera: `--camera` by index or name, else the first in the file.
-fn pick_camera<'s>(
-    scene: &'s Scene,
-    which: Option<&str>,
-) -> Result<Option<&'s scene::SceneCamera>> {
-    let Some(which) = which else { return Ok(scene.cameras.first()) };
-    if let Ok(i) = which.parse::<usize>() {
-        return scene.cameras.get(i).map(Some).ok_or_else(|| {
-            anyhow!(
-                "camera {i} does not exist ({} cameras in {})",
-                scene.cameras.len(),
-                scene.source
-            )
-        });
+fn parse_floats(s: &str) -> std::result::Result<Vec<f32>, String> {
+    s.split(',')
+        .map(|p| {
+            let v = p.trim().parse::<f32>().map_err(|e| format!("'{p}': {e}"))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(format!("'{p}' is not finite"))
+            }
+        })
+        .collect()
+}
+
+fn parse_vec3(s: &str) -> std::result::Result<glam::Vec3, String> {
+    match parse_floats(s)?[..] {
+        [x, y, z] => Ok(glam::Vec3::new(x, y, z)),
+        _ => Err("expected three numbers X,Y,Z".into()),
     }
-    scene.cameras.iter().find(|c| c.name == which).map(Some).ok_or_else(|| {
-        let names: Vec<&str> = scene.cameras.iter().map(|c| c.name.as_str()).collect();
-        anyhow!("no camera named '{which}' in {} (cameras: {names:?})", scene.source)
-    })
+}
+
+fn parse_orbit(s: &str) -> std::result::Result<(f32, f32, Option<f32>), String> {
+    match parse_floats(s)?[..] {
+        [a, e] => Ok((a, e, None)),
+        [a, e, d] if d > 0.0 => Ok((a, e, Some(d))),
+        [_, _, _] => Err("the orbit distance must be positive".into()),
+        _ => Err("expected AZIMUTH,ELEVATION[,DISTANCE] in degrees (and scene units)".into()),
+    }
+}
+
+/// The camera request the flags make.
+fn camera_request(args: &RenderArgs) -> CameraRequest {
+    let aim = match (&args.camera, args.look_from, args.look_at, args.orbit) {
+        (_, Some(from), Some(at), _) => {
+            Aim::LookAt { from, at, up: args.up.unwrap_or(glam::Vec3::Y) }
+        }
+        (_, _, _, Some((azimuth_deg, elevation_deg, distance))) => {
+            Aim::Orbit { azimuth_deg, elevation_deg, distance }
+        }
+        (Some(c), _, _, _) => Aim::File(c.clone()),
+        _ => Aim::Auto,
+    };
+    CameraRequest { aim, yfov_deg: args.fov, width: args.width, height: args.height }
+}
+
+/// Whether two output paths name the same file (the preview would replace the EXR).
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    let resolve = |p: &std::path::Path| {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(".".as_ref());
+        dir.canonicalize().ok().map(|d| d.join(p.file_name().unwrap_or_default()))
+    };
+    a == b || matches!((resolve(a), resolve(b)), (Some(x), Some(y)) if x == y)
 }
 
 /// Runs `satrender render`.
@@ -191,16 +250,35 @@ pub fn run(args: RenderArgs) -> Result<()> {
     check_output_path(&args.output).context("output")?;
     if let Some(p) = &args.preview {
         check_output_path(p).context("preview")?;
+        if same_file(p, &args.output) {
+            bail!(
+                "--preview {} is the same file as -o: the PNG would replace the EXR",
+                p.display()
+            );
+        }
     }
 
     let t_load = Instant::now();
-    let options = LoadOptions::default();
+    let options = LoadOptions {
+        scene: args.scene_name.clone(),
+        allow_outside_uris: args.allow_outside_uris,
+        ..LoadOptions::default()
+    };
     let scene = match &args.scene {
         Some(path) => scene::load(path, &options)?,
         None => scene::load_from_slice(DEFAULT_SCENE, "<built-in default scene>", None, &options)?,
     };
     for w in &scene.warnings {
         say(0, &format!("satrender: warning: {w}"));
+    }
+    if scene.triangle_count() == 0 {
+        say(
+            0,
+            &format!(
+                "satrender: warning: {} has no triangles: the image shows only the background",
+                scene.source
+            ),
+        );
     }
     say(
         1,
@@ -216,28 +294,54 @@ pub fn run(args: RenderArgs) -> Result<()> {
         ),
     );
 
-    let scene_camera = pick_camera(&scene, args.camera.as_deref())?;
-    let aspect = scene_camera.and_then(camera_aspect).unwrap_or(16.0 / 9.0);
-    let (width, height) = resolve_resolution(args.width, args.height, aspect);
+    let chosen = choose_camera(&scene, &camera_request(&args))?;
+    for w in &chosen.warnings {
+        say(0, &format!("satrender: warning: {w}"));
+    }
+    let camera = chosen.camera;
+    let (width, height) = (camera.width, camera.height);
     // The film holds about 60 bytes per pixel: refuse sizes that cannot be meant.
     if width > MAX_SIDE || height > MAX_SIDE || u64::from(width) * u64::from(height) > MAX_PIXELS {
         bail!(
             "{width}x{height} is too large (at most {MAX_SIDE} per side and {MAX_PIXELS} pixels)"
         );
     }
-    let camera = match scene_camera {
-        Some(c) => Camera::from_scene(c, width, height),
-        None => Camera::framing(&scene.bounds, width, height),
+    say(1, &format!("camera '{}'", chosen.name));
+    let crop = match args.crop {
+        Some(c) => {
+            let full = PixelRect::full(width, height);
+            let clipped = PixelRect {
+                x0: c.x0.min(full.x1),
+                y0: c.y0.min(full.y1),
+                x1: c.x1.min(full.x1),
+                y1: c.y1.min(full.y1),
+            };
+            if clipped.area() == 0 {
+                bail!(
+                    "--crop {},{},{},{} lies outside the {width}x{height} image",
+                    c.x0,
+                    c.y0,
+                    c.x1,
+                    c.y1
+                );
+            }
+            if clipped != c {
+                say(
+                    0,
+                    &format!(
+                        "satrender: warning: --crop {},{},{},{} reaches outside the {width}x{height} image; rendering {},{},{},{}",
+                        c.x0, c.y0, c.x1, c.y1, clipped.x0, clipped.y0, clipped.x1, clipped.y1
+                    ),
+                );
+            }
+            Some(clipped)
+        }
+        None => None,
     };
-    if let Some(c) = scene_camera {
-        say(1, &format!("camera '{}'", c.name));
-    } else {
-        say(1, "no camera in the file: framing the scene from the front");
-    }
 
     let pool = thread_pool(args.threads)?;
     let settings = RenderSettings {
-        crop: args.crop,
+        crop,
         spp: args.spp,
         seed: args.seed,
         trace: match args.trace {
@@ -291,9 +395,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         ("backend".to_string(), backend.name().to_string()),
         ("scene".to_string(), scene.source.clone()),
     ];
-    if let Some(c) = scene_camera {
-        extra.push(("camera".into(), c.name.clone()));
-    }
+    extra.push(("camera".into(), chosen.name.clone()));
     let exr_options = ExrOptions {
         aovs,
         half: args.half,

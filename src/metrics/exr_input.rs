@@ -100,8 +100,15 @@ pub fn read_beauty(path: &Path) -> Result<LinearImage, MetricsError> {
             }
         }
     }
-    LinearImage::from_pixels(&path.display().to_string(), width, height, pixels, has_alpha)
-        .ok_or_else(|| MetricsError::Empty(path.display().to_string()))
+    let clip = |offset: i64, len: usize, full: usize| {
+        (offset.clamp(0, full as i64)..(offset + len as i64).clamp(0, full as i64)).count()
+    };
+    let stored = clip(offset_x, data_w, width) * clip(offset_y, data_h, height);
+    let mut image =
+        LinearImage::from_pixels(&path.display().to_string(), width, height, pixels, has_alpha)
+            .ok_or_else(|| MetricsError::Empty(path.display().to_string()))?;
+    image.stored_pixels = stored;
+    Ok(image)
 }
 
 /// Rejects channels whose sample count does not fill the data window.

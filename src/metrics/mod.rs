@@ -102,6 +102,10 @@ pub struct LinearImage {
     pub has_alpha: bool,
     /// Samples that were NaN or infinite and were replaced by 0 (reported, never hidden).
     pub nonfinite_samples: usize,
+    /// Pixels of the image the file actually stores (its data window clipped to the
+    /// display window); the others were filled with transparent black. Equal to
+    /// `width * height` for a full frame, smaller for a `--crop` render.
+    pub stored_pixels: usize,
 }
 
 impl LinearImage {
@@ -114,6 +118,7 @@ impl LinearImage {
             pixels: vec![rgba; width * height],
             has_alpha: true,
             nonfinite_samples: 0,
+            stored_pixels: width * height,
         }
     }
 
@@ -137,6 +142,14 @@ impl LinearImage {
                 nonfinite_samples += 1;
             }
         }
-        Some(Self { name: name.to_string(), width, height, pixels, has_alpha, nonfinite_samples })
+        Some(Self {
+            name: name.to_string(),
+            width,
+            height,
+            pixels,
+            has_alpha,
+            nonfinite_samples,
+            stored_pixels: width * height,
+        })
     }
 }
