@@ -66,6 +66,7 @@ fn embree_shared_corners_equal_five_rays_and_match_the_bvh() {
 }
 
 /// Whether this thread computes IEEE denormals (no flush-to-zero, no denormals-are-zero).
+#[cfg(feature = "embree")]
 fn keeps_denormals() -> bool {
     use std::hint::black_box;
     let ftz_off = black_box(f32::MIN_POSITIVE) * black_box(0.5) > 0.0;
