@@ -603,6 +603,7 @@ mod tests {
             render_seconds: seconds,
             world_to_camera,
             extra: vec![("filter".into(), "sat".into())],
+            compression: Default::default(),
         };
         super::super::exr::write_exr(&film, path, &options).unwrap();
     }
