@@ -291,3 +291,42 @@ fn alpha_blend_composites_over_the_background_and_tints_shadows() {
     assert!((p.depth - 2.0).abs() < 1e-4);
     assert_eq!(p.albedo, Vec3::new(1.0, 0.0, 0.0));
 }
+
+/// Issue 13: a single-sided surface stops light only when the light is in front of it
+/// (as a culled shadow map would), the same rule camera rays follow from the eye.
+#[test]
+fn single_sided_surfaces_stop_light_only_from_their_front() {
+    let corners = [
+        Vec3::new(-1.0, 1.0, 1.0),
+        Vec3::new(0.0, 1.0, 1.0),
+        Vec3::new(0.0, 1.0, -1.0),
+        Vec3::new(-1.0, 1.0, -1.0),
+    ];
+    let mut reversed = corners;
+    reversed.reverse();
+    let lux = 2.0;
+    let pi = std::f32::consts::PI;
+    let lit = ((1.0 - 0.04) / pi + 0.04 / (pi * 4.0)) * lux;
+    let to_world = Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0))
+        * Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2);
+    let cam = Camera::new(CameraModel::Orthographic { ymag: 2.0 }, to_world, 40, 40, 0.0, 100.0);
+    let single = white();
+    let double = Material { double_sided: true, ..white() };
+    for (name, quad_corners, material, expect) in [
+        ("faces the sun, single-sided", corners, single.clone(), 0.0),
+        ("turned away from the sun, single-sided", reversed, single, lit),
+        ("turned away from the sun, double-sided", reversed, double, 0.0),
+    ] {
+        let blocker = quad("blocker", quad_corners, 1);
+        let s = scene(
+            vec![floor(0.0, 10.0, 0), blocker],
+            vec![white(), material],
+            vec![sun(-Vec3::Y, lux)],
+        );
+        let (film, _) = render(&s, &cam, &RenderSettings::default());
+        // Under the blocker (left half) and beside it (right half, always lit).
+        let under = film.get(10, 20).unwrap().rgba.x;
+        assert!((under - expect).abs() < 1e-3 * lit, "{name}: {under} vs {expect}");
+        assert!((film.get(30, 20).unwrap().rgba.x - lit).abs() < 1e-3 * lit, "{name}");
+    }
+}

@@ -187,14 +187,18 @@ impl<'a> Renderer<'a> {
                 height: camera.height,
             });
         }
-        let has_alpha = self.scene.materials.iter().any(|m| m.alpha_mode != AlphaMode::Opaque);
+        let shadows_see_surfaces = self
+            .scene
+            .materials
+            .iter()
+            .any(|m| m.alpha_mode != AlphaMode::Opaque || !m.double_sided);
         let ctx = ShadeContext {
             scene: self.scene,
             accel: self.accel,
             textures: &self.textures,
             lighting: &self.lighting,
             shadows: settings.shadows,
-            has_alpha,
+            shadows_see_surfaces,
             default_material: &self.default_material,
         };
         // Tiles are aligned to the full image's tile grid, so a crop's tiles are

@@ -9,8 +9,15 @@
 //!   (`C = a C_front + (1 - a) C_behind`, front to back, at most [`MAX_LAYERS`]
 //!   layers); it casts a shadow of opacity alpha. AOVs come from the first surface.
 //! - Single-sided materials are back-face culled, as the specification asks
-//!   (`doubleSided: false` enables culling): rays pass through their back faces.
-//!   Double-sided back faces are shaded with flipped normals.
+//!   (`doubleSided: false` enables culling): camera rays pass through their back faces.
+//!   For light the same holds from the light's side: a single-sided surface stops
+//!   light only when the light is in front of it, so a shadow ray (surface point to
+//!   light) passes a single-sided face it meets on the face's front side. That is what a
+//!   rasterizer's culled shadow map does (Blender EEVEE with back-face culling for
+//!   camera and shadows); a face the camera cannot see because it turns away from a
+//!   light behind the camera then darkens nothing. Closed meshes still shadow fully:
+//!   the faces turned towards the light block it. Double-sided back faces are shaded
+//!   with flipped normals and block light from either side.
 
 use super::surface::{corner_sample, interpolate, SurfacePoint};
 use crate::accel::Accel;
@@ -37,8 +44,9 @@ pub struct ShadeContext<'a> {
     pub lighting: &'a Lighting,
     /// Trace shadow rays (else lights are unshadowed).
     pub shadows: bool,
-    /// Whether any material is `MASK` or `BLEND` (shadow rays then test alpha).
-    pub has_alpha: bool,
+    /// Whether shadow rays must look at the surfaces they meet (some material is
+    /// `MASK`, `BLEND` or single-sided) instead of stopping at the first.
+    pub shadows_see_surfaces: bool,
     /// The glTF default material, for meshes whose material index is missing.
     pub default_material: &'a Material,
 }
@@ -152,25 +160,31 @@ impl ShadeContext<'_> {
     fn transmittance(&self, org: Vec3, dir: Vec3, tfar: f32, counters: &mut ShadeCounters) -> f32 {
         let ray = Ray::segment(org, dir, 0.0, tfar);
         counters.shadow_rays += 1;
-        if !self.has_alpha {
-            return if self.accel.occluded(&ray) { 0.0 } else { 1.0 };
+        // Any-hit first: most lit points end here, whatever the materials.
+        let blocked = self.accel.occluded(&ray);
+        if !blocked || !self.shadows_see_surfaces {
+            return if blocked { 0.0 } else { 1.0 };
         }
         let mut ray = ray;
         let mut trans = 1.0;
         for _ in 0..MAX_LAYERS {
+            counters.shadow_rays += 1;
             let Some(hit) = self.accel.intersect(&ray) else { return trans };
             let Some((mesh, material)) = self.material(hit.geom_id) else { return 0.0 };
-            if material.alpha_mode == AlphaMode::Opaque {
-                return 0.0;
-            }
             let Some(sp) = interpolate(mesh, &hit) else { return 0.0 };
-            let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
-            trans *= 1.0 - self.coverage(material, self.alpha(material, sp.color, &fps));
-            if trans < 1e-3 {
-                return 0.0;
+            // The ray meets a single-sided face's front: the light is behind the face.
+            let culled = !material.double_sided && sp.ng.dot(dir) < 0.0;
+            if !culled {
+                if material.alpha_mode == AlphaMode::Opaque {
+                    return 0.0;
+                }
+                let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
+                trans *= 1.0 - self.coverage(material, self.alpha(material, sp.color, &fps));
+                if trans < 1e-3 {
+                    return 0.0;
+                }
             }
             ray = continue_ray(&ray, hit.t);
-            counters.shadow_rays += 1;
         }
         0.0
     }
