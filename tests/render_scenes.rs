@@ -1,7 +1,7 @@
 //! Renders of the generated scenes in `scenes/` at low resolution, with checks on
 //! values: SAT averages distant checkers to their mean where nearest aliases, SAT's
-//! error against a 256-sample nearest reference is well under nearest's, and wrap
-//! modes behave as glTF defines them.
+//! error against a 256-sample nearest reference is within a margin of its measured value
+//! (well under nearest's and trilinear's), and wrap modes behave as glTF defines them.
 //!
 //! The scenes have a handful of triangles, so the brute-force backend is used: these
 //! tests are about filtering and shading, not intersection.
@@ -71,33 +71,55 @@ fn far_checkers_average_to_their_mean_with_sat_and_alias_with_nearest() {
     assert!(s_near > 0.35, "nearest std {s_near}");
 }
 
-/// Error of 1-sample renders against `--filter nearest --spp 256` (the converged
-/// pixel average): SAT must be well under nearest.
-fn error_ratio(name: &str, w: u32, h: u32) -> f64 {
+/// RMSE of 1-sample renders against `--filter nearest --spp 256` (the converged pixel
+/// average), for nearest, trilinear and SAT.
+struct Errors {
+    nearest: f64,
+    trilinear: f64,
+    sat: f64,
+}
+
+fn errors(name: &str, w: u32, h: u32) -> Errors {
     let scene = load_scene(name);
     let reference = render(&scene, w, h, FilterKind::Nearest, 256);
-    let e: Vec<(FilterKind, f64)> =
-        [FilterKind::Nearest, FilterKind::Bilinear, FilterKind::Trilinear, FilterKind::Sat]
-            .into_iter()
-            .map(|f| (f, rmse(&render(&scene, w, h, f, 1), &reference)))
-            .collect();
-    eprintln!("{name} {w}x{h} RMSE vs nearest spp256: {e:?}");
-    let near = e[0].1;
-    let sat = e[3].1;
-    eprintln!("{name}: SAT / nearest RMSE ratio = {:.3}", sat / near);
-    sat / near
+    let e = |f| rmse(&render(&scene, w, h, f, 1), &reference);
+    let errors = Errors {
+        nearest: e(FilterKind::Nearest),
+        trilinear: e(FilterKind::Trilinear),
+        sat: e(FilterKind::Sat),
+    };
+    eprintln!(
+        "{name} {w}x{h} RMSE vs nearest spp256: nearest {:.5} trilinear {:.5} SAT {:.5}; \
+         SAT / nearest {:.3}, SAT / trilinear {:.3}",
+        errors.nearest,
+        errors.trilinear,
+        errors.sat,
+        errors.sat / errors.nearest,
+        errors.sat / errors.trilinear
+    );
+    errors
 }
+
+// Thresholds: the measured values (issue 16) with a margin. A regression of the
+// anisotropic SAT to one box per footprint (plane: SAT / nearest 0.232, SAT / trilinear
+// 0.830; cube: 0.394, 0.928) or to trilinear (SAT / trilinear 1) fails them; the old
+// thresholds (0.5 and 0.6 on SAT / nearest) let both pass.
 
 #[test]
 fn sat_error_against_reference_is_well_under_nearest_on_the_checker_plane() {
-    let ratio = error_ratio("checker_plane.glb", 96, 64);
-    assert!(ratio < 0.5, "ratio {ratio}");
+    let e = errors("checker_plane.glb", 96, 64);
+    // Measured: SAT / nearest 0.053, trilinear / nearest 0.280.
+    assert!(e.sat / e.nearest < 0.08, "SAT / nearest {}", e.sat / e.nearest);
+    assert!(e.sat / e.trilinear < 0.3, "SAT / trilinear {}", e.sat / e.trilinear);
 }
 
 #[test]
 fn sat_error_against_reference_is_well_under_nearest_on_the_far_cube() {
-    let ratio = error_ratio("cube_far.glb", 64, 48);
-    assert!(ratio < 0.6, "ratio {ratio}");
+    let e = errors("cube_far.glb", 64, 48);
+    // Measured: SAT / nearest 0.369, SAT / trilinear 0.869; one box per footprint gave
+    // 0.394 and 0.928, so the margin here is small (4-5%, the code is deterministic).
+    assert!(e.sat / e.nearest < 0.385, "SAT / nearest {}", e.sat / e.nearest);
+    assert!(e.sat / e.trilinear < 0.91, "SAT / trilinear {}", e.sat / e.trilinear);
 }
 
 #[test]
