@@ -2,7 +2,7 @@
 //! analytic projection of the pixel, every fallback case from a constructed bundle, and
 //! random/degenerate bundles that must stay finite.
 
-use glam::{DMat3, DVec3, Mat2, Vec2, Vec3};
+use glam::{DMat3, DVec3, Vec2, Vec3};
 use proptest::prelude::*;
 use satrender::footprint::tangent_plane::GRAZING_COS;
 use satrender::footprint::{
@@ -11,6 +11,7 @@ use satrender::footprint::{
 };
 use satrender::ray::Ray;
 use satrender::scene::UvTransform;
+use std::f32::consts::FRAC_PI_2;
 
 /// The plane `p(u, v) = P0 + u A + v B` seen by a pinhole camera.
 struct Scene {
@@ -315,11 +316,25 @@ fn texture_transform_applies_to_the_footprint() {
     let s = Scene::oblique();
     let (rays, center, all) = s.bundle(319.0, 239.0);
     let fp = from_bundle(&rays, &center, &all, SPREAD);
-    let t = UvTransform::from_offset_rotation_scale(Vec2::new(0.3, -0.2), 0.7, Vec2::new(2.0, 3.0));
+    // Expected values from KHR_texture_transform's definition, not from UvTransform:
+    // scale first, then rotate counter-clockwise as the texture is displayed (u right,
+    // v down, so a quarter turn takes +u to -v and +v to +u), then offset.
+    let offset = Vec2::new(0.3, -0.2);
+    let expect = |p: Vec2| {
+        let scaled = Vec2::new(2.0 * p.x, 3.0 * p.y);
+        Vec2::new(scaled.y, -scaled.x) + offset
+    };
+    let t = UvTransform::from_offset_rotation_scale(offset, FRAC_PI_2, Vec2::new(2.0, 3.0));
     let ft = fp.transformed(&t);
-    assert_eq!(ft.center, t.apply(fp.center));
+    let close = |a: Vec2, b: Vec2| (a - b).length() <= 1e-5 * (1.0 + b.length());
+    assert!(close(ft.center, expect(fp.center)), "{} vs {}", ft.center, expect(fp.center));
+    for (c, d) in ft.corners.iter().zip(&fp.corners) {
+        assert!(close(*c, expect(*d)), "{c} vs {}", expect(*d));
+    }
+    // Any rotation keeps areas; the scale multiplies them by 2 x 3.
+    let t = UvTransform::from_offset_rotation_scale(offset, 0.7, Vec2::new(2.0, 3.0));
+    let ft = fp.transformed(&t);
     assert!((ft.area() - 6.0 * fp.area()).abs() < 1e-4 * ft.area());
-    assert_eq!(Mat2::IDENTITY * Vec2::ONE, Vec2::ONE);
 }
 
 fn special_f32() -> impl Strategy<Value = f32> {

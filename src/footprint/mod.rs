@@ -3,18 +3,20 @@
 //!
 //! Layout: [`jacobian`] (a triangle's dp/du, dp/dv and their least-squares inverse),
 //! [`validity`] (which corner hits may be used), [`tangent_plane`] (missing corners from
-//! the centre hit's tangent plane or the camera spread), and `bundle` (the case logic
-//! behind [`from_bundle`]).
+//! the centre hit's tangent plane or the camera spread), `bundle` (the case logic
+//! behind [`from_bundle`]) and [`UvTransform`] (`KHR_texture_transform`, applied to
+//! footprints per texture). Nothing here imports the scene: the arrows run downwards.
 
 mod bundle;
 pub mod jacobian;
 pub mod tangent_plane;
+mod uv_transform;
 pub mod validity;
 
 pub use jacobian::{triangle_dpdu_dpdv, UvMap};
+pub use uv_transform::UvTransform;
 
 use crate::ray::Ray;
-use crate::scene::UvTransform;
 use glam::{Vec2, Vec3};
 
 /// How a footprint was obtained; written to the `bundle.case` AOV.

@@ -100,37 +100,9 @@ pub enum AlphaMode {
     Blend,
 }
 
-/// `KHR_texture_transform` as an affine map of UV: `uv' = matrix * uv + offset`
-/// (spec: translation * rotation * scale, rotation counter-clockwise in UV).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct UvTransform {
-    /// The 2x2 linear part, columns as in glam; footprints are transformed by it too.
-    pub matrix: glam::Mat2,
-    /// Translation.
-    pub offset: Vec2,
-}
-
-impl Default for UvTransform {
-    fn default() -> Self {
-        Self { matrix: glam::Mat2::IDENTITY, offset: Vec2::ZERO }
-    }
-}
-
-impl UvTransform {
-    /// Builds the transform from the extension's offset, rotation (radians) and scale.
-    pub fn from_offset_rotation_scale(offset: Vec2, rotation: f32, scale: Vec2) -> Self {
-        let (s, c) = rotation.sin_cos();
-        // KHR_texture_transform: rotation matrix [[c, s], [-s, c]] (row-major) applied
-        // after scale and before translation.
-        let rot = glam::Mat2::from_cols(Vec2::new(c, -s), Vec2::new(s, c));
-        Self { matrix: rot * glam::Mat2::from_diagonal(scale), offset }
-    }
-
-    /// Applies the transform to a UV point.
-    pub fn apply(&self, uv: Vec2) -> Vec2 {
-        self.matrix * uv + self.offset
-    }
-}
+/// `KHR_texture_transform` (defined beside the footprints it transforms, which sit below
+/// the scene in the module graph).
+pub use crate::footprint::UvTransform;
 
 /// A material's reference to a texture (glTF `textureInfo`).
 #[derive(Clone, Debug)]
