@@ -1,5 +1,5 @@
 //! The footprint of one pixel from its 5-ray bundle: measured corners where they are
-//! trustworthy, reduced reconstructions where they are not (design notes, "Footprint").
+//! trustworthy, reduced reconstructions where they are not (docs/algorithms.md, "Footprint").
 
 use super::jacobian::{UvMap, MAX_UV_OFFSET};
 use super::tangent_plane::Plane;

@@ -1,4 +1,4 @@
-//! Which corner hits may shape the footprint (design notes, "Footprint", first bullet).
+//! Which corner hits may shape the footprint (docs/algorithms.md, "Footprint", rule 1).
 //!
 //! A corner counts when it hit the same geometry as the centre and its UV agrees with
 //! what the centre's tangent plane predicts for its position: across a UV seam, or on a

@@ -1,5 +1,5 @@
 //! Summed-area tables (Crow 1984) with exact tables and O(1) box queries under every
-//! glTF wrap mode (design notes, "Summed-area tables").
+//! glTF wrap mode (docs/algorithms.md, "Summed-area tables").
 //!
 //! The table is the *exclusive* prefix `S(i, j) = sum of t(i', j')` over `i' < i`,
 //! `j' < j`, for `i in 0..=W`, `j in 0..=H`: the zero first row and column remove every

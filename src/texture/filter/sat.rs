@@ -1,6 +1,6 @@
 //! The default filter: anisotropic summed-area-table filtering, a weighted sum of box
-//! averages over boxes derived from the footprint (design notes, "Summed-area tables",
-//! last bullets).
+//! averages over boxes derived from the footprint (docs/algorithms.md, "SAT filtering
+//! over a footprint").
 //!
 //! One box: the footprint's texel-space bounding box shrunk to the footprint's area with
 //! its aspect ratio kept, centred on the centre ray's position ([`texel_box`]). Each side
