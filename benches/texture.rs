@@ -4,8 +4,15 @@
 //! single-box SAT and EWA.
 //!
 //! Run briefly: `cargo bench --no-default-features --bench texture -- --warm-up-time 1 --measurement-time 3`
+//! On a shared machine, `SATRENDER_BENCH_CLOCK=cpu` measures process CPU time instead of
+//! wall time ([`cpu_time`]).
 
-use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+#[path = "cpu_time.rs"]
+mod cpu_time;
+
+use cpu_time::CpuTime;
+use criterion::measurement::Measurement;
+use criterion::{black_box, BenchmarkId, Criterion, Throughput};
 use glam::DVec2;
 use glam::Vec2;
 use satrender::footprint::{BundleCase, UvFootprint};
@@ -34,18 +41,33 @@ fn rgba8(size: u32) -> TexelImage {
     TexelImage { width: size, height: size, channels: 4, texels: Texels::U8(d) }
 }
 
-fn sat_build(c: &mut Criterion) {
-    let img = rgba8(SIZE);
+/// `rgba8`'s RGB as 16-bit values (what sRGB textures decode to).
+fn rgb16(size: u32) -> TexelImage {
+    let Texels::U8(d) = rgba8(size).texels else { unreachable!("8-bit noise") };
+    let d =
+        d.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]]).map(|v| u16::from(v) * 257).collect();
+    TexelImage { width: size, height: size, channels: 3, texels: Texels::U16(d) }
+}
+
+fn sat_build<M: Measurement>(c: &mut Criterion<M>) {
+    let (img, img16) = (rgba8(SIZE), rgb16(SIZE));
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool");
     let mut g = c.benchmark_group("sat_build");
     g.sample_size(10);
     g.throughput(Throughput::Elements(u64::from(SIZE * SIZE)));
     g.bench_function("2048x2048_rgba8", |b| b.iter(|| black_box(SummedAreaTable::new(&img))));
+    g.bench_function("2048x2048_rgba8_1_thread", |b| {
+        b.iter(|| one.install(|| black_box(SummedAreaTable::new(&img))))
+    });
+    g.bench_function("2048x2048_rgb16_1_thread", |b| {
+        b.iter(|| one.install(|| black_box(SummedAreaTable::new(&img16))))
+    });
     g.finish();
 }
 
 /// 1024 square footprints of `area` texels at scattered centres, slightly rotated.
-fn footprints(area: f64) -> Vec<UvFootprint> {
-    let side = area.sqrt() as f32 / SIZE as f32;
+fn footprints(area: f64, size: u32) -> Vec<UvFootprint> {
+    let side = area.sqrt() as f32 / size as f32;
     (0..1024)
         .map(|k| {
             let t = k as f32;
@@ -63,10 +85,24 @@ fn footprints(area: f64) -> Vec<UvFootprint> {
         .collect()
 }
 
-fn queries(c: &mut Criterion) {
+fn queries<M: Measurement>(c: &mut Criterion<M>) {
+    let all = [FilterKind::Sat, FilterKind::Bilinear, FilterKind::Trilinear, FilterKind::Ewa];
+    queries_of(c, "query", rgba8(SIZE), &all);
+    // 16-bit RGB: boxes of more than 65,537 texels read the coarse table.
+    queries_of(c, "query_rgb16", rgb16(SIZE), &[FilterKind::Sat]);
+    // A 128 x 128 texture: the table stays in cache, so this is the query's own cost.
+    queries_of(c, "query_cached", rgba8(128), &[FilterKind::Sat]);
+}
+
+fn queries_of<M: Measurement>(
+    c: &mut Criterion<M>,
+    group: &str,
+    image: TexelImage,
+    kinds: &[FilterKind],
+) {
     let tex = Arc::new(Texture {
         name: "noise".into(),
-        image: rgba8(SIZE),
+        image,
         sampler: Sampler {
             wrap_s: WrapMode::Repeat,
             wrap_t: WrapMode::Repeat,
@@ -74,16 +110,26 @@ fn queries(c: &mut Criterion) {
             min_filter: None,
         },
         source_color_space: ColorSpace::Linear,
+        channels_used: satrender::texture::ChannelMask::ALL,
     });
-    let kinds = [FilterKind::Sat, FilterKind::Bilinear, FilterKind::Trilinear, FilterKind::Ewa];
     let prepared: Vec<PreparedTexture> =
         kinds.iter().map(|&k| PreparedTexture::new(tex.clone(), k)).collect();
     for p in &prepared {
-        println!("bytes per texel, {:?}, 2048x2048 RGBA8: {:.3}", p.kind(), p.bytes_per_texel());
+        println!(
+            "{group}: bytes per texel, {:?}, {}x{}: {:.3}",
+            p.kind(),
+            tex.image.width,
+            tex.image.height,
+            p.bytes_per_texel()
+        );
     }
-    let mut g = c.benchmark_group("query");
+    let mut g = c.benchmark_group(group);
+    let size = tex.image.width;
     for area in [1.0, 16.0, 256.0, 4096.0, 1_000_000.0] {
-        let fps = footprints(area);
+        if f64::from(size * size) < area {
+            continue;
+        }
+        let fps = footprints(area, size);
         for p in &prepared {
             let id = BenchmarkId::new(format!("{:?}", p.kind()), area as u64);
             g.bench_with_input(id, &fps, |b, fps| {
@@ -118,7 +164,7 @@ fn anisotropic_footprints(ratio: f64) -> Vec<TexelFootprint> {
         .collect()
 }
 
-fn anisotropic(c: &mut Criterion) {
+fn anisotropic<M: Measurement>(c: &mut Criterion<M>) {
     let img = rgba8(SIZE);
     let (r, sat) = (WrapMode::Repeat, SummedAreaTable::new(&img));
     let filters: [(&str, Box<dyn Filter>); 3] = [
@@ -142,5 +188,17 @@ fn anisotropic(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sat_build, queries, anisotropic);
-criterion_main!(benches);
+fn run<M: Measurement>(mut c: Criterion<M>) {
+    sat_build(&mut c);
+    queries(&mut c);
+    anisotropic(&mut c);
+    c.final_summary();
+}
+
+fn main() {
+    if CpuTime::selected() {
+        run(Criterion::default().with_measurement(CpuTime::new()).configure_from_args());
+    } else {
+        run(Criterion::default().configure_from_args());
+    }
+}

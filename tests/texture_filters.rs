@@ -31,6 +31,7 @@ fn texture(image: TexelImage, ws: WrapMode, wt: WrapMode) -> Arc<Texture> {
         image,
         sampler: Sampler { wrap_s: ws, wrap_t: wt, mag_filter: None, min_filter: None },
         source_color_space: ColorSpace::Linear,
+        channels_used: satrender::texture::ChannelMask::ALL,
     })
 }
 

@@ -145,3 +145,64 @@ fn one_texel_boxes_at_the_far_corner_of_a_4096_texture_are_exact() {
     let s: u32 = corner.iter().map(|&(i, j)| u32::from(data[(j * n + i) as usize])).sum();
     assert_eq!(wrapped, f64::from(s) / 255.0 / 4.0);
 }
+
+/// A 16-bit image with values near the top of the range, so that boxes of more than
+/// 65,537 texels have integer sums above 2^32.
+fn bright_u16(w: u32, h: u32, c: u8, seed: u32) -> TexelImage {
+    let mut x = seed | 1;
+    let d = (0..w * h * u32::from(c))
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            65535 - (x >> 21) as u16
+        })
+        .collect();
+    TexelImage { width: w, height: h, channels: c, texels: Texels::U16(d) }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+
+    /// Boxes whose sums exceed 2^32 on a wrapping u32 table: the coarse-table path
+    /// (inside one period) and the general path (across periods) stay at 1e-9.
+    #[test]
+    fn large_boxes_on_16_bit_data_match_brute_force(
+        w in 257u32..360, h in 257u32..360, c in 1u8..=2, seed in any::<u32>(),
+        x0 in -400.0f64..400.0, y0 in -400.0f64..400.0,
+        wx in prop_oneof![0.2f64..3.0, 150.0f64..350.0, 350.0f64..800.0],
+        wy in prop_oneof![0.2f64..3.0, 150.0f64..350.0, 350.0f64..800.0],
+    ) {
+        let img = bright_u16(w, h, c, seed);
+        let sat = SummedAreaTable::new(&img);
+        prop_assert!(sat.coarse_tile().is_some());
+        check(&img, &sat, [x0, y0, x0 + wx, y0 + wy])?;
+        // The same box moved inside the first period takes the fast path.
+        let (fx, fy) = (x0.rem_euclid(f64::from(w)), y0.rem_euclid(f64::from(h)));
+        let inside = [fx * 0.25, fy * 0.25, (fx * 0.25 + wx).min(f64::from(w)), (fy * 0.25 + wy).min(f64::from(h))];
+        check(&img, &sat, inside)?;
+    }
+}
+
+#[test]
+fn whole_image_sums_beyond_2_pow_32_are_exact() {
+    let (w, h) = (512u32, 384u32);
+    let img = TexelImage {
+        width: w,
+        height: h,
+        channels: 1,
+        texels: Texels::U16((0..w * h).map(|k| if k % 2 == 0 { 65535 } else { 65534 }).collect()),
+    };
+    let sat = SummedAreaTable::new(&img);
+    // 65535 * 63 * (512 + 384) < 2^32 <= 65535 * 127 * (512 + 384).
+    assert_eq!(sat.coarse_tile(), Some(64));
+    let r = WrapMode::Repeat;
+    let total = (w * h / 2) as f64 * (65535.0 + 65534.0);
+    assert!(total > 4.0e9 * 3.0);
+    let all = sat.box_average(0.0, 0.0, f64::from(w), f64::from(h), r, r)[0];
+    let want = total / 65535.0 / f64::from(w * h);
+    assert!((all - want).abs() <= 1e-15, "{all} vs {want}");
+    // The last texel row by itself, far from the coarse grid's corners.
+    let row = sat.box_average(0.0, f64::from(h) - 1.0, f64::from(w), f64::from(h), r, r)[0];
+    assert!((row - (65535.0 + 65534.0) / 2.0 / 65535.0).abs() <= 1e-15);
+}

@@ -175,6 +175,7 @@ pub fn check(data: &[u8]) {
                 image: img.clone(),
                 sampler,
                 source_color_space: ColorSpace::Linear,
+                channels_used: satrender::texture::ChannelMask::ALL,
             };
             let got = PreparedTexture::new(Arc::new(texture), FilterKind::Sat).sample(&fp);
             let want = satrender::texture::expand(want.map(|v| v as f32), img.channels);

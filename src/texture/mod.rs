@@ -106,6 +106,69 @@ pub enum ColorSpace {
     Linear,
 }
 
+/// Which values of a texture's lookups a renderer reads: a set of the R, G, B, A
+/// results after glTF channel expansion ([`expand`]). Tables store only the image
+/// channels these need ([`ChannelMask::source_channels`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ChannelMask(u8);
+
+impl ChannelMask {
+    /// Nothing is read.
+    pub const NONE: Self = Self(0);
+    /// Red.
+    pub const R: Self = Self(1);
+    /// Green.
+    pub const G: Self = Self(2);
+    /// Blue.
+    pub const B: Self = Self(4);
+    /// Alpha.
+    pub const A: Self = Self(8);
+    /// Red, green and blue (normal, emissive and opaque base colour textures).
+    pub const RGB: Self = Self(7);
+    /// Green and blue: roughness and metalness (glTF 2.0 spec 3.9.2).
+    pub const METAL_ROUGH: Self = Self(6);
+    /// Every channel.
+    pub const ALL: Self = Self(15);
+
+    /// Both sets.
+    pub const fn union(self, other: Self) -> Self {
+        Self(self.0 | other.0)
+    }
+
+    /// Whether every value of `other` is in `self`.
+    pub const fn contains(self, other: Self) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    /// The channels of an image with `channels` channels that hold these values, in
+    /// ascending order, and how many there are. Expansion ([`expand`]): grey feeds R, G
+    /// and B, grey-alpha's second channel is A, RGB images have no A.
+    pub fn source_channels(self, channels: u8) -> ([usize; 4], usize) {
+        let rgb = self.0 & 7 != 0;
+        let alpha = self.contains(Self::A);
+        let wanted: [bool; 4] = match channels {
+            0 | 1 => [rgb, false, false, false],
+            2 => [rgb, alpha, false, false],
+            3 => [self.contains(Self::R), self.contains(Self::G), self.contains(Self::B), false],
+            _ => std::array::from_fn(|k| self.0 & (1 << k) != 0),
+        };
+        let mut out = [0usize; 4];
+        let mut n = 0;
+        for (k, _) in wanted.iter().enumerate().filter(|(_, &w)| w) {
+            out[n] = k;
+            n += 1;
+        }
+        (out, n)
+    }
+}
+
+impl Default for ChannelMask {
+    /// Every channel: a texture nobody described is read in full.
+    fn default() -> Self {
+        Self::ALL
+    }
+}
+
 /// A texture of the scene: one decoded image and its sampler.
 #[derive(Clone, Debug)]
 pub struct Texture {
@@ -117,6 +180,9 @@ pub struct Texture {
     pub sampler: Sampler,
     /// How the source image was encoded.
     pub source_color_space: ColorSpace,
+    /// The values the scene's materials read from it (the loader sets this; tables
+    /// store only these channels).
+    pub channels_used: ChannelMask,
 }
 
 /// Which filter turns a footprint into a texture value.

@@ -21,7 +21,8 @@ pub struct PreparedTexture {
 
 impl PreparedTexture {
     /// Builds whatever `kind` needs for `texture`, and nothing else: a summed-area table
-    /// for [`FilterKind::Sat`] (which also serves magnification), a mip chain for
+    /// of the channels the scene reads ([`Texture::channels_used`]) for
+    /// [`FilterKind::Sat`] (which also serves magnification), a mip chain for
     /// trilinear and EWA, an `f32` copy of the image for nearest and bilinear.
     pub fn new(texture: Arc<Texture>, kind: FilterKind) -> Self {
         let image = &texture.image;
@@ -35,7 +36,10 @@ impl PreparedTexture {
             }
             FilterKind::Trilinear => Box::new(TrilinearFilter::new(MipChain::new(image), ws, wt)),
             FilterKind::Ewa => Box::new(EwaFilter::new(MipChain::new(image), ws, wt)),
-            FilterKind::Sat => Box::new(SatFilter::new(SummedAreaTable::new(image), ws, wt)),
+            FilterKind::Sat => {
+                let sat = SummedAreaTable::with_channels(image, texture.channels_used);
+                Box::new(SatFilter::new(sat, ws, wt))
+            }
         };
         Self { texture, kind, filter }
     }

@@ -26,6 +26,30 @@ pub fn wrap_index(i: i64, n: u32, mode: WrapMode) -> u32 {
     w as u32
 }
 
+/// `floor(x)` without a library call (baseline x86-64 has no rounding instruction, so
+/// `f64::floor` is a call into libm): exact for every finite `x` (beyond `2^52` every
+/// float is an integer already); NaN and infinities pass through.
+#[inline]
+pub fn floor(x: f64) -> f64 {
+    const INTEGRAL: f64 = 4_503_599_627_370_496.0; // 2^52
+    if !(x.abs() < INTEGRAL) {
+        return x;
+    }
+    // |x| < 2^52: the truncation fits i64 exactly.
+    let t = x as i64 as f64;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// `ceil(x)`, as [`floor`].
+#[inline]
+pub fn ceil(x: f64) -> f64 {
+    -floor(-x)
+}
+
 /// `floor(x)` as an index, saturating far outside the i64 range and mapping NaN to 0,
 /// so wrapping never sees an undefined conversion.
 pub fn floor_index(x: f64) -> i64 {
@@ -33,7 +57,7 @@ pub fn floor_index(x: f64) -> i64 {
         0
     } else {
         // `as` saturates for out-of-range floats.
-        x.floor().clamp(-(2f64.powi(52)), 2f64.powi(52)) as i64
+        floor(x).clamp(-(2f64.powi(52)), 2f64.powi(52)) as i64
     }
 }
 
@@ -62,6 +86,31 @@ mod tests {
         assert_eq!(wrap_index(-7, 5, WrapMode::ClampToEdge), 0);
         assert_eq!(wrap_index(70, 5, WrapMode::ClampToEdge), 4);
         assert_eq!(wrap_index(2, 5, WrapMode::ClampToEdge), 2);
+    }
+
+    #[test]
+    fn floor_and_ceil_match_the_library() {
+        let xs = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.5e15,
+            -2.5e15,
+            1e300,
+            -1e300,
+            4503599627370495.5,
+            -7.25,
+            3.0 - 1e-16,
+        ];
+        for x in xs {
+            assert_eq!(floor(x), x.floor(), "floor {x}");
+            assert_eq!(ceil(x), x.ceil(), "ceil {x}");
+        }
+        assert!(floor(f64::NAN).is_nan());
+        assert_eq!(floor(f64::NEG_INFINITY), f64::NEG_INFINITY);
     }
 
     #[test]

@@ -8,8 +8,9 @@ use super::error::{Diag, SceneError};
 use super::materials::TextureKey;
 use super::srgb;
 use super::uri::{self, Resolved};
+use crate::scene::{AlphaMode, Material};
 use crate::texture::{
-    ColorSpace, MagFilter, MinFilter, Sampler, TexelImage, Texels, Texture, WrapMode,
+    ChannelMask, ColorSpace, MagFilter, MinFilter, Sampler, TexelImage, Texels, Texture, WrapMode,
 };
 use gltf::json::texture as gt;
 use gltf::json::validation::Checked;
@@ -221,13 +222,39 @@ fn sampler(root: &Root, index: Option<usize>, diag: &Diag) -> Result<Sampler, Sc
     })
 }
 
+/// The values each texture key is read for by `materials` (whose texture references
+/// still index `keys`), as shading reads them (`shading::material::evaluate`, spec
+/// 3.9): base colour RGB, and A unless the material is OPAQUE (alpha is then ignored,
+/// 3.9.4); G and B of metallic-roughness; RGB of normal and emissive maps; R of
+/// occlusion.
+fn channels_read(materials: &[Material], keys: usize) -> Vec<ChannelMask> {
+    let mut used = vec![ChannelMask::NONE; keys];
+    let mut mark = |t: &Option<crate::scene::TextureRef>, m: ChannelMask| {
+        if let Some(u) = t.as_ref().and_then(|t| used.get_mut(t.texture)) {
+            *u = u.union(m);
+        }
+    };
+    for m in materials {
+        let alpha =
+            if m.alpha_mode == AlphaMode::Opaque { ChannelMask::NONE } else { ChannelMask::A };
+        mark(&m.base_color_texture, ChannelMask::RGB.union(alpha));
+        mark(&m.metallic_roughness_texture, ChannelMask::METAL_ROUGH);
+        mark(&m.normal_texture, ChannelMask::RGB);
+        mark(&m.occlusion_texture, ChannelMask::R);
+        mark(&m.emissive_texture, ChannelMask::RGB);
+    }
+    used
+}
+
 /// Decodes every texture of `keys` (in parallel, each image once per colour space).
 /// Returns one entry per key: the texture, or `None` when its image file is missing
 /// (a warning naming it is recorded and the slot falls back to its factor).
+/// `materials` reference the keys by index; they decide [`Texture::channels_used`].
 pub(crate) fn load_textures(
     root: &Root,
     buffers: &Buffers<'_>,
     keys: &[TextureKey],
+    materials: &[Material],
     base: Option<&Path>,
     max_bytes: u64,
     diag: &mut Diag,
@@ -274,8 +301,9 @@ pub(crate) fn load_textures(
     for &j in &job_of {
         uses[j] += 1;
     }
+    let used = channels_read(materials, keys.len());
     let mut out = Vec::with_capacity(keys.len());
-    for (k, &j) in keys.iter().zip(&job_of) {
+    for ((k, &j), &channels_used) in keys.iter().zip(&job_of).zip(&used) {
         uses[j] -= 1;
         let image = if uses[j] == 0 { decoded[j].take() } else { decoded[j].clone() };
         let texture = match image {
@@ -290,6 +318,7 @@ pub(crate) fn load_textures(
                 image,
                 sampler: sampler(root, k.sampler, diag)?,
                 source_color_space: k.color_space(),
+                channels_used,
             })),
             None => None,
         };

@@ -115,8 +115,15 @@ pub fn load_from_slice(
     // Materials first: they decide which images are decoded and in which colour
     // space, and which meshes need tangents.
     let (mut materials, table) = materials::parse(&root, &mut diag)?;
-    let loaded =
-        images::load_textures(&root, &buffers, &table.keys, base, options.max_bytes, &mut diag)?;
+    let loaded = images::load_textures(
+        &root,
+        &buffers,
+        &table.keys,
+        &materials,
+        base,
+        options.max_bytes,
+        &mut diag,
+    )?;
     let mut textures = Vec::new();
     let resolved: Vec<Option<usize>> = loaded
         .into_iter()

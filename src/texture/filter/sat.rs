@@ -20,7 +20,9 @@
 //! exactly; a footprint that fills its bounding box (an axis-aligned rectangle) always
 //! takes the single box, which is then exact.
 
-use super::slices::{principal_axes, slice_count, slice_quad, MAX_SLICES};
+use super::slices::{
+    principal_axes, singular_values, slice_count, slice_quad, surely_one_slice, MAX_SLICES,
+};
 use super::{Filter, TexelFootprint};
 use crate::texture::sat::SummedAreaTable;
 use crate::texture::WrapMode;
@@ -66,6 +68,63 @@ fn shrunk_box(fp: &TexelFootprint, area: f64, min_side: f64) -> TexelBox {
     TexelBox { min: fp.center - half, max: fp.center + half }
 }
 
+/// Whether `fp` needs several boxes, and if so along which unit direction, how many,
+/// and by how much each piece's box is widened: `None` when one box suffices
+/// (anisotropy at most 1 after widening the minor axis to `min_side`, `max_boxes = 1`,
+/// or a footprint filling its bounding box).
+fn slicing(fp: &TexelFootprint, min_side: f64, max_boxes: usize) -> Option<(DVec2, usize, f64)> {
+    let (dx, dy) = fp.axes();
+    if max_boxes <= 1 || surely_one_slice(dx, dy, min_side) {
+        return None;
+    }
+    let (major, minor) = singular_values(dx, dy);
+    let n = slice_count(major, minor, min_side, max_boxes.min(MAX_SLICES));
+    if n == 1 {
+        return None;
+    }
+    let (lo, hi) = fp.bounds();
+    let bb = hi - lo;
+    // A quad that fills its bounding box is that box: one box is exact.
+    if fp.area() >= (1.0 - 1e-9) * bb.x * bb.y {
+        return None;
+    }
+    let (dir, _, _) = principal_axes(dx, dy);
+    // Beyond the slice limit the anisotropy is clamped as pbrt-v4's EWA clamps it: the
+    // minor axis is widened (each piece's box grows by the factor, up to the piece's
+    // bounding box), trading aliasing for blur.
+    let widen = (major / minor.max(min_side) / n as f64).max(1.0);
+    dir.is_finite().then_some((dir, n, widen))
+}
+
+/// The weighted boxes of `fp` cut into `n` pieces along `dir` (see [`texel_boxes`]);
+/// `None` when the cut fails (no piece, or non-finite boxes).
+fn sliced_boxes(
+    fp: &TexelFootprint,
+    (dir, n, widen): (DVec2, usize, f64),
+    min_side: f64,
+) -> Option<([(TexelBox, f64); MAX_SLICES], usize)> {
+    let (slices, len) = slice_quad(&fp.corners, dir, n);
+    if len == 0 {
+        return None;
+    }
+    // The pieces sit where they lie relative to the quad's centroid, moved with the
+    // single box's centre (the centre ray's position, which need not be the centroid).
+    let centroid: DVec2 = slices[..len].iter().map(|s| s.center * s.weight).sum();
+    let shift = fp.center - centroid;
+    let empty = TexelBox { min: DVec2::ZERO, max: DVec2::ZERO };
+    let mut out = [(empty, 0.0); MAX_SLICES];
+    for (o, s) in out.iter_mut().zip(&slices[..len]) {
+        let piece = TexelFootprint {
+            center: s.center + shift,
+            corners: [s.min, DVec2::new(s.max.x, s.min.y), s.max, DVec2::new(s.min.x, s.max.y)],
+        };
+        *o = (shrunk_box(&piece, s.area * widen, min_side), s.weight);
+    }
+    let finite =
+        out[..len].iter().all(|(b, w)| b.min.is_finite() && b.max.is_finite() && w.is_finite());
+    finite.then_some((out, len))
+}
+
 /// The weighted boxes the SAT filter averages over for `fp`, at most `max_boxes` of them
 /// (clamped to `1..=`[`MAX_SLICES`]); `min_side` as in [`texel_box`]. The weights sum
 /// to one. With `max_boxes = 1`, or when one box suffices (anisotropy at most 1 after
@@ -76,44 +135,15 @@ pub fn texel_boxes(
     min_side: f64,
     max_boxes: usize,
 ) -> ([(TexelBox, f64); MAX_SLICES], usize) {
+    if let Some(sliced) =
+        slicing(fp, min_side, max_boxes).and_then(|s| sliced_boxes(fp, s, min_side))
+    {
+        return sliced;
+    }
     let single = texel_box(fp, min_side);
     let mut out = [(single, 0.0); MAX_SLICES];
     out[0].1 = 1.0;
-    let (dx, dy) = fp.axes();
-    let (dir, major, minor) = principal_axes(dx, dy);
-    let n = slice_count(major, minor, min_side, max_boxes.min(MAX_SLICES));
-    // Beyond the slice limit the anisotropy is clamped as pbrt-v4's EWA clamps it: the
-    // minor axis is widened (each piece's box grows by the factor, up to the piece's
-    // bounding box), trading aliasing for blur.
-    let widen = (major / minor.max(min_side) / n as f64).max(1.0);
-    let (lo, hi) = fp.bounds();
-    let bb = hi - lo;
-    // A quad that fills its bounding box is that box: one box is exact.
-    let fills_box = fp.area() >= (1.0 - 1e-9) * bb.x * bb.y;
-    if n == 1 || fills_box || !dir.is_finite() {
-        return (out, 1);
-    }
-    let (slices, len) = slice_quad(&fp.corners, dir, n);
-    if len == 0 {
-        return (out, 1);
-    }
-    // The pieces sit where they lie relative to the quad's centroid, moved with the
-    // single box's centre (the centre ray's position, which need not be the centroid).
-    let centroid: DVec2 = slices[..len].iter().map(|s| s.center * s.weight).sum();
-    let shift = fp.center - centroid;
-    for (o, s) in out.iter_mut().zip(&slices[..len]) {
-        let piece = TexelFootprint {
-            center: s.center + shift,
-            corners: [s.min, DVec2::new(s.max.x, s.min.y), s.max, DVec2::new(s.min.x, s.max.y)],
-        };
-        *o = (shrunk_box(&piece, s.area * widen, min_side), s.weight);
-    }
-    if !out[..len].iter().all(|(b, w)| b.min.is_finite() && b.max.is_finite() && w.is_finite()) {
-        let mut single_only = [(single, 0.0); MAX_SLICES];
-        single_only[0].1 = 1.0;
-        return (single_only, 1);
-    }
-    (out, len)
+    (out, 1)
 }
 
 /// Box filtering with a [`SummedAreaTable`]: anisotropic (several boxes along the major
@@ -150,12 +180,15 @@ impl SatFilter {
 
 impl Filter for SatFilter {
     fn filter(&self, fp: &TexelFootprint) -> [f32; 4] {
-        let (boxes, len) = texel_boxes(fp, 1.0, self.max_boxes);
         let (ws, wt) = self.wrap;
+        let query = |b: &TexelBox| self.sat.box_average(b.min.x, b.min.y, b.max.x, b.max.y, ws, wt);
+        let sliced = slicing(fp, 1.0, self.max_boxes).and_then(|s| sliced_boxes(fp, s, 1.0));
+        let Some((boxes, len)) = sliced else {
+            return query(&texel_box(fp, 1.0)).map(|x| x as f32);
+        };
         let mut sum = [0.0f64; 4];
         for (b, w) in &boxes[..len] {
-            let v = self.sat.box_average(b.min.x, b.min.y, b.max.x, b.max.y, ws, wt);
-            for (s, x) in sum.iter_mut().zip(v) {
+            for (s, x) in sum.iter_mut().zip(query(b)) {
                 *s += w * x;
             }
         }

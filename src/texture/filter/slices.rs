@@ -108,18 +108,65 @@ pub struct Slice {
 /// the unit major direction and the singular values `(sigma_major, sigma_minor)` of the
 /// Jacobian `[dx dy]` (texels per pixel along the longest and shortest direction; for a
 /// rectangle they are its side lengths). The direction is the eigenvector of
-/// `J J^T = dx dx^T + dy dy^T` (closed form for a symmetric 2x2 matrix).
+/// `J J^T = dx dx^T + dy dy^T` (closed form for a symmetric 2x2 matrix, no
+/// trigonometry), with a non-negative x component (`(1, 0)` for an isotropic footprint).
 pub fn principal_axes(dx: DVec2, dy: DVec2) -> (DVec2, f64, f64) {
+    let (major, minor) = singular_values(dx, dy);
+    (major_direction(dx, dy), major, minor)
+}
+
+/// The entries `(p, q, r)` of `J J^T = [[p, q], [q, r]]`, half the difference of its
+/// diagonal and the root `sqrt(((p - r) / 2)^2 + q^2)` of its eigenvalues' spread.
+fn gram(dx: DVec2, dy: DVec2) -> (f64, f64, f64, f64, f64) {
     let p = dx.x * dx.x + dy.x * dy.x;
     let r = dx.y * dx.y + dy.y * dy.y;
     let q = dx.x * dx.y + dy.x * dy.y;
     let half_diff = 0.5 * (p - r);
-    let root = half_diff.hypot(q);
+    let root = (half_diff * half_diff + q * q).sqrt();
+    (p, q, r, half_diff, root)
+}
+
+/// `(sigma_major, sigma_minor)` as in [`principal_axes`], without the direction.
+pub fn singular_values(dx: DVec2, dy: DVec2) -> (f64, f64) {
+    let (p, _, r, _, root) = gram(dx, dy);
     let major = (0.5 * (p + r) + root).max(0.0).sqrt();
     // sigma_1 sigma_2 = |det J|: better conditioned than the smaller eigenvalue.
     let minor = if major > 0.0 { dx.perp_dot(dy).abs() / major } else { 0.0 };
-    let theta = 0.5 * q.atan2(half_diff);
-    (DVec2::new(theta.cos(), theta.sin()), major, minor)
+    (major, minor)
+}
+
+/// The unit eigenvector of `J J^T`'s larger eigenvalue `l`: `(l - r, q)` or
+/// `(q, l - p)`, whichever avoids cancellation (`l - r = d + root`, `l - p = root - d`
+/// with `d = (p - r) / 2`).
+fn major_direction(dx: DVec2, dy: DVec2) -> DVec2 {
+    let (_, q, _, d, root) = gram(dx, dy);
+    let v = if d >= 0.0 { DVec2::new(d + root, q) } else { DVec2::new(q, root - d) };
+    let len = v.length();
+    if !(len > 0.0) {
+        return DVec2::X;
+    }
+    let v = v / len;
+    if v.x < 0.0 || (v.x == 0.0 && v.y < 0.0) {
+        -v
+    } else {
+        v
+    }
+}
+
+/// Slack of [`slice_count`]: a ratio a rounding error above an integer needs no extra
+/// slice.
+const RATIO_SLACK: f64 = 1.0 - 1e-3;
+
+/// Whether [`slice_count`] of `dx, dy`'s singular values is surely 1 (`false`: compute
+/// it), decided on squares: `sigma_major * c <= max(sigma_minor, min_width)` holds iff
+/// `lambda c <= |det J|` or `lambda c^2 <= min_width^2`, with `lambda = sigma_major^2`
+/// and `sigma_minor = |det J| / sigma_major`. One square root instead of two and a
+/// division: most footprints are nearly isotropic.
+pub fn surely_one_slice(dx: DVec2, dy: DVec2, min_width: f64) -> bool {
+    let (p, _, r, _, root) = gram(dx, dy);
+    let lambda = 0.5 * (p + r) + root;
+    let c = RATIO_SLACK;
+    lambda <= 0.0 || lambda * c <= dx.perp_dot(dy).abs() || lambda * c * c <= min_width * min_width
 }
 
 /// How many slices a footprint with these principal extents needs: the anisotropy
@@ -133,7 +180,7 @@ pub fn slice_count(major: f64, minor: f64, min_width: f64, max_slices: usize) ->
     }
     // A ratio a rounding error above an integer needs no extra slice. Footprints come
     // from f32 UVs: an isotropic one far from the origin can measure 1 + 1e-5.
-    let n = (ratio * (1.0 - 1e-3)).ceil();
+    let n = crate::texture::wrap::ceil(ratio * RATIO_SLACK);
     (n as usize).clamp(1, max_slices.max(1))
 }
 

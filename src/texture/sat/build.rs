@@ -1,0 +1,144 @@
+//! Building a summed-area table: one write pass over the table, parallel over bands of
+//! rows.
+//!
+//! Row `j + 1` of the exclusive table is row `j` plus the running prefix of source row
+//! `j`, so a band of rows can be written in one sequential sweep once the row above the
+//! band (its *carry*) is known. The carries come from a first, cheaper pass that only
+//! sums each band's rows into one row (nothing is written to the table), followed by a
+//! short sequential prefix over the bands. Integer tables use wrapping `u32` arithmetic
+//! throughout: the table holds every prefix modulo `2^32`, which is all the queries
+//! need (see the module notes of [`super`]).
+
+use rayon::prelude::*;
+
+/// One cell type of a table.
+pub(super) trait Cell: Copy + Default + Send + Sync {
+    /// Addition as the table defines it (wrapping for integers).
+    fn add(self, other: Self) -> Self;
+}
+
+impl Cell for u32 {
+    fn add(self, other: Self) -> Self {
+        self.wrapping_add(other)
+    }
+}
+
+impl Cell for f64 {
+    fn add(self, other: Self) -> Self {
+        self + other
+    }
+}
+
+/// A source texel value as a table cell.
+pub(super) trait Source<T>: Copy + Send + Sync {
+    fn cell(self) -> T;
+}
+
+impl Source<u32> for u8 {
+    fn cell(self) -> u32 {
+        u32::from(self)
+    }
+}
+
+impl Source<u32> for u16 {
+    fn cell(self) -> u32 {
+        u32::from(self)
+    }
+}
+
+impl Source<f64> for f32 {
+    fn cell(self) -> f64 {
+        let v = f64::from(self);
+        // Non-finite texels would poison every box containing them.
+        if v.is_finite() {
+            v
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Source texels of a `w x h` image with `cs` interleaved channels, of which the table
+/// keeps channels `sel` (in that order).
+pub(super) struct Layout<'a, S> {
+    pub data: &'a [S],
+    pub w: usize,
+    pub h: usize,
+    pub cs: usize,
+    pub sel: &'a [usize],
+}
+
+/// Rows per band: enough work per task, few enough carries.
+pub(super) const MIN_BAND_ROWS: usize = 32;
+
+/// `cur = prev + prefix(src row)` over the selected channels (`C` of them).
+fn accumulate_row<T: Cell, S: Source<T>, const C: usize>(
+    prev: &[T],
+    cur: &mut [T],
+    src: &[S],
+    cs: usize,
+    sel: &[usize; C],
+) {
+    let mut acc = [T::default(); C];
+    cur[..C].copy_from_slice(&prev[..C]);
+    let cells = cur[C..].chunks_exact_mut(C).zip(prev[C..].chunks_exact(C));
+    for ((out, above), texel) in cells.zip(src.chunks_exact(cs)) {
+        for k in 0..C {
+            acc[k] = acc[k].add(texel[sel[k]].cell());
+            out[k] = above[k].add(acc[k]);
+        }
+    }
+}
+
+/// The exclusive `(w + 1) x (h + 1)` table of `src`, `C` channels per cell.
+pub(super) fn build<T: Cell, S: Source<T>, const C: usize>(src: &Layout<'_, S>) -> Vec<T> {
+    let sel: [usize; C] = std::array::from_fn(|k| src.sel[k]);
+    let (w, h, cs) = (src.w, src.h, src.cs);
+    let stride = (w + 1) * C;
+    let row_len = w * cs;
+    let row = |j: usize| &src.data[j * row_len..(j + 1) * row_len];
+    let mut s = vec![T::default(); stride * (h + 1)];
+    let bands = (rayon::current_num_threads() * 4).min(h / MIN_BAND_ROWS).max(1);
+    let band_rows = h.div_ceil(bands);
+    // Pass 1: each band's rows summed into one row (the band's own exclusive table's
+    // last row), in two scratch rows; nothing is written to the table.
+    let totals: Vec<Vec<T>> = (0..bands.saturating_sub(1))
+        .into_par_iter()
+        .map(|b| {
+            let zero = vec![T::default(); stride];
+            let (mut prev, mut cur) = (zero.clone(), zero);
+            for j in b * band_rows..((b + 1) * band_rows).min(h) {
+                accumulate_row::<T, S, C>(&prev, &mut cur, row(j), cs, &sel);
+                std::mem::swap(&mut prev, &mut cur);
+            }
+            prev
+        })
+        .collect();
+    // Carries: the table row above each band.
+    let mut carries = Vec::with_capacity(bands);
+    let mut carry = vec![T::default(); stride];
+    for t in &totals {
+        carries.push(carry.clone());
+        for (c, x) in carry.iter_mut().zip(t) {
+            *c = c.add(*x);
+        }
+    }
+    carries.push(carry);
+    // Pass 2: every band writes its rows from its carry, in one sweep.
+    let body = &mut s[stride..];
+    body.par_chunks_mut(band_rows * stride).zip(carries.par_iter()).enumerate().for_each(
+        |(b, (band, carry))| {
+            let mut prev: &[T] = carry;
+            let mut rest = band;
+            let mut j = b * band_rows;
+            while !rest.is_empty() {
+                let (cur, tail) = std::mem::take(&mut rest).split_at_mut(stride);
+                accumulate_row::<T, S, C>(prev, cur, row(j), cs, &sel);
+                prev = cur;
+                rest = tail;
+                j += 1;
+            }
+        },
+    );
+    s
+}
