@@ -7,7 +7,7 @@
 //! On a shared machine, `SATRENDER_BENCH_CLOCK=cpu` measures process CPU time instead of
 //! wall time ([`cpu_time`]).
 
-#[path = "cpu_time.rs"]
+#[path = "support/cpu_time.rs"]
 mod cpu_time;
 
 use cpu_time::CpuTime;
@@ -197,7 +197,7 @@ fn run<M: Measurement>(mut c: Criterion<M>) {
 
 fn main() {
     if CpuTime::selected() {
-        run(Criterion::default().with_measurement(CpuTime::new()).configure_from_args());
+        run(Criterion::default().with_measurement(CpuTime::default()).configure_from_args());
     } else {
         run(Criterion::default().configure_from_args());
     }

@@ -32,7 +32,7 @@ pub fn wrap_index(i: i64, n: u32, mode: WrapMode) -> u32 {
 #[inline]
 pub fn floor(x: f64) -> f64 {
     const INTEGRAL: f64 = 4_503_599_627_370_496.0; // 2^52
-    if !(x.abs() < INTEGRAL) {
+    if x.is_nan() || x.abs() >= INTEGRAL {
         return x;
     }
     // |x| < 2^52: the truncation fits i64 exactly.

@@ -142,7 +142,7 @@ fn major_direction(dx: DVec2, dy: DVec2) -> DVec2 {
     let (_, q, _, d, root) = gram(dx, dy);
     let v = if d >= 0.0 { DVec2::new(d + root, q) } else { DVec2::new(q, root - d) };
     let len = v.length();
-    if !(len > 0.0) {
+    if len.is_nan() || len <= 0.0 {
         return DVec2::X;
     }
     let v = v / len;

@@ -32,13 +32,14 @@ impl CpuTime {
         std::env::var("SATRENDER_BENCH_CLOCK").is_ok_and(|v| v == "cpu") && cpu_nanos().is_some()
     }
 
-    /// The measurement.
-    pub fn new() -> Self {
-        Self { start: Instant::now() }
-    }
-
     fn now(&self) -> u64 {
         cpu_nanos().unwrap_or_else(|| self.start.elapsed().as_nanos() as u64)
+    }
+}
+
+impl Default for CpuTime {
+    fn default() -> Self {
+        Self { start: Instant::now() }
     }
 }
 
