@@ -100,37 +100,9 @@ pub enum AlphaMode {
     Blend,
 }
 
-/// `KHR_texture_transform` as an affine map of UV: `uv' = matrix * uv + offset`
-/// (spec: translation * rotation * scale, rotation counter-clockwise in UV).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct UvTransform {
-    /// The 2x2 linear part, columns as in glam; footprints are transformed by it too.
-    pub matrix: glam::Mat2,
-    /// Translation.
-    pub offset: Vec2,
-}
-
-impl Default for UvTransform {
-    fn default() -> Self {
-        Self { matrix: glam::Mat2::IDENTITY, offset: Vec2::ZERO }
-    }
-}
-
-impl UvTransform {
-    /// Builds the transform from the extension's offset, rotation (radians) and scale.
-    pub fn from_offset_rotation_scale(offset: Vec2, rotation: f32, scale: Vec2) -> Self {
-        let (s, c) = rotation.sin_cos();
-        // KHR_texture_transform: rotation matrix [[c, s], [-s, c]] (row-major) applied
-        // after scale and before translation.
-        let rot = glam::Mat2::from_cols(Vec2::new(c, -s), Vec2::new(s, c));
-        Self { matrix: rot * glam::Mat2::from_diagonal(scale), offset }
-    }
-
-    /// Applies the transform to a UV point.
-    pub fn apply(&self, uv: Vec2) -> Vec2 {
-        self.matrix * uv + self.offset
-    }
-}
+/// `KHR_texture_transform` (defined beside the footprints it transforms, which sit below
+/// the scene in the module graph).
+pub use crate::footprint::UvTransform;
 
 /// A material's reference to a texture (glTF `textureInfo`).
 #[derive(Clone, Debug)]
@@ -288,9 +260,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Decoded textures, shared by every material that uses them.
     pub textures: Vec<Arc<Texture>>,
-    /// Cameras from the file, in the order their nodes are visited; when the file has
-    /// none, one default camera that frames the scene
-    /// ([`load::framing_camera`]).
+    /// Cameras from the file, in the order their nodes are visited (empty when it has
+    /// none: `crate::camera::choose` then makes the default view).
     pub cameras: Vec<SceneCamera>,
     /// Lights from the file.
     pub lights: Vec<Light>,
@@ -311,8 +282,9 @@ impl Scene {
         self.meshes.iter().map(Mesh::triangle_mesh).collect()
     }
 
-    /// The camera chosen by `selector`: an index into [`Scene::cameras`] or a camera
-    /// name; `None` picks the first camera (the loader always provides one).
+    /// The file camera chosen by `selector`: an index into [`Scene::cameras`] or a
+    /// camera name; `None` picks the first. `crate::camera::choose::choose_camera` is
+    /// the one place that decides which camera renders (with aimed and default views).
     pub fn camera(&self, selector: Option<&str>) -> Option<&SceneCamera> {
         match selector {
             None => self.cameras.first(),

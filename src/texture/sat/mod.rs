@@ -1,5 +1,5 @@
 //! Summed-area tables (Crow 1984) with exact box averages under every glTF wrap mode
-//! (design notes, "Summed-area tables"), at 4 bytes per stored channel per texel.
+//! (docs/algorithms.md, "Summed-area tables"), at 4 bytes per stored channel per texel.
 //!
 //! The table is the *exclusive* prefix `S(i, j) = sum of t(i', j')` over `i' < i`,
 //! `j' < j`, for `i in 0..=W`, `j in 0..=H`: the zero first row and column remove every
