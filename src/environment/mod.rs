@@ -156,7 +156,9 @@ impl Environment {
             return None;
         }
         let dir = self.rotation.to_world(uv_to_direction(s.uv));
-        Some(EnvSample { dir, radiance: self.texel(s.uv) * self.intensity, pdf })
+        let (i, j) = s.texel;
+        let radiance = self.texels[(j * self.width + i) as usize] * self.intensity;
+        Some(EnvSample { dir, radiance, pdf })
     }
 
     /// The density per steradian with which [`Environment::sample`] returns world

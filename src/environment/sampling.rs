@@ -29,6 +29,8 @@ pub struct UvSample {
     pub uv: Vec2,
     /// Density per unit `(u, v)` area.
     pub pdf_uv: f32,
+    /// The texel `(i, j)` the sample lies in (its radiance goes with `pdf_uv`).
+    pub texel: (u32, u32),
 }
 
 /// The sampling distribution of one map (see the module docs).
@@ -39,6 +41,9 @@ pub struct EnvDistribution {
     height: u32,
     total: f64,
 }
+
+/// Largest in-texel fraction of a sample (see [`EnvDistribution::sample`]).
+const MAX_FRACTION: f64 = 1.0 - 1.0 / 256.0;
 
 /// Clamps both axes: every query stays inside `[0, W] x [0, H]` anyway.
 const CLAMP: WrapMode = WrapMode::ClampToEdge;
@@ -110,7 +115,10 @@ impl EnvDistribution {
         let x = (f64::from(r.x.clamp(0.0, 1.0)) * self.total).min(self.total * (1.0 - 1e-12));
         let (k, c0, c1) = Self::invert(self.height, x, |j| self.rows_before(j));
         let j = k - 1;
-        let fv = ((x - c0) / (c1 - c0)).clamp(0.0, 1.0);
+        // Fractions stay clear of the texel's far edge: in f32, (j + 0.99999) / H can
+        // round onto the next texel, whose radiance (the sun's, say) would then be
+        // paired with this texel's density.
+        let fv = ((x - c0) / (c1 - c0)).clamp(0.0, MAX_FRACTION);
         let row = c1 - c0;
         // The row's own total from the table (equal to `row` up to rounding; the
         // conditional search must use the CDF it inverts).
@@ -118,7 +126,7 @@ impl EnvDistribution {
         let y = (f64::from(r.y.clamp(0.0, 1.0)) * rw).min(rw * (1.0 - 1e-12));
         let (k, r0, r1) = Self::invert(self.width, y, |i| self.row_prefix(j, i));
         let i = k - 1;
-        let fu = ((y - r0) / (r1 - r0)).clamp(0.0, 1.0);
+        let fu = ((y - r0) / (r1 - r0)).clamp(0.0, MAX_FRACTION);
         let uv = Vec2::new(
             ((f64::from(i) + fu) / f64::from(self.width)) as f32,
             ((f64::from(j) + fv) / f64::from(self.height)) as f32,
@@ -126,7 +134,7 @@ impl EnvDistribution {
         // The texel's probability mass, from the same table differences the search used.
         let mass = row / self.total * (r1 - r0) / rw;
         let pdf_uv = (mass * f64::from(self.width) * f64::from(self.height)) as f32;
-        UvSample { uv: uv.min(Vec2::splat(1.0 - f32::EPSILON)), pdf_uv }
+        UvSample { uv, pdf_uv, texel: (i, j) }
     }
 
     /// The density per unit `(u, v)` area at map position `uv`.
