@@ -15,6 +15,7 @@
 
 use super::write_atomically;
 use crate::camera::grid::PixelRect;
+use exr::meta::attribute::ChannelDescription;
 use exr::meta::header::Header;
 use exr::meta::MetaData;
 use exr::prelude::*;
@@ -225,24 +226,52 @@ fn window_text(b: &IntegerBounds) -> String {
     format!("{}x{} at {},{}", b.size.x(), b.size.y(), b.position.x(), b.position.y())
 }
 
-fn channel_text(h: &Header) -> String {
-    h.channels
-        .list
+fn channel_text(c: &ChannelDescription) -> String {
+    let ty = match c.sample_type {
+        SampleType::F16 => "half",
+        SampleType::F32 => "float",
+        SampleType::U32 => "uint",
+    };
+    if c.sampling == Vec2(1, 1) {
+        format!("{} ({ty})", c.name)
+    } else {
+        format!("{} ({ty}, sampling {}x{})", c.name, c.sampling.x(), c.sampling.y())
+    }
+}
+
+/// How `b`'s channels differ from `a`'s (named `first`): missing, extra or retyped ones.
+fn channel_difference(a: &Header, b: &Header, first: &str) -> String {
+    let (la, lb) = (&a.channels.list, &b.channels.list);
+    let find = |l: &[ChannelDescription], n: &Text| l.iter().find(|c| c.name == *n).cloned();
+    let list = |v: Vec<String>| v.join(", ");
+    let missing: Vec<String> =
+        la.iter().filter(|c| find(lb, &c.name).is_none()).map(|c| c.name.to_string()).collect();
+    let extra: Vec<String> =
+        lb.iter().filter(|c| find(la, &c.name).is_none()).map(|c| c.name.to_string()).collect();
+    let mut parts = Vec::new();
+    if !missing.is_empty() {
+        parts.push(format!("lacks channels {} that {first} has", list(missing)));
+    }
+    if !extra.is_empty() {
+        parts.push(format!("has channels {} that {first} lacks", list(extra)));
+    }
+    let retyped: Vec<(String, String)> = lb
         .iter()
-        .map(|c| {
-            let ty = match c.sample_type {
-                SampleType::F16 => "half",
-                SampleType::F32 => "float",
-                SampleType::U32 => "uint",
-            };
-            if c.sampling == Vec2(1, 1) {
-                format!("{} ({ty})", c.name)
-            } else {
-                format!("{} ({ty}, sampling {}x{})", c.name, c.sampling.x(), c.sampling.y())
-            }
+        .filter_map(|c| {
+            find(la, &c.name).filter(|o| o != c).map(|o| (channel_text(c), channel_text(&o)))
         })
-        .collect::<Vec<_>>()
-        .join(", ")
+        .collect();
+    if let Some((now, was)) = retyped.first() {
+        let more = match retyped.len() {
+            1 => String::new(),
+            n => format!(" (and {} more channels)", n - 1),
+        };
+        parts.push(format!("has {now} where {first} has {was}{more}"));
+    }
+    if parts.is_empty() {
+        parts.push(format!("channels differ from {first}'s"));
+    }
+    format!("{} (different --aov or --half?)", parts.join("; "))
 }
 
 /// An attribute value for a message: text quoted, numbers plain, the rest as `Debug`.
@@ -294,10 +323,7 @@ fn check_agrees(first: &TileHeader, tile: &TileHeader) -> Result<(), AssembleErr
         ));
     }
     if a.channels != b.channels {
-        return Err(mismatch(
-            &tile.path,
-            format!("channels [{}] differ from {name}'s [{}]", channel_text(b), channel_text(a)),
-        ));
+        return Err(mismatch(&tile.path, channel_difference(a, b, &name.to_string())));
     }
     // Custom attributes: compared by name (OpenEXR attribute names are unique).
     let others = |h: &Header| {
