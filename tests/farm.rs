@@ -311,7 +311,7 @@ fn bad_tile_sets_are_refused_naming_the_file() {
     let aov = tile("aov.exr", size, &["--tile", "1", "--tiles", "2,1", "--aov", "Z"]);
     refused(&[&t0, &aov], &aov, "has channels Z that");
     let half = tile("half.exr", size, &["--tile", "1", "--tiles", "2,1", "--half"]);
-    refused(&[&t0, &half], &half, "R (half) where");
+    refused(&[&t0, &half], &half, "A (half) where");
     let filt = tile("filt.exr", size, &["--tile", "1", "--tiles", "2,1", "--filter", "ewa"]);
     refused(&[&t0, &filt], &filt, "satrender.filter");
 
