@@ -1,6 +1,6 @@
 //! A serialisable summary of a loaded scene, printed by `satrender info`.
 
-use super::{LightKind, Projection, Scene};
+use super::{ExtensionSupport, ExtensionUse, LightKind, Projection, Scene};
 use crate::texture::{ColorSpace, Texels, WrapMode};
 use serde::Serialize;
 use std::fmt;
@@ -27,6 +27,8 @@ pub struct SceneInfo {
     pub lights: Vec<LightInfo>,
     /// World-space bounds, `None` for an empty scene.
     pub bounds: Option<BoundsInfo>,
+    /// The file's `extensionsUsed`, each `supported` or `ignored` with what is done.
+    pub extensions: Vec<ExtensionUse>,
     /// Wall-clock load time in milliseconds.
     pub load_time_ms: f64,
     /// Warnings met while loading.
@@ -161,6 +163,7 @@ impl SceneInfo {
                 min: scene.bounds.min.to_array(),
                 max: scene.bounds.max.to_array(),
             }),
+            extensions: scene.extensions.clone(),
             load_time_ms: load_time.as_secs_f64() * 1e3,
             warnings: scene.warnings.clone(),
         }
@@ -203,6 +206,14 @@ impl fmt::Display for SceneInfo {
                 b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]
             )?,
             None => writeln!(f, "bounds:    empty")?,
+        }
+        writeln!(f, "extensions: {}", self.extensions.len())?;
+        for e in &self.extensions {
+            let support = match e.support {
+                ExtensionSupport::Supported => "supported",
+                ExtensionSupport::Ignored => "ignored",
+            };
+            writeln!(f, "  {support:<9} {}: {}", e.name, e.note)?;
         }
         writeln!(f, "warnings:  {}", self.warnings.len())?;
         write!(f, "load time: {:.1} ms", self.load_time_ms)

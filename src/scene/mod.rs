@@ -277,6 +277,27 @@ pub struct Light {
     pub direction: Vec3,
 }
 
+/// Whether the renderer implements a glTF extension the file uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExtensionSupport {
+    /// The extension's meaning is implemented.
+    Supported,
+    /// The extension's data is not used; [`ExtensionUse::note`] says what is done instead.
+    Ignored,
+}
+
+/// One entry of the file's `extensionsUsed`, with what the renderer does with it.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct ExtensionUse {
+    /// Extension name, e.g. `KHR_materials_clearcoat`.
+    pub name: String,
+    /// Supported or ignored.
+    pub support: ExtensionSupport,
+    /// What is done with it (for an ignored one: what is done instead).
+    pub note: String,
+}
+
 /// A loaded scene.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
@@ -296,6 +317,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// World-space bounds of all meshes.
     pub bounds: Aabb,
+    /// The file's `extensionsUsed`, each marked supported or ignored.
+    pub extensions: Vec<ExtensionUse>,
     /// Non-fatal problems met while loading (also printed by the CLI).
     pub warnings: Vec<String>,
 }

@@ -32,6 +32,22 @@ pub(crate) enum Semantic {
     TexCoord,
     /// `COLOR_0`.
     Color,
+    /// `JOINTS_n`: unsigned byte or short joint indices.
+    Joints,
+    /// `WEIGHTS_n`: float or normalized unsigned skin weights.
+    Weights,
+    /// Animation sampler input: float seconds.
+    Time,
+    /// A rotation quaternion (animation output, instance ROTATION): float or
+    /// normalized integers.
+    Rotation,
+    /// A translation, scale or morph-target displacement: float, or integers under
+    /// KHR_mesh_quantization.
+    Vector3,
+    /// Morph weights (animation output): float or normalized integers.
+    Scalars,
+    /// Inverse bind matrices: float 4x4.
+    Matrix,
 }
 
 impl Semantic {
@@ -42,6 +58,13 @@ impl Semantic {
             Semantic::Tangent => "TANGENT",
             Semantic::TexCoord => "TEXCOORD",
             Semantic::Color => "COLOR",
+            Semantic::Joints => "JOINTS",
+            Semantic::Weights => "WEIGHTS",
+            Semantic::Time => "animation input",
+            Semantic::Rotation => "rotation",
+            Semantic::Vector3 => "translation/scale/displacement",
+            Semantic::Scalars => "morph weights",
+            Semantic::Matrix => "inverseBindMatrices",
         }
     }
 
@@ -55,24 +78,43 @@ impl Semantic {
             Semantic::Tangent => ty == Type::Vec4,
             Semantic::TexCoord => ty == Type::Vec2,
             Semantic::Color => matches!(ty, Type::Vec3 | Type::Vec4),
+            Semantic::Joints | Semantic::Weights | Semantic::Rotation => ty == Type::Vec4,
+            Semantic::Time | Semantic::Scalars => ty == Type::Scalar,
+            Semantic::Vector3 => ty == Type::Vec3,
+            Semantic::Matrix => ty == Type::Mat4,
         };
         if !type_ok {
             return Err(format!("{} cannot have type {}", self.name(), type_name(ty)));
         }
         let core = match self {
-            Semantic::Position | Semantic::Normal | Semantic::Tangent => ct == F32,
-            Semantic::TexCoord | Semantic::Color => {
+            Semantic::Position
+            | Semantic::Normal
+            | Semantic::Tangent
+            | Semantic::Time
+            | Semantic::Vector3
+            | Semantic::Matrix => ct == F32,
+            Semantic::TexCoord | Semantic::Color | Semantic::Weights => {
                 ct == F32 || (normalized && matches!(ct, U8 | U16))
+            }
+            Semantic::Joints => !normalized && matches!(ct, U8 | U16),
+            Semantic::Rotation | Semantic::Scalars => {
+                ct == F32 || (normalized && matches!(ct, I8 | U8 | I16 | U16))
             }
         };
         if core {
             return Ok(false);
         }
         let quantized = match self {
-            Semantic::Position => matches!(ct, I8 | U8 | I16 | U16),
+            Semantic::Position | Semantic::Vector3 => matches!(ct, I8 | U8 | I16 | U16),
             Semantic::Normal | Semantic::Tangent => normalized && matches!(ct, I8 | I16),
             Semantic::TexCoord => matches!(ct, I8 | U8 | I16 | U16),
-            Semantic::Color => false,
+            Semantic::Color
+            | Semantic::Joints
+            | Semantic::Weights
+            | Semantic::Time
+            | Semantic::Rotation
+            | Semantic::Scalars
+            | Semantic::Matrix => false,
         };
         if quantized {
             Ok(true)

@@ -2,6 +2,7 @@
 //! the JSON document itself with its version and required extensions checked.
 
 use super::error::{Diag, SceneError};
+use super::extensions::SUPPORTED;
 use gltf::json::Root;
 
 /// `glTF` in ASCII, the first four bytes of every `.glb`.
@@ -11,13 +12,6 @@ const CHUNK_JSON: u32 = 0x4E4F_534A;
 /// Chunk type of the binary chunk (`BIN\0` in ASCII, little-endian).
 const CHUNK_BIN: u32 = 0x004E_4942;
 
-/// Extensions whose meaning this loader implements; any of them may be required.
-pub(crate) const SUPPORTED_EXTENSIONS: &[&str] = &[
-    "KHR_mesh_quantization",
-    "KHR_texture_transform",
-    "KHR_materials_emissive_strength",
-    "KHR_lights_punctual",
-];
 
 /// The two parts of a glTF asset before any resource is resolved.
 pub(crate) struct Container<'a> {
@@ -129,7 +123,7 @@ pub(crate) fn parse_json(json: &[u8], diag: &Diag) -> Result<Root, SceneError> {
 
 fn check_required_extensions(root: &Root, diag: &Diag) -> Result<(), SceneError> {
     for ext in &root.extensions_required {
-        if SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+        if SUPPORTED.iter().any(|(name, _)| name == ext) {
             continue;
         }
         let advice = if ext == "KHR_draco_mesh_compression" {

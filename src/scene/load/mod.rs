@@ -17,8 +17,11 @@ mod buffers;
 mod cameras;
 mod container;
 mod error;
+mod extensions;
+mod features;
 mod geometry;
 mod images;
+mod instancing;
 mod lights;
 mod materials;
 mod nodes;
@@ -34,6 +37,7 @@ use super::{Aabb, Material, Scene};
 use accessor::AccessorSource;
 use error::Diag;
 use geometry::{GeometryStats, PrimitiveJob};
+use glam::Mat4;
 use std::path::Path;
 
 /// Default [`LoadOptions::max_triangles`]: 30 M world-space triangles, about 10 GB with
@@ -41,16 +45,20 @@ use std::path::Path;
 pub const DEFAULT_MAX_TRIANGLES: u64 = 30_000_000;
 
 /// An upper bound of the world-space triangles `placed` nodes instance, from accessor
-/// counts alone (index count / 3, or vertex count / 3 without indices), saturating.
+/// counts alone (index count / 3, or vertex count / 3 without indices, times the
+/// node's EXT_mesh_gpu_instancing instance count), saturating.
 fn triangle_estimate(root: &gltf::json::Root, placed: &[nodes::Placed]) -> u64 {
     let count = |i: gltf::json::Index<gltf::json::Accessor>| {
         root.accessors.get(i.value()).map_or(0, |a| a.count.0)
     };
     placed
         .iter()
-        .filter_map(|p| root.nodes.get(p.node)?.mesh.and_then(|m| root.meshes.get(m.value())))
-        .flat_map(|mesh| &mesh.primitives)
-        .map(|prim| {
+        .filter_map(|p| {
+            let mesh = root.nodes.get(p.node)?.mesh.and_then(|m| root.meshes.get(m.value()))?;
+            Some((mesh, instancing::instance_count(root, p.node)))
+        })
+        .flat_map(|(mesh, copies)| mesh.primitives.iter().map(move |prim| (prim, copies)))
+        .map(|(prim, copies)| {
             let n = match prim.indices {
                 Some(i) => count(i),
                 None => prim
@@ -58,7 +66,7 @@ fn triangle_estimate(root: &gltf::json::Root, placed: &[nodes::Placed]) -> u64 {
                     .get(&gltf::json::validation::Checked::Valid(gltf::Semantic::Positions))
                     .map_or(0, |&i| count(i)),
             };
-            n / 3
+            (n / 3).saturating_mul(copies)
         })
         .fold(0u64, u64::saturating_add)
 }
@@ -110,6 +118,8 @@ pub fn load_from_slice(
     let expect_glb = Path::new(name).extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     let parts = container::split(bytes, expect_glb, &diag)?;
     let root = container::parse_json(parts.json, &diag)?;
+    let extensions = extensions::classify(&root, &mut diag)?;
+    features::warn_ignored(&root, &mut diag)?;
     let buffers = buffers::Buffers::load(&root, parts.bin, base, options.max_bytes, &diag)?;
 
     // Materials first: they decide which images are decoded and in which colour
@@ -143,6 +153,7 @@ pub fn load_from_slice(
     for p in &placed {
         let node = &root.nodes[p.node];
         let Some(m) = node.mesh.map(|m| m.value()) else { continue };
+        let copies = instancing::transforms(&src, p.node, quantization, &diag)?;
         let gltf_mesh = root.meshes.get(m).ok_or_else(|| {
             diag.json(
                 format!("nodes[{}].mesh", p.node),
@@ -170,16 +181,26 @@ pub fn load_from_slice(
                 gltf_mesh.name.as_deref().unwrap_or(&format!("meshes[{m}]")),
             );
             let normal_map_set = materials[material].normal_texture.as_ref().map(|t| t.tex_coord);
-            let job = PrimitiveJob {
-                mesh: m,
-                primitive: k,
-                world: p.world,
-                name,
-                material,
-                normal_map_set,
+            let worlds: Vec<(Mat4, String)> = match &copies {
+                None => vec![(p.world, name)],
+                Some(instances) => instances
+                    .iter()
+                    .enumerate()
+                    .map(|(i, t)| (p.world * *t, format!("{name}#{i}")))
+                    .collect(),
             };
-            if let Some(mesh) = geometry::build(&src, &job, quantization, &mut stats, &diag)? {
-                meshes.push(mesh);
+            for (world, name) in worlds {
+                let job = PrimitiveJob {
+                    mesh: m,
+                    primitive: k,
+                    world,
+                    name,
+                    material,
+                    normal_map_set,
+                };
+                if let Some(mesh) = geometry::build(&src, &job, quantization, &mut stats, &diag)? {
+                    meshes.push(mesh);
+                }
             }
         }
     }
@@ -202,6 +223,7 @@ pub fn load_from_slice(
         cameras,
         lights,
         bounds,
+        extensions,
         warnings: diag.warnings,
     })
 }

@@ -1,0 +1,134 @@
+//! What the loader does with each entry of `extensionsUsed`: every extension is
+//! either implemented or named in one warning that says what is drawn instead, so a
+//! file never renders differently from its author's intent without a message.
+
+use super::error::{Diag, SceneError};
+use crate::scene::{ExtensionSupport, ExtensionUse};
+use gltf::json::Root;
+
+/// Extensions whose meaning this loader implements, with what is done; any of them
+/// may also be required.
+pub(crate) const SUPPORTED: &[(&str, &str)] = &[
+    ("KHR_mesh_quantization", "integer vertex attributes are decoded"),
+    ("KHR_texture_transform", "UV offset, rotation, scale and texCoord override are applied"),
+    ("KHR_materials_emissive_strength", "emissive colour is scaled by the strength"),
+    ("KHR_lights_punctual", "directional, point and spot lights are used"),
+    (
+        "EXT_mesh_gpu_instancing",
+        "every instance's TRANSLATION/ROTATION/SCALE is applied (instances are expanded into copies)",
+    ),
+];
+
+/// What is drawn instead, for extensions that are known but not implemented.
+fn ignored_note(name: &str) -> &'static str {
+    match name {
+        "KHR_materials_pbrSpecularGlossiness" => {
+            "materials are shaded with their metallic-roughness values (glTF defaults where the file has none)"
+        }
+        "KHR_materials_transmission" | "KHR_materials_diffuse_transmission" => {
+            "surfaces are rendered opaque (no light passes through them)"
+        }
+        "KHR_materials_volume" => "no refraction or Beer-Lambert attenuation inside volumes",
+        "KHR_materials_unlit" => "unlit materials are shaded as lit metallic-roughness materials",
+        "KHR_materials_clearcoat"
+        | "KHR_materials_sheen"
+        | "KHR_materials_specular"
+        | "KHR_materials_ior"
+        | "KHR_materials_iridescence"
+        | "KHR_materials_anisotropy"
+        | "KHR_materials_dispersion" => "the base metallic-roughness material is shaded without this layer",
+        "KHR_materials_variants" => {
+            "every primitive uses its default material; variants cannot be selected"
+        }
+        "KHR_draco_mesh_compression" => {
+            "the uncompressed fallback accessors are used (Draco data cannot be decoded)"
+        }
+        "EXT_meshopt_compression" => {
+            "the uncompressed fallback buffers are used (meshopt data cannot be decoded)"
+        }
+        "KHR_texture_basisu" | "EXT_texture_webp" | "EXT_texture_avif" | "MSFT_texture_dds" => {
+            "textures use their PNG/JPEG source image (this image format cannot be decoded)"
+        }
+        "KHR_animation_pointer" => "animated material, camera and light properties are not applied",
+        "MSFT_lod" => "only the full-detail level of each node is drawn",
+        "EXT_lights_image_based" => "the image-based light is not used (default sky lighting)",
+        "KHR_xmp_json_ld" | "KHR_xmp" | "ADOBE_materials_thin_transparency" => {
+            "metadata or authoring data only: no effect on the image"
+        }
+        _ => "unknown to satrender: its data is not read",
+    }
+}
+
+/// Classifies every `extensionsUsed` entry, in file order without duplicates, and
+/// warns once for each ignored one.
+pub(crate) fn classify(root: &Root, diag: &mut Diag) -> Result<Vec<ExtensionUse>, SceneError> {
+    let mut out: Vec<ExtensionUse> = Vec::new();
+    for name in &root.extensions_used {
+        if out.iter().any(|e| &e.name == name) {
+            continue;
+        }
+        let entry = match SUPPORTED.iter().find(|(n, _)| n == name) {
+            Some((_, note)) => ExtensionUse {
+                name: name.clone(),
+                support: ExtensionSupport::Supported,
+                note: (*note).to_owned(),
+            },
+            None => {
+                let note = ignored_note(name);
+                diag.warn(format!("extensionsUsed lists {name}, which is ignored: {note}"))?;
+                ExtensionUse {
+                    name: name.clone(),
+                    support: ExtensionSupport::Ignored,
+                    note: note.to_owned(),
+                }
+            }
+        };
+        out.push(entry);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root_with(used: &[&str]) -> Root {
+        let json = serde_json::json!({
+            "asset": {"version": "2.0"},
+            "extensionsUsed": used,
+        });
+        serde_json::from_value(json).unwrap_or_else(|e| panic!("test JSON: {e}"))
+    }
+
+    #[test]
+    fn every_entry_is_classified_and_ignored_ones_warn_once() {
+        let root = root_with(&[
+            "KHR_texture_transform",
+            "KHR_materials_sheen",
+            "VENDOR_something",
+            "KHR_materials_sheen",
+        ]);
+        let mut diag = Diag::new("t.gltf", false);
+        let ext = classify(&root, &mut diag).unwrap();
+        let got: Vec<(&str, ExtensionSupport)> =
+            ext.iter().map(|e| (e.name.as_str(), e.support)).collect();
+        assert_eq!(
+            got,
+            vec![
+                ("KHR_texture_transform", ExtensionSupport::Supported),
+                ("KHR_materials_sheen", ExtensionSupport::Ignored),
+                ("VENDOR_something", ExtensionSupport::Ignored),
+            ]
+        );
+        assert_eq!(diag.warnings.len(), 2);
+        assert!(diag.warnings[0].contains("KHR_materials_sheen"), "{:?}", diag.warnings);
+        assert!(diag.warnings[1].contains("unknown"), "{:?}", diag.warnings);
+    }
+
+    #[test]
+    fn strict_loading_refuses_an_ignored_extension() {
+        let root = root_with(&["KHR_materials_clearcoat"]);
+        let mut diag = Diag::new("t.gltf", true);
+        assert!(classify(&root, &mut diag).is_err());
+    }
+}
