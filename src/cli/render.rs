@@ -127,6 +127,42 @@ pub struct RenderArgs {
     /// No output except errors.
     #[arg(short, long, conflicts_with = "verbose")]
     pub quiet: bool,
+    /// Time in seconds at which the animation is evaluated (node TRS, skins, morph weights).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Animation to apply, by index or name (default: the file's first animation).
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub animation: Option<String>,
+    /// Render frames A to B (inclusive) at time frame / --fps, to OUT.####.exr (and
+    /// PNG.####.png); textures are loaded and prepared once for all frames.
+    #[arg(long, value_name = "A..B", value_parser = parse_frames, conflicts_with = "time")]
+    pub frames: Option<(u32, u32)>,
+    /// Frames per second of --frames.
+    #[arg(long, default_value_t = 24.0, requires = "frames")]
+    pub fps: f32,
+}
+
+fn parse_frames(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (a, b) = s.split_once("..").ok_or("expected A..B, e.g. 0..48")?;
+    let a: u32 = a.trim().parse().map_err(|e| format!("first frame: {e}"))?;
+    let b: u32 = b.trim().parse().map_err(|e| format!("last frame: {e}"))?;
+    if b < a {
+        return Err(format!("the last frame {b} is before the first {a}"));
+    }
+    if b - a >= 100_000 {
+        return Err("at most 100000 frames".into());
+    }
+    Ok((a, b))
+}
+
+/// `OUT.exr` -> `OUT.0007.exr` (the frame number before the extension).
+fn frame_path(path: &std::path::Path, frame: u32) -> PathBuf {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}.{frame:04}.{}", ext.to_string_lossy()),
+        None => format!("{stem}.{frame:04}"),
+    };
+    path.with_file_name(name)
 }
 
 fn parse_crop(s: &str) -> std::result::Result<PixelRect, String> {
@@ -165,11 +201,6 @@ fn pick_camera<'s>(
 
 /// Runs `satrender render`.
 pub fn run(args: RenderArgs) -> Result<()> {
-    let say = |level: u8, msg: &str| {
-        if !args.quiet && args.verbose >= level {
-            eprintln!("{msg}");
-        }
-    };
     if args.spp == 0 || args.spp > MAX_SPP {
         bail!("--spp must be between 1 and {MAX_SPP}");
     }
@@ -190,21 +221,98 @@ pub fn run(args: RenderArgs) -> Result<()> {
         check_output_path(p).context("preview")?;
     }
 
-    let t_load = Instant::now();
-    let options = LoadOptions::default();
-    let scene = match &args.scene {
-        Some(path) => scene::load(path, &options)?,
-        None => scene::load_from_slice(DEFAULT_SCENE, "<built-in default scene>", None, &options)?,
+    if !(args.fps > 0.0 && args.fps.is_finite()) {
+        bail!("--fps must be a positive number");
+    }
+    // (frame number, time): one unnumbered frame at --time, or --frames at --fps.
+    let frames: Vec<(Option<u32>, f32)> = match args.frames {
+        None => vec![(None, args.time)],
+        Some((a, b)) => (a..=b).map(|f| (Some(f), f as f32 / args.fps)).collect(),
     };
-    for w in &scene.warnings {
-        say(0, &format!("satrender: warning: {w}"));
+    let times: Vec<f32> = frames.iter().map(|f| f.1).collect();
+    let options = LoadOptions {
+        time: args.time,
+        animation: args.animation.clone(),
+        ..LoadOptions::default()
+    };
+    let mut next = 0usize;
+    let mut t_load = Instant::now();
+    let each = |scene: Scene| -> Result<()> {
+        let frame = frames.get(next).and_then(|f| f.0);
+        let (output, preview) = match frame {
+            None => (args.output.clone(), args.preview.clone()),
+            Some(f) => {
+                (frame_path(&args.output, f), args.preview.as_deref().map(|p| frame_path(p, f)))
+            }
+        };
+        let load_seconds = t_load.elapsed().as_secs_f64();
+        render_loaded(
+            &args,
+            scene,
+            &output,
+            preview.as_deref(),
+            backend,
+            &aovs,
+            next == 0,
+            load_seconds,
+        )?;
+        next += 1;
+        t_load = Instant::now();
+        Ok(())
+    };
+    match &args.scene {
+        Some(path) => scene::load_sequence(path, &options, &times, each)?,
+        None => scene::load_sequence_from_slice(
+            DEFAULT_SCENE,
+            "<built-in default scene>",
+            None,
+            &options,
+            &times,
+            each,
+        )?,
+    }
+    Ok(())
+}
+
+/// Renders one loaded (posed) scene to `output` (and `preview`); `first` prints the
+/// loader's warnings (later frames repeat them).
+#[allow(clippy::too_many_arguments)]
+fn render_loaded(
+    args: &RenderArgs,
+    scene: Scene,
+    output: &std::path::Path,
+    preview: Option<&std::path::Path>,
+    backend: Backend,
+    aovs: &[Aov],
+    first: bool,
+    load_seconds: f64,
+) -> Result<()> {
+    let say = |level: u8, msg: &str| {
+        if !args.quiet && args.verbose >= level {
+            eprintln!("{msg}");
+        }
+    };
+    check_output_path(output).context("output")?;
+    if let Some(p) = preview {
+        check_output_path(p).context("preview")?;
+    }
+    if first {
+        for w in &scene.warnings {
+            say(0, &format!("satrender: warning: {w}"));
+        }
+    }
+    if let Some(a) = scene.animation.and_then(|i| scene.animations.get(i)) {
+        say(
+            1,
+            &format!("animation '{}' ({:.3} s long) at {:.3} s", a.name, a.duration, scene.time),
+        );
     }
     say(
         1,
         &format!(
             "loaded {} in {:.2} s: {} meshes, {} triangles, {} textures, {} cameras, {} lights",
             scene.source,
-            t_load.elapsed().as_secs_f64(),
+            load_seconds,
             scene.meshes.len(),
             scene.triangle_count(),
             scene.textures.len(),
@@ -291,16 +399,20 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(c) = scene_camera {
         extra.push(("camera".into(), c.name.clone()));
     }
+    if let Some(a) = scene.animation.and_then(|i| scene.animations.get(i)) {
+        extra.push(("animation".into(), a.name.clone()));
+        extra.push(("time".into(), format!("{}", scene.time)));
+    }
     let exr_options = ExrOptions {
-        aovs,
+        aovs: aovs.to_vec(),
         half: args.half,
         spp: args.spp,
         render_seconds: stats.seconds,
         world_to_camera: camera.world_to_camera(),
         extra,
     };
-    write_exr(&film, &args.output, &exr_options)?;
-    if let Some(p) = &args.preview {
+    write_exr(&film, output, &exr_options)?;
+    if let Some(p) = preview {
         write_png(&film, p, args.exposure)?;
     }
     say(0, &format!(
@@ -315,7 +427,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         stats.rays_per_second() / 1e6,
         stats.camera_rays,
         stats.shadow_rays,
-        args.output.display()
+        output.display()
     ));
     Ok(())
 }

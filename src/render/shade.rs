@@ -88,15 +88,7 @@ fn continue_ray(ray: &Ray, t: f32) -> Ray {
 
 /// Whether any texture of `material` reads TEXCOORD_`set`.
 fn uses_uv_set(material: &Material, set: usize) -> bool {
-    [
-        &material.base_color_texture,
-        &material.metallic_roughness_texture,
-        &material.normal_texture,
-        &material.occlusion_texture,
-        &material.emissive_texture,
-    ]
-    .iter()
-    .any(|t| t.as_ref().is_some_and(|t| t.tex_coord == set))
+    material.textures().any(|t| t.tex_coord == set)
 }
 
 /// Offset scale for shadow-ray origins: a few float ulps at the point's magnitude.
@@ -309,8 +301,11 @@ impl ShadeContext<'_> {
         if nv < 1e-3 {
             n = (n + v * (1e-3 - nv)).normalize_or(ng);
         }
-        let brdf =
-            MetalRoughBrdf::new(params.base_color.truncate(), params.metallic, params.roughness);
+        if params.unlit {
+            // KHR_materials_unlit: the base colour is the radiance.
+            return (params.base_color.truncate(), n);
+        }
+        let brdf = MetalRoughBrdf::for_surface(params);
         let mut color = params.emissive
             + self.lighting.ambient * params.occlusion * brdf.ambient_albedo(n.dot(v));
         let eps = offset_scale(sp.position);

@@ -1,6 +1,6 @@
 //! A serialisable summary of a loaded scene, printed by `satrender info`.
 
-use super::{ExtensionSupport, ExtensionUse, LightKind, Projection, Scene};
+use super::{AnimationInfo, ExtensionSupport, ExtensionUse, LightKind, Projection, Scene};
 use crate::texture::{ColorSpace, Texels, WrapMode};
 use serde::Serialize;
 use std::fmt;
@@ -29,6 +29,12 @@ pub struct SceneInfo {
     pub bounds: Option<BoundsInfo>,
     /// The file's `extensionsUsed`, each `supported` or `ignored` with what is done.
     pub extensions: Vec<ExtensionUse>,
+    /// The file's animations (name, duration in seconds).
+    pub animations: Vec<AnimationInfo>,
+    /// Index of the animation applied, if any.
+    pub animation: Option<usize>,
+    /// Time at which it was evaluated, in seconds.
+    pub time: f32,
     /// Wall-clock load time in milliseconds.
     pub load_time_ms: f64,
     /// Warnings met while loading.
@@ -164,6 +170,9 @@ impl SceneInfo {
                 max: scene.bounds.max.to_array(),
             }),
             extensions: scene.extensions.clone(),
+            animations: scene.animations.clone(),
+            animation: scene.animation,
+            time: scene.time,
             load_time_ms: load_time.as_secs_f64() * 1e3,
             warnings: scene.warnings.clone(),
         }
@@ -214,6 +223,15 @@ impl fmt::Display for SceneInfo {
                 ExtensionSupport::Ignored => "ignored",
             };
             writeln!(f, "  {support:<9} {}: {}", e.name, e.note)?;
+        }
+        writeln!(f, "animations: {}", self.animations.len())?;
+        for (i, a) in self.animations.iter().enumerate() {
+            let applied = if self.animation == Some(i) {
+                format!("  (applied at {} s)", self.time)
+            } else {
+                String::new()
+            };
+            writeln!(f, "  {i} {} {:.3} s{applied}", a.name, a.duration)?;
         }
         writeln!(f, "warnings:  {}", self.warnings.len())?;
         write!(f, "load time: {:.1} ms", self.load_time_ms)

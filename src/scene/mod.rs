@@ -7,7 +7,10 @@
 pub mod info;
 pub mod load;
 
-pub use load::{load, load_from_slice, LoadOptions, SceneError};
+pub use load::{
+    load, load_from_slice, load_sequence, load_sequence_from_slice, AnimationInfo, LoadOptions,
+    SceneError,
+};
 
 use crate::accel::TriangleMesh;
 use crate::texture::Texture;
@@ -178,6 +181,65 @@ pub struct Material {
     pub alpha_cutoff: f32,
     /// Whether back faces are shaded as front faces.
     pub double_sided: bool,
+    /// `KHR_materials_unlit`: the base colour is the emitted radiance; no lighting.
+    pub unlit: bool,
+    /// `KHR_materials_ior`: index of refraction of the dielectric part (1.5 when absent).
+    pub ior: f32,
+    /// `KHR_materials_specular`: dielectric specular layer strength and F0 tint.
+    pub specular: Specular,
+    /// `KHR_materials_pbrSpecularGlossiness`, converted to metallic-roughness per point
+    /// at shading time; its diffuse texture is in [`Material::base_color_texture`].
+    pub specular_glossiness: Option<SpecularGlossiness>,
+}
+
+impl Material {
+    /// Every texture the material reads, core and extension slots alike.
+    pub fn textures(&self) -> impl Iterator<Item = &TextureRef> {
+        [
+            &self.base_color_texture,
+            &self.metallic_roughness_texture,
+            &self.normal_texture,
+            &self.occlusion_texture,
+            &self.emissive_texture,
+            &self.specular.texture,
+            &self.specular.color_texture,
+        ]
+        .into_iter()
+        .chain(self.specular_glossiness.as_ref().map(|sg| &sg.texture))
+        .flatten()
+    }
+}
+
+/// `KHR_materials_specular` (strength in the texture's A channel, colour in RGB).
+#[derive(Clone, Debug)]
+pub struct Specular {
+    /// `specularFactor`.
+    pub factor: f32,
+    /// `specularTexture` (linear; alpha channel used).
+    pub texture: Option<TextureRef>,
+    /// `specularColorFactor` (linear RGB).
+    pub color_factor: Vec3,
+    /// `specularColorTexture` (sRGB-encoded, decoded to linear).
+    pub color_texture: Option<TextureRef>,
+}
+
+impl Default for Specular {
+    fn default() -> Self {
+        Self { factor: 1.0, texture: None, color_factor: Vec3::ONE, color_texture: None }
+    }
+}
+
+/// `KHR_materials_pbrSpecularGlossiness` factors and its specular-glossiness texture.
+#[derive(Clone, Debug)]
+pub struct SpecularGlossiness {
+    /// `diffuseFactor` (linear RGBA).
+    pub diffuse_factor: Vec4,
+    /// `specularFactor` (linear RGB).
+    pub specular_factor: Vec3,
+    /// `glossinessFactor`.
+    pub glossiness_factor: f32,
+    /// `specularGlossinessTexture`: sRGB specular in RGB, linear glossiness in A.
+    pub texture: Option<TextureRef>,
 }
 
 impl Default for Material {
@@ -200,6 +262,10 @@ impl Default for Material {
             alpha_mode: AlphaMode::Opaque,
             alpha_cutoff: 0.5,
             double_sided: false,
+            unlit: false,
+            ior: 1.5,
+            specular: Specular::default(),
+            specular_glossiness: None,
         }
     }
 }
@@ -319,6 +385,12 @@ pub struct Scene {
     pub bounds: Aabb,
     /// The file's `extensionsUsed`, each marked supported or ignored.
     pub extensions: Vec<ExtensionUse>,
+    /// The file's animations.
+    pub animations: Vec<AnimationInfo>,
+    /// Index into [`Scene::animations`] of the animation applied, if any.
+    pub animation: Option<usize>,
+    /// Time in seconds at which the animation was evaluated.
+    pub time: f32,
     /// Non-fatal problems met while loading (also printed by the CLI).
     pub warnings: Vec<String>,
 }

@@ -26,6 +26,9 @@ pub struct MetalRoughBrdf {
     pub c_diff: Vec3,
     /// Specular reflectance at normal incidence `F0`.
     pub f0: Vec3,
+    /// Specular reflectance at grazing incidence `F90` (1 except under
+    /// `KHR_materials_specular`, whose strength scales the dielectric Fresnel term).
+    pub f90: Vec3,
     /// Perceptual roughness (clamped to `[0, 1]`).
     pub roughness: f32,
     /// `alpha = roughness^2`, at least `MIN_ALPHA`.
@@ -41,6 +44,7 @@ impl MetalRoughBrdf {
         Self {
             c_diff: base.lerp(Vec3::ZERO, metallic),
             f0: Vec3::splat(0.04).lerp(base, metallic),
+            f90: Vec3::ONE,
             roughness,
             alpha: (roughness * roughness).max(MIN_ALPHA),
         }
@@ -60,7 +64,7 @@ impl MetalRoughBrdf {
         }
         let n_h = n.dot(h).max(0.0);
         let v_h = v.dot(h).abs();
-        let f = self.f0 + (Vec3::ONE - self.f0) * (1.0 - v_h).powi(5);
+        let f = self.f0 + (self.f90 - self.f0) * (1.0 - v_h).powi(5);
         let a2 = self.alpha * self.alpha;
         let d_den = n_h * n_h * (a2 - 1.0) + 1.0;
         let d = a2 / (PI * d_den * d_den);
@@ -81,7 +85,7 @@ impl MetalRoughBrdf {
         let rr: [f32; 4] = std::array::from_fn(|i| r * c0[i] + c1[i]);
         let a004 = (rr[0] * rr[0]).min((-9.28 * n_v).exp2()) * rr[0] + rr[1];
         let (a, b) = (-1.04 * a004 + rr[2], 1.04 * a004 + rr[3]);
-        self.c_diff + self.f0 * a + Vec3::splat(b)
+        self.c_diff + self.f0 * a + self.f90 * b
     }
 }
 

@@ -1,6 +1,8 @@
 //! A glTF material at one point: factors x vertex colour x filtered textures
 //! (glTF 2.0 specification, section 3.9).
 
+use super::dielectric::f0_from_ior;
+use super::spec_gloss::to_metallic_roughness;
 use crate::scene::{Material, TextureRef};
 use glam::{Vec3, Vec4};
 
@@ -20,6 +22,13 @@ pub struct SurfaceParams {
     pub occlusion: f32,
     /// Emitted radiance: factor x strength x texture.
     pub emissive: Vec3,
+    /// `KHR_materials_unlit`: the base colour is the radiance, no lighting.
+    pub unlit: bool,
+    /// Dielectric normal-incidence reflectance from `KHR_materials_ior` and the
+    /// `KHR_materials_specular` colour (`min(f0(ior) * colour, 1)`; 0.04 by default).
+    pub dielectric_f0: Vec3,
+    /// `KHR_materials_specular` strength (factor x texture A; 1 by default).
+    pub specular_weight: f32,
 }
 
 /// Evaluates `material` with vertex colour `vertex_color`; `sample` returns a texture's
@@ -54,7 +63,40 @@ pub fn evaluate(
             emissive *= t.truncate();
         }
     }
-    SurfaceParams { base_color, metallic, roughness, normal_ts, occlusion, emissive }
+    let spec = &material.specular;
+    let mut specular_weight = spec.factor;
+    if let Some(t) = look(&spec.texture) {
+        specular_weight *= t.w;
+    }
+    let mut specular_color = spec.color_factor;
+    if let Some(t) = look(&spec.color_texture) {
+        specular_color *= t.truncate();
+    }
+    let dielectric_f0 = (specular_color * f0_from_ior(material.ior)).min(Vec3::ONE);
+    if let Some(sg) = &material.specular_glossiness {
+        // The diffuse colour is in the base colour slot (factor x texture x COLOR_0).
+        let mut specular = sg.specular_factor;
+        let mut glossiness = sg.glossiness_factor;
+        if let Some(t) = look(&sg.texture) {
+            specular *= t.truncate();
+            glossiness *= t.w;
+        }
+        let (base, m, r) = to_metallic_roughness(base_color.truncate(), specular, glossiness);
+        base_color = base.extend(base_color.w);
+        metallic = m;
+        roughness = r;
+    }
+    SurfaceParams {
+        base_color,
+        metallic,
+        roughness,
+        normal_ts,
+        occlusion,
+        emissive,
+        unlit: material.unlit,
+        dielectric_f0,
+        specular_weight,
+    }
 }
 
 #[cfg(test)]

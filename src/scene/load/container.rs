@@ -12,7 +12,6 @@ const CHUNK_JSON: u32 = 0x4E4F_534A;
 /// Chunk type of the binary chunk (`BIN\0` in ASCII, little-endian).
 const CHUNK_BIN: u32 = 0x004E_4942;
 
-
 /// The two parts of a glTF asset before any resource is resolved.
 pub(crate) struct Container<'a> {
     /// The JSON text.

@@ -80,7 +80,7 @@ pub enum SceneError {
 }
 
 /// Builds errors and collects warnings for one file being loaded.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(crate) struct Diag {
     /// The file name used in every message.
     pub file: String,

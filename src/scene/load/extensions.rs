@@ -13,6 +13,16 @@ pub(crate) const SUPPORTED: &[(&str, &str)] = &[
     ("KHR_texture_transform", "UV offset, rotation, scale and texCoord override are applied"),
     ("KHR_materials_emissive_strength", "emissive colour is scaled by the strength"),
     ("KHR_lights_punctual", "directional, point and spot lights are used"),
+    ("KHR_materials_unlit", "the base colour is drawn as it is, without lighting"),
+    ("KHR_materials_ior", "the index of refraction sets the dielectric Fresnel reflectance F0"),
+    (
+        "KHR_materials_specular",
+        "specular strength and colour scale the dielectric Fresnel term (F0 and F90)",
+    ),
+    (
+        "KHR_materials_pbrSpecularGlossiness",
+        "converted to metallic-roughness per shading point (Khronos convert-between-workflows)",
+    ),
     (
         "EXT_mesh_gpu_instancing",
         "every instance's TRANSLATION/ROTATION/SCALE is applied (instances are expanded into copies)",
@@ -22,21 +32,17 @@ pub(crate) const SUPPORTED: &[(&str, &str)] = &[
 /// What is drawn instead, for extensions that are known but not implemented.
 fn ignored_note(name: &str) -> &'static str {
     match name {
-        "KHR_materials_pbrSpecularGlossiness" => {
-            "materials are shaded with their metallic-roughness values (glTF defaults where the file has none)"
-        }
         "KHR_materials_transmission" | "KHR_materials_diffuse_transmission" => {
             "surfaces are rendered opaque (no light passes through them)"
         }
         "KHR_materials_volume" => "no refraction or Beer-Lambert attenuation inside volumes",
-        "KHR_materials_unlit" => "unlit materials are shaded as lit metallic-roughness materials",
         "KHR_materials_clearcoat"
         | "KHR_materials_sheen"
-        | "KHR_materials_specular"
-        | "KHR_materials_ior"
         | "KHR_materials_iridescence"
         | "KHR_materials_anisotropy"
-        | "KHR_materials_dispersion" => "the base metallic-roughness material is shaded without this layer",
+        | "KHR_materials_dispersion" => {
+            "the base metallic-roughness material is shaded without this layer"
+        }
         "KHR_materials_variants" => {
             "every primitive uses its default material; variants cannot be selected"
         }

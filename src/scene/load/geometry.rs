@@ -5,6 +5,8 @@
 
 use super::accessor::{AccessorSource, Floats, Semantic};
 use super::error::{Diag, SceneError};
+use super::morph::{self, Morphable};
+use super::skin;
 use super::tangents;
 use super::topology;
 use crate::scene::Mesh;
@@ -28,7 +30,7 @@ pub(crate) struct GeometryStats {
 }
 
 /// One primitive instance to build.
-pub(crate) struct PrimitiveJob {
+pub(crate) struct PrimitiveJob<'a> {
     /// `meshes[mesh]`.
     pub mesh: usize,
     /// `.primitives[primitive]`.
@@ -41,6 +43,11 @@ pub(crate) struct PrimitiveJob {
     pub material: usize,
     /// TEXCOORD set of the material's normal map, when it has one (tangents needed).
     pub normal_map_set: Option<usize>,
+    /// Morph target weights (empty: none).
+    pub morph_weights: &'a [f32],
+    /// World-space joint matrices of the node's skin; when present they replace
+    /// `world` (spec 3.7.3).
+    pub joints: Option<&'a [Mat4]>,
 }
 
 fn vec3s(f: &Floats) -> Vec<Vec3> {
@@ -51,7 +58,7 @@ fn vec3s(f: &Floats) -> Vec<Vec3> {
 /// without triangles.
 pub(crate) fn build(
     src: &AccessorSource<'_>,
-    job: &PrimitiveJob,
+    job: &PrimitiveJob<'_>,
     quantization_declared: bool,
     stats: &mut GeometryStats,
     diag: &Diag,
@@ -102,7 +109,7 @@ pub(crate) fn build(
         }
         Ok(f)
     };
-    let positions_local = vec3s(&read(Semantic::Position, pos_index, "POSITION")?);
+    let mut positions_local = vec3s(&read(Semantic::Position, pos_index, "POSITION")?);
     let n = positions_local.len();
     let same_count = |f: Floats, name: &str| -> Result<Floats, SceneError> {
         if f.count() != n {
@@ -113,15 +120,27 @@ pub(crate) fn build(
         }
         Ok(f)
     };
-    let normals_local = match attribute(&GltfSemantic::Normals) {
+    let mut normals_local = match attribute(&GltfSemantic::Normals) {
         Some(i) => Some(vec3s(&same_count(read(Semantic::Normal, i, "NORMAL")?, "NORMAL")?)),
         None => None,
     };
-    let tangents_local = match attribute(&GltfSemantic::Tangents) {
+    let mut tangents_local = match attribute(&GltfSemantic::Tangents) {
         Some(i) => {
             let f = same_count(read(Semantic::Tangent, i, "TANGENT")?, "TANGENT")?;
             Some(f.values.chunks_exact(4).map(Vec4::from_slice).collect::<Vec<_>>())
         }
+        None => None,
+    };
+    if job.morph_weights.iter().any(|&w| w != 0.0) {
+        let attrs = Morphable {
+            positions: &mut positions_local,
+            normals: normals_local.as_deref_mut(),
+            tangents: tangents_local.as_deref_mut(),
+        };
+        morph::apply(src, prim, &path, job.morph_weights, quantization_declared, attrs, diag)?;
+    }
+    let skinning = match job.joints {
+        Some(joints) => Some(skin::vertex_matrices(src, prim, &path, joints, n, diag)?),
         None => None,
     };
     let mut texcoords: [Option<Vec<Vec2>>; 2] = [None, None];
@@ -168,14 +187,17 @@ pub(crate) fn build(
 
     // World space. Normals use the inverse transpose (spec 3.7.2.1 / standard normal
     // transform); a mirroring transform (det < 0) reverses winding, so triangles are
-    // flipped back to counter-clockwise and tangent handedness is negated.
-    let world = job.world;
-    let linear = Mat3::from_mat4(world);
-    let det = linear.determinant();
-    let mirrored = det < 0.0;
-    let normal_matrix =
-        if det != 0.0 && det.is_finite() { linear.inverse().transpose() } else { linear };
-    let positions: Vec<Vec3> = positions_local.iter().map(|&p| world.transform_point3(p)).collect();
+    // flipped back to counter-clockwise and tangent handedness is negated. A skinned
+    // vertex has its own matrix (the weighted joint matrices).
+    let placement = match &skinning {
+        Some(per_vertex) => Placement::PerVertex(per_vertex),
+        None => Placement::Rigid(job.world),
+    };
+    let positions: Vec<Vec3> = positions_local
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| placement.matrix(i).transform_point3(p))
+        .collect();
 
     let mut kept = Vec::with_capacity(tris.len());
     for t in tris {
@@ -192,6 +214,7 @@ pub(crate) fn build(
             stats.degenerate += 1;
             continue;
         }
+        let mirrored = placement.linear(t[0] as usize).determinant() < 0.0;
         kept.push(if mirrored { [t[0], t[2], t[1]] } else { t });
     }
 
@@ -200,9 +223,11 @@ pub(crate) fn build(
         positions,
         normals: Vec::new(),
         tangents: tangents_local.map(|ts| {
-            let sign = if mirrored { -1.0 } else { 1.0 };
             ts.iter()
-                .map(|t| {
+                .enumerate()
+                .map(|(i, t)| {
+                    let linear = placement.linear(i);
+                    let sign = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
                     let v = (linear * t.truncate()).normalize_or_zero();
                     v.extend(if t.w < 0.0 { -sign } else { sign })
                 })
@@ -214,7 +239,19 @@ pub(crate) fn build(
         material: job.material,
     };
     mesh.normals = match normals_local {
-        Some(ns) => ns.iter().map(|&v| (normal_matrix * v).normalize_or_zero()).collect(),
+        Some(ns) => {
+            let rigid = match placement {
+                Placement::Rigid(m) => Some(normal_matrix(Mat3::from_mat4(m))),
+                Placement::PerVertex(_) => None,
+            };
+            ns.iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    let m = rigid.unwrap_or_else(|| normal_matrix(placement.linear(i)));
+                    (m * v).normalize_or_zero()
+                })
+                .collect()
+        }
         None => vec![Vec3::ZERO; n],
     };
     fill_missing_normals(&mut mesh);
@@ -228,6 +265,37 @@ pub(crate) fn build(
         }
     }
     Ok(Some(mesh))
+}
+
+/// How a primitive's vertices go to world space.
+enum Placement<'a> {
+    /// One node transform for every vertex.
+    Rigid(Mat4),
+    /// A skinning matrix per vertex.
+    PerVertex(&'a [Mat4]),
+}
+
+impl Placement<'_> {
+    fn matrix(&self, vertex: usize) -> Mat4 {
+        match self {
+            Placement::Rigid(m) => *m,
+            Placement::PerVertex(ms) => ms.get(vertex).copied().unwrap_or(Mat4::IDENTITY),
+        }
+    }
+
+    fn linear(&self, vertex: usize) -> Mat3 {
+        Mat3::from_mat4(self.matrix(vertex))
+    }
+}
+
+/// The inverse transpose of `linear`, or `linear` itself when it is singular.
+fn normal_matrix(linear: Mat3) -> Mat3 {
+    let det = linear.determinant();
+    if det != 0.0 && det.is_finite() {
+        linear.inverse().transpose()
+    } else {
+        linear
+    }
 }
 
 /// Replaces zero or non-finite normals with area-weighted face normals (the

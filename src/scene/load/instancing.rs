@@ -57,7 +57,11 @@ pub(crate) fn transforms(
     let t = read("TRANSLATION", Semantic::Vector3)?;
     let r = read("ROTATION", Semantic::Rotation)?;
     let s = read("SCALE", Semantic::Vector3)?;
-    let counts = [t.as_ref().map(|v| v.len() / 3), r.as_ref().map(|v| v.len() / 4), s.as_ref().map(|v| v.len() / 3)];
+    let counts = [
+        t.as_ref().map(|v| v.len() / 3),
+        r.as_ref().map(|v| v.len() / 4),
+        s.as_ref().map(|v| v.len() / 3),
+    ];
     let present: Vec<usize> = counts.iter().flatten().copied().collect();
     let Some(&n) = present.first() else {
         return Err(diag.json(path, "has none of TRANSLATION, ROTATION and SCALE"));

@@ -4,6 +4,7 @@
 //! normal and occlusion textures, which the `gltf` crate does not expose.
 
 use super::error::{Diag, SceneError};
+use super::material_extensions;
 use crate::scene::{AlphaMode, Material, TextureRef, UvTransform};
 use crate::texture::ColorSpace;
 use glam::{Vec2, Vec3, Vec4};
@@ -95,22 +96,22 @@ fn parse_transform(
 }
 
 /// One texture slot of a material as written in the file.
-struct Slot<'a> {
+pub(super) struct Slot<'a> {
     /// `textures[index]`.
-    index: usize,
+    pub index: usize,
     /// `texCoord`.
-    tex_coord: u32,
+    pub tex_coord: u32,
     /// The `KHR_texture_transform` object, when present.
-    transform: Option<&'a Value>,
+    pub transform: Option<&'a Value>,
     /// Whether the slot holds sRGB-encoded colour.
-    srgb: bool,
+    pub srgb: bool,
     /// JSON path of the `textureInfo`.
-    path: String,
+    pub path: String,
 }
 
 /// Resolves one texture reference of a material to a draft [`TextureRef`] whose
 /// `texture` indexes `table.keys`.
-fn texture_ref(
+pub(super) fn texture_ref(
     root: &Root,
     slot: Slot<'_>,
     table: &mut TextureTable,
@@ -271,7 +272,14 @@ pub(crate) fn parse(
             alpha_mode,
             alpha_cutoff: m.alpha_cutoff.map_or(0.5, |c| c.0),
             double_sided: m.double_sided,
+            ..Material::default()
         };
+        let mut material = material;
+        let json_ext = m.extensions.as_ref().map(|e| &e.others);
+        let ior = m.extensions.as_ref().and_then(|e| e.ior.as_ref()).map(|i| i.ior.0);
+        let mut slot_ref =
+            |slot: Slot<'_>, diag: &mut Diag| texture_ref(root, slot, &mut table, diag);
+        material_extensions::apply(&mut material, json_ext, ior, &path, &mut slot_ref, diag)?;
         let factors = [
             material.base_color_factor.to_array().to_vec(),
             vec![material.metallic_factor, material.roughness_factor, material.normal_scale],
@@ -299,6 +307,11 @@ pub(crate) fn resolve(materials: &mut [Material], resolved: &[Option<usize>]) {
         }
     };
     for m in materials {
+        fix(&mut m.specular.texture);
+        fix(&mut m.specular.color_texture);
+        if let Some(sg) = &mut m.specular_glossiness {
+            fix(&mut sg.texture);
+        }
         fix(&mut m.base_color_texture);
         fix(&mut m.metallic_roughness_texture);
         fix(&mut m.normal_texture);

@@ -13,6 +13,7 @@
 //! - [`cameras`], [`lights`]: the rest of the scene.
 
 mod accessor;
+mod animation;
 mod buffers;
 mod cameras;
 mod container;
@@ -23,18 +24,23 @@ mod geometry;
 mod images;
 mod instancing;
 mod lights;
+mod material_extensions;
 mod materials;
+mod morph;
 mod nodes;
+mod skin;
 mod srgb;
 mod tangents;
 mod topology;
 mod uri;
 
+pub use animation::AnimationInfo;
 pub use cameras::{framing_camera, DEFAULT_CAMERA_NAME};
 pub use error::SceneError;
 
 use super::{Aabb, Material, Scene};
 use accessor::AccessorSource;
+use animation::Pose;
 use error::Diag;
 use geometry::{GeometryStats, PrimitiveJob};
 use glam::Mat4;
@@ -83,6 +89,10 @@ pub struct LoadOptions {
     /// Largest accepted number of world-space triangles after instancing (a node graph
     /// can multiply a small mesh into billions; refused before anything is built).
     pub max_triangles: u64,
+    /// Time in seconds at which the animation is evaluated ([`load`], [`load_from_slice`]).
+    pub time: f32,
+    /// Animation to apply, by index or name; `None` is the file's first animation.
+    pub animation: Option<String>,
 }
 
 impl Default for LoadOptions {
@@ -92,17 +102,38 @@ impl Default for LoadOptions {
             scene: None,
             max_bytes: 1 << 30,
             max_triangles: DEFAULT_MAX_TRIANGLES,
+            time: 0.0,
+            animation: None,
         }
     }
 }
 
 /// Loads the scene in `path`. Relative URIs resolve against its directory.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, SceneError> {
+    let mut out = None;
+    load_sequence(path, options, &[options.time], |scene| {
+        out = Some(scene);
+        Ok::<(), SceneError>(())
+    })?;
+    out.ok_or_else(|| Diag::new(&path.display().to_string(), false).invalid("no scene was built"))
+}
+
+/// Loads the scene in `path` posed at each of `times` (seconds of the chosen
+/// animation), handing each posed scene to `each` in order. The file is read, its
+/// buffers loaded and its images decoded once; only the node transforms, skins,
+/// morph targets, cameras and lights are evaluated per time (the textures are shared
+/// through their `Arc`s).
+pub fn load_sequence<E: From<SceneError>>(
+    path: &Path,
+    options: &LoadOptions,
+    times: &[f32],
+    each: impl FnMut(Scene) -> Result<(), E>,
+) -> Result<(), E> {
     let name = path.display().to_string();
     let diag = Diag::new(&name, options.strict);
     let bytes = uri::read_file(path, "scene", options.max_bytes, &diag)?;
     let base = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p });
-    load_from_slice(&bytes, &name, base, options)
+    load_sequence_from_slice(&bytes, &name, base, options, times, each)
 }
 
 /// Loads a scene from in-memory `.glb` or `.gltf` bytes; relative URIs resolve
@@ -114,6 +145,23 @@ pub fn load_from_slice(
     base: Option<&Path>,
     options: &LoadOptions,
 ) -> Result<Scene, SceneError> {
+    let mut out = None;
+    load_sequence_from_slice(bytes, name, base, options, &[options.time], |scene| {
+        out = Some(scene);
+        Ok::<(), SceneError>(())
+    })?;
+    out.ok_or_else(|| Diag::new(name, false).invalid("no scene was built"))
+}
+
+/// [`load_sequence`] on in-memory bytes (see [`load_from_slice`]).
+pub fn load_sequence_from_slice<E: From<SceneError>>(
+    bytes: &[u8],
+    name: &str,
+    base: Option<&Path>,
+    options: &LoadOptions,
+    times: &[f32],
+    mut each: impl FnMut(Scene) -> Result<(), E>,
+) -> Result<(), E> {
     let mut diag = Diag::new(name, options.strict);
     let expect_glb = Path::new(name).extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     let parts = container::split(bytes, expect_glb, &diag)?;
@@ -140,26 +188,113 @@ pub fn load_from_slice(
     materials::resolve(&mut materials, &resolved);
 
     let roots = nodes::scene_roots(&root, options.scene.as_deref(), &diag)?;
-    let placed = nodes::walk(&root, &roots, &diag)?;
-    let estimate = triangle_estimate(&root, &placed);
+    let src = AccessorSource { root: &root, buffers: &buffers, max_bytes: options.max_bytes };
+    let animations = animation::summaries(&src, &diag)?;
+    let chosen = animation::choose(&root, options.animation.as_deref(), &diag)?;
+    let document = Document { root: &root, src: &src, roots: &roots, materials: &materials };
+    for &time in times {
+        if !time.is_finite() {
+            return Err(diag.invalid(format!("animation time {time} is not finite")).into());
+        }
+        let mut frame_diag = diag.clone();
+        let pose = match chosen {
+            Some(a) => animation::sample(&src, a, time, document.quantization(), &mut frame_diag)?,
+            None => Pose::default(),
+        };
+        let mut scene = build_posed(&document, &pose, options, &mut frame_diag)?;
+        scene.source = name.to_owned();
+        scene.textures.clone_from(&textures);
+        scene.extensions.clone_from(&extensions);
+        scene.animations.clone_from(&animations);
+        scene.animation = chosen;
+        scene.time = time;
+        scene.warnings = frame_diag.warnings;
+        each(scene)?;
+    }
+    Ok(())
+}
+
+/// What does not change between the poses of one file.
+struct Document<'a> {
+    root: &'a gltf::json::Root,
+    src: &'a AccessorSource<'a>,
+    roots: &'a [(usize, String)],
+    materials: &'a [Material],
+}
+
+impl Document<'_> {
+    fn quantization(&self) -> bool {
+        container::uses_extension(self.root, "KHR_mesh_quantization")
+    }
+}
+
+/// The morph weights of `nodes[node]`: animated, else the node's, else the mesh's
+/// defaults (spec 3.7.2.2), else none.
+fn morph_weights<'p>(
+    root: &'p gltf::json::Root,
+    pose: &'p Pose,
+    node: usize,
+    mesh: &'p gltf::json::Mesh,
+) -> &'p [f32] {
+    pose.node(node)
+        .and_then(|p| p.weights.as_deref())
+        .or(root.nodes[node].weights.as_deref())
+        .or(mesh.weights.as_deref())
+        .unwrap_or(&[])
+}
+
+/// Builds the world-space scene of `document` in `pose` (textures, extensions and
+/// the animation list are filled in by the caller).
+fn build_posed(
+    document: &Document<'_>,
+    pose: &Pose,
+    options: &LoadOptions,
+    diag: &mut Diag,
+) -> Result<Scene, SceneError> {
+    let (root, src) = (document.root, document.src);
+    let mut materials = document.materials.to_vec();
+    let placed = nodes::walk(root, document.roots, pose, diag)?;
+    let estimate = triangle_estimate(root, &placed);
     if estimate > options.max_triangles {
         return Err(diag.too_many_triangles(estimate, options.max_triangles));
     }
-    let src = AccessorSource { root: &root, buffers: &buffers, max_bytes: options.max_bytes };
-    let quantization = container::uses_extension(&root, "KHR_mesh_quantization");
+    let quantization = document.quantization();
+    // Joint matrices per skin, computed once for all the nodes that use the skin.
+    let mut skins: Vec<Option<Vec<Mat4>>> = vec![None; root.skins.len()];
+    let worlds = if placed.iter().any(|p| root.nodes[p.node].skin.is_some()) {
+        nodes::all_worlds(root, pose, diag)?
+    } else {
+        Vec::new()
+    };
     let mut stats = GeometryStats::default();
     let mut default_material = None;
     let mut meshes = Vec::new();
     for p in &placed {
         let node = &root.nodes[p.node];
         let Some(m) = node.mesh.map(|m| m.value()) else { continue };
-        let copies = instancing::transforms(&src, p.node, quantization, &diag)?;
+        let copies = instancing::transforms(src, p.node, quantization, diag)?;
         let gltf_mesh = root.meshes.get(m).ok_or_else(|| {
             diag.json(
                 format!("nodes[{}].mesh", p.node),
                 format!("mesh {m} does not exist ({} meshes)", root.meshes.len()),
             )
         })?;
+        let joints = match node.skin.map(|s| s.value()) {
+            Some(sk) => {
+                if sk >= skins.len() {
+                    return Err(diag.json(
+                        format!("nodes[{}].skin", p.node),
+                        format!("skin {sk} does not exist ({} skins)", skins.len()),
+                    ));
+                }
+                if skins[sk].is_none() {
+                    skins[sk] = Some(skin::joint_matrices(src, sk, &worlds, diag)?);
+                }
+                skins[sk].as_deref()
+            }
+            None => None,
+        };
+        let weights = morph_weights(root, pose, p.node, gltf_mesh);
         for (k, prim) in gltf_mesh.primitives.iter().enumerate() {
             let material = match prim.material.map(|i| i.value()) {
                 // Compared with the file's count: a default material may follow them.
@@ -197,35 +332,27 @@ pub fn load_from_slice(
                     name,
                     material,
                     normal_map_set,
+                    morph_weights: weights,
+                    joints,
                 };
-                if let Some(mesh) = geometry::build(&src, &job, quantization, &mut stats, &diag)? {
+                if let Some(mesh) = geometry::build(src, &job, quantization, &mut stats, diag)? {
                     meshes.push(mesh);
                 }
             }
         }
     }
-    report(&stats, &mut diag)?;
+    report(&stats, diag)?;
 
     let mut bounds = Aabb::EMPTY;
     for p in meshes.iter().flat_map(|m| &m.positions) {
         bounds.grow(*p);
     }
-    let mut cameras = cameras::cameras(&root, &placed, &diag)?;
+    let mut cameras = cameras::cameras(root, &placed, diag)?;
     if cameras.is_empty() {
         cameras.push(framing_camera(&bounds));
     }
-    let lights = lights::lights(&root, &placed, &diag)?;
-    Ok(Scene {
-        source: name.to_owned(),
-        meshes,
-        materials,
-        textures,
-        cameras,
-        lights,
-        bounds,
-        extensions,
-        warnings: diag.warnings,
-    })
+    let lights = lights::lights(root, &placed, diag)?;
+    Ok(Scene { meshes, materials, cameras, lights, bounds, ..Scene::default() })
 }
 
 /// One warning per kind of thing dropped while building geometry.

@@ -2,6 +2,7 @@
 //! each node's local transform (matrix, or translation * rotation * scale) composed
 //! into a world transform.
 
+use super::animation::Pose;
 use super::error::{Diag, SceneError};
 use glam::{Mat4, Quat, Vec3};
 use gltf::json::Root;
@@ -78,17 +79,33 @@ pub(crate) fn scene_roots(
     }
 }
 
-/// The node's local transform (spec 3.5.3). A non-finite matrix or TRS is an error.
-fn local_transform(root: &Root, index: usize, diag: &Diag) -> Result<Mat4, SceneError> {
+/// The node's local transform (spec 3.5.3), with animated TRS from `pose` replacing
+/// the file's (spec 3.11: animated nodes have no matrix). A non-finite matrix or TRS
+/// is an error.
+fn local_transform(
+    root: &Root,
+    index: usize,
+    pose: &Pose,
+    diag: &Diag,
+) -> Result<Mat4, SceneError> {
     let node = &root.nodes[index];
+    let animated = pose.node(index);
+    let has_trs = animated
+        .is_some_and(|a| a.translation.is_some() || a.rotation.is_some() || a.scale.is_some());
     let m = match node.matrix {
-        Some(m) => Mat4::from_cols_array(&m),
-        None => {
-            let t = Vec3::from_array(node.translation.unwrap_or([0.0; 3]));
-            let r = node.rotation.map_or(Quat::IDENTITY, |q| Quat::from_array(q.0));
+        Some(m) if !has_trs => Mat4::from_cols_array(&m),
+        _ => {
+            let t = animated
+                .and_then(|a| a.translation)
+                .unwrap_or(Vec3::from_array(node.translation.unwrap_or([0.0; 3])));
+            let r = animated
+                .and_then(|a| a.rotation)
+                .unwrap_or(node.rotation.map_or(Quat::IDENTITY, |q| Quat::from_array(q.0)));
             // Exporters write slightly denormalised quaternions; a zero one is identity.
             let r = if r.length_squared() > 0.0 { r.normalize() } else { Quat::IDENTITY };
-            let s = Vec3::from_array(node.scale.unwrap_or([1.0; 3]));
+            let s = animated
+                .and_then(|a| a.scale)
+                .unwrap_or(Vec3::from_array(node.scale.unwrap_or([1.0; 3])));
             Mat4::from_scale_rotation_translation(s, r, t)
         }
     };
@@ -104,6 +121,7 @@ fn local_transform(root: &Root, index: usize, diag: &Diag) -> Result<Mat4, Scene
 pub(crate) fn walk(
     root: &Root,
     roots: &[(usize, String)],
+    pose: &Pose,
     diag: &Diag,
 ) -> Result<Vec<Placed>, SceneError> {
     let mut seen = vec![false; root.nodes.len()];
@@ -123,7 +141,7 @@ pub(crate) fn walk(
                 format!("node {index} is reached twice (a cycle or a second parent); glTF node trees must be disjoint"),
             ));
         }
-        let world = parent * local_transform(root, index, diag)?;
+        let world = parent * local_transform(root, index, pose, diag)?;
         if !world.is_finite() {
             return Err(diag.json(
                 format!("nodes[{index}]"),
@@ -135,6 +153,41 @@ pub(crate) fn walk(
             for (k, c) in children.iter().enumerate().rev() {
                 stack.push((c.value(), world, format!("nodes[{index}].children[{k}]")));
             }
+        }
+    }
+    Ok(out)
+}
+
+/// World transforms of every node of the file (not only the chosen scene's), walking
+/// each tree from its parentless root; `None` for a node no tree reaches (part of a
+/// cycle). Skins need them: joints may sit outside the rendered scene's trees.
+pub(crate) fn all_worlds(
+    root: &Root,
+    pose: &Pose,
+    diag: &Diag,
+) -> Result<Vec<Option<Mat4>>, SceneError> {
+    let n = root.nodes.len();
+    let mut is_child = vec![false; n];
+    for node in &root.nodes {
+        for c in node.children.iter().flatten() {
+            if let Some(flag) = is_child.get_mut(c.value()) {
+                *flag = true;
+            }
+        }
+    }
+    let mut out = vec![None; n];
+    let mut stack: Vec<(usize, Mat4)> =
+        (0..n).rev().filter(|&i| !is_child[i]).map(|i| (i, Mat4::IDENTITY)).collect();
+    while let Some((index, parent)) = stack.pop() {
+        // A node with two parents keeps the first (such files are refused when the
+        // node is in the rendered scene); this also bounds the walk.
+        if index >= n || out[index].is_some() {
+            continue;
+        }
+        let world = parent * local_transform(root, index, pose, diag)?;
+        out[index] = Some(world);
+        for c in root.nodes[index].children.iter().flatten().rev() {
+            stack.push((c.value(), world));
         }
     }
     Ok(out)

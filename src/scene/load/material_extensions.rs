@@ -1,0 +1,121 @@
+//! Material extensions read from a material's `extensions` JSON:
+//! `KHR_materials_unlit`, `KHR_materials_ior`, `KHR_materials_specular` and
+//! `KHR_materials_pbrSpecularGlossiness` (whose diffuse texture takes the base colour
+//! slot; the conversion to metallic-roughness happens per point in
+//! `shading::spec_gloss`).
+
+use super::error::{Diag, SceneError};
+use super::materials::Slot;
+use crate::scene::{Material, SpecularGlossiness, TextureRef};
+use glam::{Vec3, Vec4};
+use serde_json::{Map, Value};
+
+type SlotFn<'f> = dyn FnMut(Slot<'_>, &mut Diag) -> Result<Option<TextureRef>, SceneError> + 'f;
+
+fn number(v: &Value, key: &str, default: f32, path: &str, diag: &Diag) -> Result<f32, SceneError> {
+    match v.get(key) {
+        None => Ok(default),
+        Some(x) => x
+            .as_f64()
+            .map(|f| f as f32)
+            .filter(|f| f.is_finite())
+            .ok_or_else(|| diag.json(format!("{path}.{key}"), "must be a finite number")),
+    }
+}
+
+fn numbers<const N: usize>(
+    v: &Value,
+    key: &str,
+    default: [f32; N],
+    path: &str,
+    diag: &Diag,
+) -> Result<[f32; N], SceneError> {
+    let Some(x) = v.get(key) else { return Ok(default) };
+    let bad =
+        || diag.json(format!("{path}.{key}"), format!("must be an array of {N} finite numbers"));
+    let a = x.as_array().filter(|a| a.len() == N).ok_or_else(bad)?;
+    let mut out = [0.0; N];
+    for (o, e) in out.iter_mut().zip(a) {
+        *o = e.as_f64().map(|f| f as f32).filter(|f| f.is_finite()).ok_or_else(bad)?;
+    }
+    Ok(out)
+}
+
+/// The `textureInfo` at `v[key]`, resolved through `slot_ref`.
+fn texture(
+    v: &Value,
+    key: &str,
+    srgb: bool,
+    path: &str,
+    slot_ref: &mut SlotFn<'_>,
+    diag: &mut Diag,
+) -> Result<Option<TextureRef>, SceneError> {
+    let Some(info) = v.get(key) else { return Ok(None) };
+    let here = format!("{path}.{key}");
+    let index = info
+        .get("index")
+        .and_then(Value::as_u64)
+        .ok_or_else(|| diag.json(format!("{here}.index"), "must be a texture index"))?;
+    let tex_coord = match info.get("texCoord") {
+        None => 0,
+        Some(t) => t.as_u64().filter(|&t| t <= u32::MAX as u64).ok_or_else(|| {
+            diag.json(format!("{here}.texCoord"), "must be a non-negative integer")
+        })? as u32,
+    };
+    let transform = info.get("extensions").and_then(|e| e.get("KHR_texture_transform"));
+    slot_ref(Slot { index: index as usize, tex_coord, transform, srgb, path: here }, diag)
+}
+
+/// Reads the supported material extensions of `materials[..]` at `path` into
+/// `material`. `ior` is the `gltf` crate's parsed `KHR_materials_ior`.
+pub(super) fn apply(
+    material: &mut Material,
+    extensions: Option<&Map<String, Value>>,
+    ior: Option<f32>,
+    path: &str,
+    slot_ref: &mut SlotFn<'_>,
+    diag: &mut Diag,
+) -> Result<(), SceneError> {
+    if let Some(ior) = ior {
+        // Spec: ior >= 1, or exactly 0 (the limit of an infinitely large ior, F0 = 1).
+        if !(ior == 0.0 || (ior.is_finite() && ior >= 1.0)) {
+            return Err(diag.json(
+                format!("{path}.extensions.KHR_materials_ior.ior"),
+                format!("{ior} is not >= 1 (or 0)"),
+            ));
+        }
+        material.ior = ior;
+    }
+    let Some(ext) = extensions else { return Ok(()) };
+    if ext.contains_key("KHR_materials_unlit") {
+        material.unlit = true;
+    }
+    if let Some(v) = ext.get("KHR_materials_specular") {
+        let p = format!("{path}.extensions.KHR_materials_specular");
+        material.specular.factor = number(v, "specularFactor", 1.0, &p, diag)?;
+        material.specular.texture = texture(v, "specularTexture", false, &p, slot_ref, diag)?;
+        material.specular.color_factor =
+            Vec3::from_array(numbers(v, "specularColorFactor", [1.0; 3], &p, diag)?);
+        material.specular.color_texture =
+            texture(v, "specularColorTexture", true, &p, slot_ref, diag)?;
+    }
+    if let Some(v) = ext.get("KHR_materials_pbrSpecularGlossiness") {
+        let p = format!("{path}.extensions.KHR_materials_pbrSpecularGlossiness");
+        let diffuse_factor = Vec4::from_array(numbers(v, "diffuseFactor", [1.0; 4], &p, diag)?);
+        let specular_factor = Vec3::from_array(numbers(v, "specularFactor", [1.0; 3], &p, diag)?);
+        let glossiness_factor = number(v, "glossinessFactor", 1.0, &p, diag)?;
+        // The diffuse texture is sRGB colour with alpha, like a base colour texture.
+        material.base_color_texture = texture(v, "diffuseTexture", true, &p, slot_ref, diag)?;
+        material.base_color_factor = diffuse_factor;
+        let texture = texture(v, "specularGlossinessTexture", true, &p, slot_ref, diag)?;
+        material.specular_glossiness = Some(SpecularGlossiness {
+            diffuse_factor,
+            specular_factor,
+            glossiness_factor,
+            texture,
+        });
+        // The metallic-roughness inputs are derived; the file's are not used.
+        material.metallic_roughness_texture = None;
+    }
+    Ok(())
+}
