@@ -35,7 +35,6 @@ mod topology;
 mod uri;
 
 pub use animation::AnimationInfo;
-pub use cameras::{framing_camera, DEFAULT_CAMERA_NAME};
 pub use error::SceneError;
 
 use super::{Aabb, Material, Scene};
@@ -93,6 +92,10 @@ pub struct LoadOptions {
     pub time: f32,
     /// Animation to apply, by index or name; `None` is the file's first animation.
     pub animation: Option<String>,
+    /// Let relative URIs with `..` reach files outside the scene file's folder tree
+    /// (refused by default, so a downloaded scene cannot read arbitrary files; absolute
+    /// paths and remote schemes are refused either way).
+    pub allow_outside_uris: bool,
 }
 
 impl Default for LoadOptions {
@@ -104,6 +107,7 @@ impl Default for LoadOptions {
             max_triangles: DEFAULT_MAX_TRIANGLES,
             time: 0.0,
             animation: None,
+            allow_outside_uris: false,
         }
     }
 }
@@ -168,6 +172,7 @@ pub fn load_sequence_from_slice<E: From<SceneError>>(
     let root = container::parse_json(parts.json, &diag)?;
     let extensions = extensions::classify(&root, &mut diag)?;
     features::warn_ignored(&root, &mut diag)?;
+    let base = base.map(|dir| uri::Base { dir, allow_outside: options.allow_outside_uris });
     let buffers = buffers::Buffers::load(&root, parts.bin, base, options.max_bytes, &diag)?;
 
     // Materials first: they decide which images are decoded and in which colour
@@ -347,10 +352,7 @@ fn build_posed(
     for p in meshes.iter().flat_map(|m| &m.positions) {
         bounds.grow(*p);
     }
-    let mut cameras = cameras::cameras(root, &placed, diag)?;
-    if cameras.is_empty() {
-        cameras.push(framing_camera(&bounds));
-    }
+    let cameras = cameras::cameras(root, &placed, diag)?;
     let lights = lights::lights(root, &placed, diag)?;
     Ok(Scene { meshes, materials, cameras, lights, bounds, ..Scene::default() })
 }
