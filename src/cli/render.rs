@@ -427,7 +427,7 @@ fn render_loaded(
         ),
     );
 
-    let chosen = choose_camera(&scene, &camera_request(&args))?;
+    let chosen = choose_camera(&scene, &camera_request(args))?;
     for w in &chosen.warnings {
         say(0, &format!("satrender: warning: {w}"));
     }
