@@ -3,7 +3,7 @@
 
 use glam::{Vec3, Vec4};
 use satrender::accel::bvh::Bvh;
-use satrender::camera::Camera;
+use satrender::camera::choose::{choose_camera, CameraRequest};
 use satrender::render::{RenderSettings, Renderer};
 use satrender::scene::{self, ExtensionSupport, LoadOptions, Scene};
 use satrender::shading::{evaluate, MetalRoughBrdf};
@@ -57,7 +57,8 @@ fn unlit_pixels_are_the_base_colour() {
         .collect();
     assert!(s.materials.iter().filter(|m| m.unlit).count() == 2);
     let acc = Bvh::build(&s.triangle_meshes()).unwrap();
-    let cam = Camera::from_scene(&s.cameras[0], 96, 54);
+    let request = CameraRequest { width: Some(96), height: Some(54), ..CameraRequest::default() };
+    let cam = choose_camera(&s, &request).unwrap().camera;
     let r = Renderer::new(&s, &acc, FilterKind::Sat);
     let (film, _) = r.render(&cam, &RenderSettings::default(), &|_| {}).unwrap();
     // Every fully covered pixel is exactly one material's base colour (no shading, no
