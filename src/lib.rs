@@ -19,11 +19,14 @@ pub mod camera;
 #[cfg(feature = "embree")]
 #[allow(unsafe_code)]
 pub mod embree;
+pub mod environment;
 pub mod film;
 pub mod footprint;
+pub mod integrator;
 pub mod metrics;
 pub mod ray;
 pub mod render;
+pub mod sampling;
 pub mod scene;
 pub mod shading;
 pub mod texture;

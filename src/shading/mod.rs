@@ -9,6 +9,7 @@
 //! converted to metallic-roughness); `KHR_materials_unlit` skips the BRDF.
 
 pub mod brdf;
+pub mod bsdf_sample;
 pub mod dielectric;
 pub mod lights;
 pub mod material;
