@@ -24,6 +24,12 @@ pub struct InfoArgs {
     /// Scene of the file to load, by index or name (default: the file's default scene).
     #[arg(long = "scene-name", value_name = "INDEX|NAME", alias = "scene")]
     pub scene_name: Option<String>,
+    /// Time in seconds at which the animation is evaluated (bounds and cameras follow it).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Animation to apply, by index or name (default: the file's first).
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub animation: Option<String>,
     /// Let buffer and image URIs with `..` reach files outside the scene's folder.
     #[arg(long)]
     pub allow_outside_uris: bool,
@@ -54,6 +60,8 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     let options = LoadOptions {
         strict: args.strict,
         scene: args.scene_name,
+        time: args.time,
+        animation: args.animation,
         allow_outside_uris: args.allow_outside_uris,
         ..LoadOptions::default()
     };
