@@ -4,7 +4,7 @@
 use glam::{Vec3, Vec4};
 use satrender::accel::bvh::Bvh;
 use satrender::camera::choose::{choose_camera, CameraRequest};
-use satrender::render::{RenderSettings, Renderer};
+use satrender::render::{Background, RenderSettings, Renderer};
 use satrender::scene::{self, ExtensionSupport, LoadOptions, Scene};
 use satrender::shading::{evaluate, MetalRoughBrdf};
 use satrender::texture::FilterKind;
@@ -60,7 +60,10 @@ fn unlit_pixels_are_the_base_colour() {
     let request = CameraRequest { width: Some(96), height: Some(54), ..CameraRequest::default() };
     let cam = choose_camera(&s, &request).unwrap().camera;
     let r = Renderer::new(&s, &acc, FilterKind::Sat);
-    let (film, _) = r.render(&cam, &RenderSettings::default(), &|_| {}).unwrap();
+    // A transparent background: covered pixels are exactly those with alpha 1.
+    let settings =
+        RenderSettings { background: Background::Transparent, ..RenderSettings::default() };
+    let (film, _) = r.render(&cam, &settings, &|_| {}).unwrap();
     // Every fully covered pixel is exactly one material's base colour (no shading, no
     // lighting, no ambient), and both colours appear.
     let mut seen = [0usize; 2];
