@@ -192,7 +192,7 @@ fn openjd_template_renders_tiles_and_assembles_each_frame() {
     render(&full, (96, 64), &["--aov", "all"]);
     for frame in ["frame.0009.exr", "frame.0010.exr"] {
         let n = assert_identical(&full, &out_dir.join(frame));
-        assert_eq!(n, 15, "beauty + every AOV");
+        assert_eq!(n, 16, "beauty + every AOV (incl. aa.samples)");
     }
 }
 
