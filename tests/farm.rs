@@ -192,7 +192,7 @@ fn openjd_template_renders_tiles_and_assembles_each_frame() {
     render(&full, (96, 64), &["--aov", "all"]);
     for frame in ["frame.0009.exr", "frame.0010.exr"] {
         let n = assert_identical(&full, &out_dir.join(frame));
-        assert_eq!(n, 15, "beauty + every AOV");
+        assert_eq!(n, 16, "beauty + every AOV (incl. aa.samples)");
     }
 }
 
@@ -309,7 +309,9 @@ fn bad_tile_sets_are_refused_naming_the_file() {
     refused(&[&t0, &stub], &stub, "OpenEXR");
     // Different channels, different metadata.
     let aov = tile("aov.exr", size, &["--tile", "1", "--tiles", "2,1", "--aov", "Z"]);
-    refused(&[&t0, &aov], &aov, "channels");
+    refused(&[&t0, &aov], &aov, "has channels Z that");
+    let half = tile("half.exr", size, &["--tile", "1", "--tiles", "2,1", "--half"]);
+    refused(&[&t0, &half], &half, "A (half) where");
     let filt = tile("filt.exr", size, &["--tile", "1", "--tiles", "2,1", "--filter", "ewa"]);
     refused(&[&t0, &filt], &filt, "satrender.filter");
 

@@ -7,7 +7,10 @@
 pub mod info;
 pub mod load;
 
-pub use load::{load, load_from_slice, LoadOptions, SceneError};
+pub use load::{
+    load, load_from_slice, load_sequence, load_sequence_from_slice, AnimationInfo, LoadOptions,
+    SceneError,
+};
 
 use crate::accel::TriangleMesh;
 use crate::texture::Texture;
@@ -100,37 +103,9 @@ pub enum AlphaMode {
     Blend,
 }
 
-/// `KHR_texture_transform` as an affine map of UV: `uv' = matrix * uv + offset`
-/// (spec: translation * rotation * scale, rotation counter-clockwise in UV).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct UvTransform {
-    /// The 2x2 linear part, columns as in glam; footprints are transformed by it too.
-    pub matrix: glam::Mat2,
-    /// Translation.
-    pub offset: Vec2,
-}
-
-impl Default for UvTransform {
-    fn default() -> Self {
-        Self { matrix: glam::Mat2::IDENTITY, offset: Vec2::ZERO }
-    }
-}
-
-impl UvTransform {
-    /// Builds the transform from the extension's offset, rotation (radians) and scale.
-    pub fn from_offset_rotation_scale(offset: Vec2, rotation: f32, scale: Vec2) -> Self {
-        let (s, c) = rotation.sin_cos();
-        // KHR_texture_transform: rotation matrix [[c, s], [-s, c]] (row-major) applied
-        // after scale and before translation.
-        let rot = glam::Mat2::from_cols(Vec2::new(c, -s), Vec2::new(s, c));
-        Self { matrix: rot * glam::Mat2::from_diagonal(scale), offset }
-    }
-
-    /// Applies the transform to a UV point.
-    pub fn apply(&self, uv: Vec2) -> Vec2 {
-        self.matrix * uv + self.offset
-    }
-}
+/// `KHR_texture_transform` (defined beside the footprints it transforms, which sit below
+/// the scene in the module graph).
+pub use crate::footprint::UvTransform;
 
 /// A material's reference to a texture (glTF `textureInfo`).
 #[derive(Clone, Debug)]
@@ -178,6 +153,65 @@ pub struct Material {
     pub alpha_cutoff: f32,
     /// Whether back faces are shaded as front faces.
     pub double_sided: bool,
+    /// `KHR_materials_unlit`: the base colour is the emitted radiance; no lighting.
+    pub unlit: bool,
+    /// `KHR_materials_ior`: index of refraction of the dielectric part (1.5 when absent).
+    pub ior: f32,
+    /// `KHR_materials_specular`: dielectric specular layer strength and F0 tint.
+    pub specular: Specular,
+    /// `KHR_materials_pbrSpecularGlossiness`, converted to metallic-roughness per point
+    /// at shading time; its diffuse texture is in [`Material::base_color_texture`].
+    pub specular_glossiness: Option<SpecularGlossiness>,
+}
+
+impl Material {
+    /// Every texture the material reads, core and extension slots alike.
+    pub fn textures(&self) -> impl Iterator<Item = &TextureRef> {
+        [
+            &self.base_color_texture,
+            &self.metallic_roughness_texture,
+            &self.normal_texture,
+            &self.occlusion_texture,
+            &self.emissive_texture,
+            &self.specular.texture,
+            &self.specular.color_texture,
+        ]
+        .into_iter()
+        .chain(self.specular_glossiness.as_ref().map(|sg| &sg.texture))
+        .flatten()
+    }
+}
+
+/// `KHR_materials_specular` (strength in the texture's A channel, colour in RGB).
+#[derive(Clone, Debug)]
+pub struct Specular {
+    /// `specularFactor`.
+    pub factor: f32,
+    /// `specularTexture` (linear; alpha channel used).
+    pub texture: Option<TextureRef>,
+    /// `specularColorFactor` (linear RGB).
+    pub color_factor: Vec3,
+    /// `specularColorTexture` (sRGB-encoded, decoded to linear).
+    pub color_texture: Option<TextureRef>,
+}
+
+impl Default for Specular {
+    fn default() -> Self {
+        Self { factor: 1.0, texture: None, color_factor: Vec3::ONE, color_texture: None }
+    }
+}
+
+/// `KHR_materials_pbrSpecularGlossiness` factors and its specular-glossiness texture.
+#[derive(Clone, Debug)]
+pub struct SpecularGlossiness {
+    /// `diffuseFactor` (linear RGBA).
+    pub diffuse_factor: Vec4,
+    /// `specularFactor` (linear RGB).
+    pub specular_factor: Vec3,
+    /// `glossinessFactor`.
+    pub glossiness_factor: f32,
+    /// `specularGlossinessTexture`: sRGB specular in RGB, linear glossiness in A.
+    pub texture: Option<TextureRef>,
 }
 
 impl Default for Material {
@@ -200,6 +234,10 @@ impl Default for Material {
             alpha_mode: AlphaMode::Opaque,
             alpha_cutoff: 0.5,
             double_sided: false,
+            unlit: false,
+            ior: 1.5,
+            specular: Specular::default(),
+            specular_glossiness: None,
         }
     }
 }
@@ -277,6 +315,27 @@ pub struct Light {
     pub direction: Vec3,
 }
 
+/// Whether the renderer implements a glTF extension the file uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExtensionSupport {
+    /// The extension's meaning is implemented.
+    Supported,
+    /// The extension's data is not used; [`ExtensionUse::note`] says what is done instead.
+    Ignored,
+}
+
+/// One entry of the file's `extensionsUsed`, with what the renderer does with it.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct ExtensionUse {
+    /// Extension name, e.g. `KHR_materials_clearcoat`.
+    pub name: String,
+    /// Supported or ignored.
+    pub support: ExtensionSupport,
+    /// What is done with it (for an ignored one: what is done instead).
+    pub note: String,
+}
+
 /// A loaded scene.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
@@ -288,14 +347,21 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Decoded textures, shared by every material that uses them.
     pub textures: Vec<Arc<Texture>>,
-    /// Cameras from the file, in the order their nodes are visited; when the file has
-    /// none, one default camera that frames the scene
-    /// ([`load::framing_camera`]).
+    /// Cameras from the file, in the order their nodes are visited (empty when it has
+    /// none: `crate::camera::choose` then makes the default view).
     pub cameras: Vec<SceneCamera>,
     /// Lights from the file.
     pub lights: Vec<Light>,
     /// World-space bounds of all meshes.
     pub bounds: Aabb,
+    /// The file's `extensionsUsed`, each marked supported or ignored.
+    pub extensions: Vec<ExtensionUse>,
+    /// The file's animations.
+    pub animations: Vec<AnimationInfo>,
+    /// Index into [`Scene::animations`] of the animation applied, if any.
+    pub animation: Option<usize>,
+    /// Time in seconds at which the animation was evaluated.
+    pub time: f32,
     /// Non-fatal problems met while loading (also printed by the CLI).
     pub warnings: Vec<String>,
 }
@@ -311,8 +377,9 @@ impl Scene {
         self.meshes.iter().map(Mesh::triangle_mesh).collect()
     }
 
-    /// The camera chosen by `selector`: an index into [`Scene::cameras`] or a camera
-    /// name; `None` picks the first camera (the loader always provides one).
+    /// The file camera chosen by `selector`: an index into [`Scene::cameras`] or a
+    /// camera name; `None` picks the first. `crate::camera::choose::choose_camera` is
+    /// the one place that decides which camera renders (with aimed and default views).
     pub fn camera(&self, selector: Option<&str>) -> Option<&SceneCamera> {
         match selector {
             None => self.cameras.first(),
