@@ -7,7 +7,9 @@ use satrender::camera::{Camera, CameraModel};
 use satrender::film::{Film, BACKGROUND_DEPTH};
 use satrender::raster::PixelRect;
 use satrender::render::trace::TraceMode;
-use satrender::render::{RenderSettings, RenderStats, Renderer};
+use satrender::render::{
+    LimitError, RenderError, RenderLimits, RenderSettings, RenderStats, Renderer,
+};
 use satrender::scene::{AlphaMode, Light, LightKind, Material, Mesh, Scene};
 use satrender::texture::FilterKind;
 
@@ -159,6 +161,46 @@ fn crop_outside_the_image_is_an_error() {
     let err =
         r.render(&cam, &RenderSettings { crop: Some(crop), ..RenderSettings::default() }, &|_| {});
     assert!(err.is_err());
+}
+
+/// The library refuses images and efforts beyond `RenderSettings::limits` (typed error,
+/// nothing allocated), not only the command line.
+#[test]
+fn renders_beyond_the_limits_are_refused_by_the_library() {
+    let s = busy_scene();
+    let acc = BruteForce::build(&s.triangle_meshes()).unwrap();
+    let r = Renderer::new(&s, &acc, FilterKind::Sat);
+    let refused = |cam: &Camera, settings: &RenderSettings| match r.render(cam, settings, &|_| {}) {
+        Err(RenderError::Limit(e)) => e,
+        Err(e) => panic!("refused for another reason: {e}"),
+        Ok(_) => panic!("rendered past the limits"),
+    };
+    // 40000 x 40000 would be a ~96 GB film: refused before any allocation.
+    let huge = camera(40000, 40000);
+    assert!(matches!(
+        refused(&huge, &RenderSettings::default()),
+        LimitError::ImageSize { width: 40000, height: 40000, .. }
+    ));
+    let small = RenderLimits { max_side: 16, max_pixels: 200, max_spp: 4, max_bounces: 8 };
+    let with = |s: RenderSettings| RenderSettings { limits: small, ..s };
+    let cam = camera(20, 10);
+    assert!(matches!(
+        refused(&cam, &with(RenderSettings::default())),
+        LimitError::ImageSize { width: 20, .. }
+    ));
+    let cam = camera(16, 13);
+    assert!(matches!(
+        refused(&cam, &with(RenderSettings::default())),
+        LimitError::ImageSize { height: 13, max_pixels: 200, .. }
+    ));
+    let cam = camera(12, 12);
+    assert!(r.render(&cam, &with(RenderSettings::default()), &|_| {}).is_ok());
+    let spp = with(RenderSettings { spp: 5, ..RenderSettings::default() });
+    assert_eq!(refused(&cam, &spp), LimitError::Samples { spp: 5, max: 4 });
+    let spp0 = RenderSettings { spp: 0, ..RenderSettings::default() };
+    assert_eq!(refused(&cam, &spp0), LimitError::Samples { spp: 0, max: 1 << 16 });
+    let deep = with(RenderSettings { max_depth: 9, ..RenderSettings::default() });
+    assert_eq!(refused(&cam, &deep), LimitError::Bounces { depth: 9, max: 8 });
 }
 
 /// A lambertian-ish white floor under a sun straight above, seen from above by an

@@ -35,8 +35,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub height: Option<u32>,
     /// Backends, comma-separated; the first is the reference for cross-checks.
-    #[arg(long, value_delimiter = ',')]
-    pub backend: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_enum, ignore_case = true)]
+    pub backend: Vec<Backend>,
     /// Tile side in pixels.
     #[arg(long, default_value_t = 16)]
     pub tile: u32,
@@ -47,15 +47,16 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     let backends = if args.backend.is_empty() {
         defaults()
     } else {
-        args.backend
-            .iter()
-            .map(|n| {
-                Backend::parse(n).filter(|b| compiled().contains(b)).with_context(|| {
-                    let known: Vec<_> = compiled().iter().map(|b| b.name()).collect();
-                    format!("unknown backend '{n}' (this build has: {})", known.join(", "))
-                })
-            })
-            .collect::<anyhow::Result<Vec<_>>>()?
+        let compiled = compiled();
+        if let Some(b) = args.backend.iter().find(|b| !compiled.contains(b)) {
+            let known: Vec<_> = compiled.iter().map(|b| b.name()).collect();
+            anyhow::bail!(
+                "backend '{}' is not in this build (it has: {})",
+                b.name(),
+                known.join(", ")
+            );
+        }
+        args.backend.clone()
     };
     let config = BenchConfig {
         width: args.width.unwrap_or(if args.quick { 192 } else { 640 }),

@@ -1,7 +1,7 @@
 //! `satrender diff`: how far a test image is from a reference.
 
 use anyhow::Context;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use satrender::metrics::compare::CompareOptions;
 use satrender::metrics::heatmap::{write_heatmap, HeatmapKind};
 use satrender::metrics::{compare, read_beauty, ImageMetrics};
@@ -18,23 +18,14 @@ pub struct DiffArgs {
     #[arg(long, value_name = "PNG")]
     pub heatmap: Option<PathBuf>,
     /// Which error the heat map shows.
-    #[arg(long, value_enum, default_value_t = HeatmapArg::Flip)]
-    pub heatmap_metric: HeatmapArg,
+    #[arg(long, value_enum, default_value_t = HeatmapKind::Flip)]
+    pub heatmap_metric: HeatmapKind,
     /// Print the metrics as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
     /// Exposure in stops applied before tone mapping for FLIP.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub exposure: f32,
-}
-
-/// `--heatmap-metric` values.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum HeatmapArg {
-    /// LDR-FLIP error (0..1, perceptual).
-    Flip,
-    /// RMS colour error, normalised to the largest error.
-    Abs,
 }
 
 /// Runs `satrender diff`.
@@ -56,11 +47,7 @@ pub fn run(args: DiffArgs) -> anyhow::Result<()> {
     let options = CompareOptions { exposure: args.exposure, ..CompareOptions::default() };
     let comparison = compare(&reference, &test, &options)?;
     if let Some(path) = &args.heatmap {
-        let kind = match args.heatmap_metric {
-            HeatmapArg::Flip => HeatmapKind::Flip,
-            HeatmapArg::Abs => HeatmapKind::Abs,
-        };
-        write_heatmap(&comparison, kind, path)?;
+        write_heatmap(&comparison, args.heatmap_metric, path)?;
     }
     let m = &comparison.metrics;
     if args.json {

@@ -4,7 +4,7 @@
 //! becomes one message and a non-zero exit, before anything is written: the output
 //! directory is checked first and images are written through a temporary file.
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use satrender::camera::choose::{choose_camera, Aim, CameraRequest};
@@ -18,7 +18,7 @@ use satrender::raster::PixelRect;
 use satrender::render::refine::MAX_AA_DEPTH;
 use satrender::render::trace::TraceMode;
 use satrender::render::{
-    build_accel, thread_pool, AaMode, Backend, Background, RenderSettings, Renderer,
+    build_accel, thread_pool, AaMode, Backend, Background, RenderLimits, RenderSettings, Renderer,
 };
 use satrender::scene::{self, LoadOptions, Scene};
 use satrender::texture::FilterKind;
@@ -30,89 +30,13 @@ use std::time::Instant;
 /// a checkerboard floor receding to the horizon and a textured cube.
 pub(super) const DEFAULT_SCENE: &[u8] = include_bytes!("../../scenes/default.glb");
 
-/// Largest image side accepted.
-const MAX_SIDE: u32 = 32768;
-/// Largest pixel count accepted (the film needs about 60 bytes per pixel).
-const MAX_PIXELS: u64 = 1 << 26;
-/// Largest sample count accepted.
-const MAX_SPP: u32 = 1 << 16;
-
-/// Texture filter names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum FilterArg {
-    /// Nearest texel at the centre.
-    Nearest,
-    /// Bilinear at the centre.
-    Bilinear,
-    /// Trilinear mip-mapping.
-    Trilinear,
-    /// Summed-area table over the footprint.
-    Sat,
-    /// Elliptical weighted average.
-    Ewa,
-}
-
-impl From<FilterArg> for FilterKind {
-    fn from(f: FilterArg) -> Self {
-        match f {
-            FilterArg::Nearest => FilterKind::Nearest,
-            FilterArg::Bilinear => FilterKind::Bilinear,
-            FilterArg::Trilinear => FilterKind::Trilinear,
-            FilterArg::Sat => FilterKind::Sat,
-            FilterArg::Ewa => FilterKind::Ewa,
-        }
-    }
-}
-
-/// Bundle tracing strategies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum TraceArg {
-    /// Shared corner grid, 16-ray packets (fast).
-    Shared,
-    /// Five rays per pixel (reference).
-    PerPixel,
-}
-
-/// Antialiasing modes (`--aa`).
+/// Antialiasing modes (`--aa`); [`AaMode`] carries the depth, given by `--aa-depth`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum AaArg {
     /// Edge pixels found from their bundle are subdivided 2x2, to --aa-depth levels.
     Adaptive,
     /// One bundle per pixel, no refinement.
     Off,
-}
-
-/// Backgrounds (`--background`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum BackgroundArg {
-    /// The sky colour (the default rig's sky; black for files with lights), opaque.
-    Sky,
-    /// Opaque black.
-    Black,
-    /// RGB = 0, A = 0: alpha is the coverage of geometry, for compositing.
-    Transparent,
-    /// The environment map (--env), filtered over each pixel's footprint, opaque.
-    Env,
-}
-
-/// Integrators (`--integrator`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum IntegratorArg {
-    /// Light straight from lights, environment and emissive surfaces.
-    Direct,
-    /// Path tracing with next-event estimation and MIS.
-    Path,
-}
-
-impl From<BackgroundArg> for Background {
-    fn from(b: BackgroundArg) -> Self {
-        match b {
-            BackgroundArg::Sky => Background::Sky,
-            BackgroundArg::Black => Background::Black,
-            BackgroundArg::Transparent => Background::Transparent,
-            BackgroundArg::Env => Background::Env,
-        }
-    }
 }
 
 /// Arguments of `satrender render`.
@@ -161,12 +85,12 @@ pub struct RenderArgs {
     #[arg(long)]
     pub allow_outside_uris: bool,
     /// Texture filter.
-    #[arg(long, value_enum, default_value_t = FilterArg::Sat)]
-    pub filter: FilterArg,
+    #[arg(long, value_enum, ignore_case = true, default_value_t = FilterKind::Sat)]
+    pub filter: FilterKind,
     /// Intersection backend: embree or bvh (default: embree when compiled in), or
     /// brute (tiny scenes only).
-    #[arg(long)]
-    pub backend: Option<String>,
+    #[arg(long, value_enum, ignore_case = true)]
+    pub backend: Option<Backend>,
     /// Render threads (default: one per core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -174,8 +98,9 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1)]
     pub spp: u32,
     /// AOVs, comma separated: albedo, N, Z, uv, footprint, case, aa, or all.
-    #[arg(long, value_name = "LIST", default_value = "")]
-    pub aov: String,
+    // `::std::vec::Vec` keeps clap from treating the list as repeated values.
+    #[arg(long, value_name = "LIST", default_value = "", value_parser = Aov::parse_list)]
+    pub aov: ::std::vec::Vec<Aov>,
     /// Also write a tone-mapped sRGB PNG preview.
     #[arg(long, value_name = "PNG")]
     pub preview: Option<PathBuf>,
@@ -219,7 +144,7 @@ pub struct RenderArgs {
     /// opaque (A = 1) and transparent writes RGB = 0, A = 0.
     /// Default: env with --env, else sky.
     #[arg(long, value_enum)]
-    pub background: Option<BackgroundArg>,
+    pub background: Option<Background>,
     /// Environment map lighting the scene: equirectangular OpenEXR (.exr) or Radiance
     /// (.hdr); u = 0.5 + atan2(x, -z) / 2pi, v = acos(y) / pi, so the map's centre is
     /// seen looking along -Z. Replaces the default sun and sky.
@@ -234,8 +159,8 @@ pub struct RenderArgs {
     /// Integrator: direct (deterministic for punctual lights; an environment is
     /// sampled) or path (global illumination; the default sky becomes a sampled,
     /// shadowed environment).
-    #[arg(long, value_enum, default_value_t = IntegratorArg::Direct)]
-    pub integrator: IntegratorArg,
+    #[arg(long, value_enum, default_value_t = IntegratorKind::Direct)]
+    pub integrator: IntegratorKind,
     /// Most bounces of the path integrator.
     #[arg(long, default_value_t = DEFAULT_MAX_DEPTH, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub max_depth: u32,
@@ -248,8 +173,8 @@ pub struct RenderArgs {
     #[arg(long)]
     pub no_env_sampling: bool,
     /// Bundle tracing strategy (same image either way).
-    #[arg(long, value_enum, default_value_t = TraceArg::Shared)]
-    pub trace: TraceArg,
+    #[arg(long, value_enum, default_value_t = TraceMode::SharedCorners)]
+    pub trace: TraceMode,
     /// More output (repeat for more).
     #[arg(short, long, action = clap::ArgAction::Count)]
     pub verbose: u8,
@@ -373,14 +298,17 @@ fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
 
 /// Runs `satrender render`.
 pub fn run(args: RenderArgs) -> Result<()> {
-    if args.spp == 0 || args.spp > MAX_SPP {
-        bail!("--spp must be between 1 and {MAX_SPP}");
-    }
+    // The renderer checks the same limits; checking the flags here fails before loading.
+    let limits = RenderLimits::default();
+    limits.check_spp(args.spp).context("--spp")?;
     if args.threads == Some(0) {
         bail!("--threads must be at least 1");
     }
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
+    }
+    if let (Some(w), Some(h)) = (args.width, args.height) {
+        limits.check_size(w, h).context("--width and --height")?;
     }
     if let (Some(index), Some((cols, rows))) = (args.tile, args.tiles) {
         if u64::from(index) >= u64::from(cols) * u64::from(rows) {
@@ -390,12 +318,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             );
         }
     }
-    let aovs = Aov::parse_list(&args.aov).map_err(|e| anyhow!(e))?;
-    let backend = match &args.backend {
-        None => Backend::default_for_build(),
-        Some(b) => Backend::parse(b)
-            .ok_or_else(|| anyhow!("unknown backend '{b}' (expected embree, bvh or brute)"))?,
-    };
+    let backend = args.backend.unwrap_or_else(Backend::default_for_build);
     check_output_path(&args.output).context("output")?;
     if let Some(p) = &args.preview {
         check_output_path(p).context("preview")?;
@@ -440,7 +363,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
             &output,
             preview.as_deref(),
             backend,
-            &aovs,
+            &args.aov,
             next == 0,
             load_seconds,
         )?;
@@ -524,12 +447,9 @@ fn render_loaded(
     }
     let camera = chosen.camera;
     let (width, height) = (camera.width, camera.height);
-    // The film holds about 60 bytes per pixel: refuse sizes that cannot be meant.
-    if width > MAX_SIDE || height > MAX_SIDE || u64::from(width) * u64::from(height) > MAX_PIXELS {
-        bail!(
-            "{width}x{height} is too large (at most {MAX_SIDE} per side and {MAX_PIXELS} pixels)"
-        );
-    }
+    // Also checked by the renderer; here before the environment and textures are loaded.
+    let limits = RenderLimits::default();
+    limits.check_size(width, height)?;
     say(1, &format!("camera '{}'", chosen.name));
     let crop = match args.crop {
         Some(c) => {
@@ -569,7 +489,7 @@ fn render_loaded(
     if !args.env_rotate.is_finite() {
         bail!("--env-rotate must be a finite number of degrees");
     }
-    if args.env.is_none() && args.background == Some(BackgroundArg::Env) {
+    if args.env.is_none() && args.background == Some(Background::Env) {
         bail!("--background env needs --env FILE");
     }
     let mut env = match &args.env {
@@ -583,29 +503,25 @@ fn render_loaded(
         crop,
         spp: args.spp,
         seed: args.seed,
-        trace: match args.trace {
-            TraceArg::Shared => TraceMode::SharedCorners,
-            TraceArg::PerPixel => TraceMode::PerPixel,
-        },
+        trace: args.trace,
         aa: match args.aa {
             AaArg::Adaptive => AaMode::Adaptive { depth: args.aa_depth },
             AaArg::Off => AaMode::Off,
         },
         shadows: !args.no_shadows,
-        background: args
-            .background
-            .unwrap_or(if args.env.is_some() { BackgroundArg::Env } else { BackgroundArg::Sky })
-            .into(),
-        integrator: match args.integrator {
-            IntegratorArg::Direct => IntegratorKind::Direct,
-            IntegratorArg::Path => IntegratorKind::Path,
-        },
+        background: args.background.unwrap_or(if args.env.is_some() {
+            Background::Env
+        } else {
+            Background::Sky
+        }),
+        integrator: args.integrator,
         max_depth: args.max_depth,
         lambertian_dielectrics: args.lambertian_dielectrics,
         env_sampling: !args.no_env_sampling,
         specular_aa: !args.no_specular_aa,
         tile_size: 16,
         threads: args.threads,
+        limits,
     };
     if let (Some(index), Some((cols, rows))) = (args.tile, args.tiles) {
         let rect = farm_tile(width, height, settings.tile_size, cols, rows, index)?;
@@ -618,7 +534,7 @@ fn render_loaded(
         );
         settings.crop = Some(rect);
     }
-    let filter: FilterKind = args.filter.into();
+    let filter = args.filter;
     let (film, stats) = pool.install(|| -> Result<_> {
         let t_build = Instant::now();
         let accel = build_accel(&scene, backend)?;

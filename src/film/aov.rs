@@ -150,15 +150,23 @@ const BUNDLE_CASE: [Channel; 1] =
     [Channel { name: "bundle.case", half: false, get: |p| p.surface.case }];
 const AA_SAMPLES: [Channel; 1] = [Channel { name: "aa.samples", half: false, get: |p| p.samples }];
 
-/// One AOV group.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// A name in an `--aov` list that is no AOV.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown AOV '{0}' (expected albedo, N, Z, uv, footprint, case, aa, all or none)")]
+pub struct UnknownAov(pub String);
+
+/// One AOV group; its command-line name (`--aov`, [`clap::ValueEnum`], case-insensitive)
+/// is the EXR channel prefix (`case` for `bundle.case`), aliases at [`Aov::parse_list`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum Aov {
     /// `Albedo.R`, `Albedo.G`, `Albedo.B`: base colour x vertex colour, linear, filtered.
     Albedo,
     /// `N.X`, `N.Y`, `N.Z`: world-space shading normal (after normal mapping, facing the camera).
+    #[value(name = "N", aliases = ["normal", "normals"])]
     Normal,
     /// `Z`: camera-space depth, i.e. distance from the camera's image plane along its
     /// viewing axis (not along the ray), world units; `f32::MAX` where nothing was hit.
+    #[value(name = "Z", alias = "depth")]
     Depth,
     /// `uv.U`, `uv.V`: TEXCOORD_0 of the visible surface.
     Uv,
@@ -168,9 +176,11 @@ pub enum Aov {
     /// `bundle.case`: the footprint case (0 four corners, 1 three, 2 two, 3 tangent
     /// plane, 4 camera approximation; -1 background or no UVs). With several samples,
     /// the most degraded case.
+    #[value(name = "case", aliases = ["bundle", "bundle.case"])]
     BundleCase,
     /// `aa.samples`: sub-pixel bundles shaded for the pixel (1 for an unrefined pixel,
     /// up to `4^depth` where adaptive antialiasing refined it; `N` with `--spp N`).
+    #[value(name = "aa", aliases = ["samples", "aa.samples"])]
     AaSamples,
 }
 
@@ -199,33 +209,18 @@ impl Aov {
         }
     }
 
-    /// Parses one name as given to `--aov`: `albedo`, `N`/`normal`, `Z`/`depth`,
-    /// `uv`, `footprint`, `case`/`bundle`, `aa`/`aa.samples` (case-insensitive).
-    pub fn parse(name: &str) -> Option<Aov> {
-        Some(match name.trim().to_ascii_lowercase().as_str() {
-            "albedo" => Aov::Albedo,
-            "n" | "normal" | "normals" => Aov::Normal,
-            "z" | "depth" => Aov::Depth,
-            "uv" => Aov::Uv,
-            "footprint" => Aov::Footprint,
-            "case" | "bundle" | "bundle.case" => Aov::BundleCase,
-            "aa" | "samples" | "aa.samples" => Aov::AaSamples,
-            _ => return None,
-        })
-    }
-
-    /// Parses a comma-separated list; `all` selects everything, `none` or empty nothing.
-    pub fn parse_list(list: &str) -> Result<Vec<Aov>, String> {
+    /// Parses the comma-separated list of `--aov`: names as [`clap::ValueEnum`] knows
+    /// them, case-insensitive (`albedo`, `N`/`normal`, `Z`/`depth`, `uv`, `footprint`,
+    /// `case`/`bundle`, `aa`/`aa.samples`); `all` selects everything, `none` or an
+    /// empty list nothing. Repeats are dropped; the order is the list's.
+    pub fn parse_list(list: &str) -> Result<Vec<Aov>, UnknownAov> {
+        use clap::ValueEnum;
         let mut out = Vec::new();
         for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             match item.to_ascii_lowercase().as_str() {
                 "all" => out.extend(Aov::ALL),
                 "none" => {}
-                _ => out.push(Aov::parse(item).ok_or_else(|| {
-                    format!(
-                        "unknown AOV '{item}' (expected albedo, N, Z, uv, footprint, case, aa or all)"
-                    )
-                })?),
+                _ => out.push(Aov::from_str(item, true).map_err(|_| UnknownAov(item.to_string()))?),
             }
         }
         let mut seen = Vec::new();
@@ -253,7 +248,24 @@ mod tests {
         );
         assert_eq!(Aov::parse_list("all").unwrap().len(), 7);
         assert!(Aov::parse_list("").unwrap().is_empty());
-        assert!(Aov::parse_list("bogus").unwrap_err().contains("bogus"));
+        assert_eq!(Aov::parse_list("none,").unwrap(), vec![]);
+        assert_eq!(
+            Aov::parse_list("normal,DEPTH,bundle.case,aa.samples,UV").unwrap(),
+            vec![Aov::Normal, Aov::Depth, Aov::BundleCase, Aov::AaSamples, Aov::Uv]
+        );
+        assert_eq!(Aov::parse_list("albedo,bogus"), Err(UnknownAov("bogus".into())));
+        // Every variant is reachable by name, and the names are the channel prefixes.
+        use clap::ValueEnum;
+        assert_eq!(Aov::value_variants(), Aov::ALL);
+        for a in Aov::ALL {
+            let name = a.to_possible_value().expect("no variant is skipped").get_name().to_string();
+            assert_eq!(Aov::parse_list(&name).unwrap(), vec![a]);
+            let prefix = a.channels()[0].name.split('.').next().unwrap_or_default();
+            assert!(
+                name.eq_ignore_ascii_case(prefix) || a == Aov::BundleCase,
+                "{name} vs {prefix}"
+            );
+        }
     }
 
     #[test]

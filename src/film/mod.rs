@@ -11,7 +11,7 @@ pub mod assemble;
 pub mod exr;
 pub mod preview;
 
-pub use aov::{Aov, SurfaceAccumulator, VisibleSurface, BACKGROUND_DEPTH};
+pub use aov::{Aov, SurfaceAccumulator, UnknownAov, VisibleSurface, BACKGROUND_DEPTH};
 
 use crate::raster::PixelRect;
 use glam::Vec4;

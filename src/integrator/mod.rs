@@ -25,8 +25,8 @@ pub use emitters::Emitters;
 pub use path::{PathCounters, Tracer};
 pub use surface::ShadingPoint;
 
-/// Which estimator lights a surface.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Which estimator lights a surface (`--integrator`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum IntegratorKind {
     /// Light arriving directly from lights, environment and emitters.
     #[default]

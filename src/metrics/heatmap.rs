@@ -4,7 +4,7 @@ use super::{Comparison, MetricsError};
 use std::path::Path;
 
 /// Which per-pixel error a heat map shows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum HeatmapKind {
     /// The LDR-FLIP map, already in [0, 1] (black: no visible difference).
     Flip,

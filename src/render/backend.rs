@@ -6,8 +6,9 @@ use crate::accel::bvh::Bvh;
 use crate::accel::Accel;
 use crate::scene::Scene;
 
-/// An intersection backend selectable on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// An intersection backend selectable on the command line (`--backend`, parsed by
+/// [`clap::ValueEnum`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
     /// Debian's Embree (feature `embree`).
     Embree,
@@ -35,16 +36,6 @@ impl Backend {
             Backend::Brute => "brute",
         }
     }
-
-    /// Parses a command-line name.
-    pub fn parse(s: &str) -> Option<Self> {
-        match s.to_ascii_lowercase().as_str() {
-            "embree" => Some(Backend::Embree),
-            "bvh" => Some(Backend::Bvh),
-            "brute" => Some(Backend::Brute),
-            _ => None,
-        }
-    }
 }
 
 /// Builds `backend` over the scene's meshes.
@@ -57,5 +48,21 @@ pub fn build_accel(scene: &Scene, backend: Backend) -> Result<Box<dyn Accel>, Re
         Backend::Embree => Ok(Box::new(crate::accel::embree_backend::EmbreeAccel::build(&meshes)?)),
         #[cfg(not(feature = "embree"))]
         Backend::Embree => Err(RenderError::Unavailable(backend.name())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::ValueEnum;
+
+    #[test]
+    fn command_line_names_are_the_names() {
+        for &b in Backend::value_variants() {
+            let v = b.to_possible_value().expect("no variant is skipped");
+            assert_eq!(v.get_name(), b.name());
+            assert_eq!(Backend::from_str(&b.name().to_uppercase(), true), Ok(b));
+        }
+        assert!(Backend::from_str("optix", true).is_err());
     }
 }

@@ -10,12 +10,13 @@
 use crate::shading::Lighting;
 use glam::Vec3;
 
-/// The background behind all surfaces.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// The background behind all surfaces (`--background`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Background {
     /// The scene's sky radiance ([`Lighting::background`]: the default rig's sky, black
     /// for files with their own lights), opaque.
     #[default]
+    #[value(help = "The sky colour (the default rig's sky; black for files with lights), opaque")]
     Sky,
     /// Black, opaque.
     Black,

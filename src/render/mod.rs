@@ -9,6 +9,7 @@
 pub mod backend;
 pub mod background;
 pub mod layout;
+pub mod limits;
 pub mod refine;
 pub mod shade;
 pub mod surface;
@@ -16,6 +17,7 @@ pub mod trace;
 
 pub use backend::{build_accel, Backend};
 pub use background::Background;
+pub use limits::{LimitError, RenderLimits};
 pub use refine::AaMode;
 pub use shade::{SampleValue, ShadeContext, ShadeCounters};
 
@@ -71,6 +73,9 @@ pub enum RenderError {
     /// The requested backend is not compiled in.
     #[error("backend '{0}' is not available in this build")]
     Unavailable(&'static str),
+    /// The image size or effort is outside [`RenderSettings::limits`].
+    #[error(transparent)]
+    Limit(#[from] LimitError),
 }
 
 /// How to render.
@@ -106,6 +111,8 @@ pub struct RenderSettings {
     pub tile_size: u32,
     /// Worker threads (`None`: one per core).
     pub threads: Option<usize>,
+    /// Largest image and effort accepted; [`Renderer::render`] refuses anything beyond.
+    pub limits: RenderLimits,
 }
 
 impl Default for RenderSettings {
@@ -125,6 +132,7 @@ impl Default for RenderSettings {
             env_sampling: true,
             tile_size: 16,
             threads: None,
+            limits: RenderLimits::default(),
         }
     }
 }
@@ -249,12 +257,15 @@ impl<'a> Renderer<'a> {
 
     /// Renders `camera`'s image; `progress(pixels)` is called as tiles finish.
     /// Runs on the current rayon pool (wrap in [`rayon::ThreadPool::install`]).
+    /// Refuses ([`RenderError::Limit`]) an image or effort beyond `settings.limits`
+    /// before allocating anything.
     pub fn render(
         &self,
         camera: &Camera,
         settings: &RenderSettings,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Film, RenderStats), RenderError> {
+        settings.limits.check(camera.width, camera.height, settings)?;
         let full = PixelRect::full(camera.width, camera.height);
         let window = settings.crop.unwrap_or(full);
         if window.area() == 0 || window.x1 > full.x1 || window.y1 > full.y1 {

@@ -14,11 +14,12 @@ use crate::camera::{Camera, RayBundle};
 use crate::raster::PixelRect;
 use crate::ray::{Hit, Ray};
 
-/// How a tile's bundles are traced.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// How a tile's bundles are traced (`--trace shared|per-pixel`; the same image either way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum TraceMode {
-    /// Corner grid traced once, 16-ray packets of 4x4 neighbouring rays.
+    /// Corner grid traced once, 16-ray packets of 4x4 neighbouring rays (fast).
     #[default]
+    #[value(name = "shared")]
     SharedCorners,
     /// Five rays per pixel, one 5-ray group per pixel.
     PerPixel,

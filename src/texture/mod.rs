@@ -185,14 +185,16 @@ pub struct Texture {
     pub channels_used: ChannelMask,
 }
 
-/// Which filter turns a footprint into a texture value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+/// Which filter turns a footprint into a texture value (`--filter`, by
+/// [`clap::ValueEnum`] like every enum of the command line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, clap::ValueEnum)]
 pub enum FilterKind {
     /// The texel under the footprint's centre.
     Nearest,
     /// Bilinear interpolation at the centre.
     Bilinear,
     /// Trilinear mip-mapping.
+    #[value(alias = "mipmap")]
     Trilinear,
     /// Summed-area table box averages over the footprint (the default); anisotropic: long
     /// footprints are cut into up to 16 pieces along their major axis, one box each.

@@ -1,13 +1,8 @@
-//! Filters selectable by name (`--filter sat`, AOV labels, benchmark ids).
+//! Filters selectable by name (`--filter sat`, AOV labels, benchmark ids); parsing is
+//! [`clap::ValueEnum`], derived on [`FilterKind`].
 
 use crate::texture::FilterKind;
 use std::fmt;
-use std::str::FromStr;
-
-/// A filter name that is not one of [`FilterKind::ALL`].
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown texture filter {0:?} (expected one of: nearest, bilinear, trilinear, sat, ewa)")]
-pub struct UnknownFilter(pub String);
 
 impl FilterKind {
     /// Every filter, cheapest first.
@@ -37,33 +32,23 @@ impl fmt::Display for FilterKind {
     }
 }
 
-impl FromStr for FilterKind {
-    type Err = UnknownFilter;
-
-    /// Parses a name case-insensitively; `mipmap` is accepted for trilinear.
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let lower = s.trim().to_ascii_lowercase();
-        if lower == "mipmap" {
-            return Ok(FilterKind::Trilinear);
-        }
-        FilterKind::ALL
-            .into_iter()
-            .find(|k| k.name() == lower)
-            .ok_or_else(|| UnknownFilter(s.to_string()))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::ValueEnum;
 
     #[test]
     fn names_round_trip() {
+        assert_eq!(FilterKind::value_variants(), FilterKind::ALL);
         for k in FilterKind::ALL {
-            assert_eq!(k.name().parse::<FilterKind>(), Ok(k));
-            assert_eq!(k.to_string().to_uppercase().parse::<FilterKind>(), Ok(k));
+            assert_eq!(
+                k.to_possible_value().map(|v| v.get_name().to_string()),
+                Some(k.name().into())
+            );
+            assert_eq!(FilterKind::from_str(k.name(), false), Ok(k));
+            assert_eq!(FilterKind::from_str(&k.to_string().to_uppercase(), true), Ok(k));
         }
-        assert_eq!("mipmap".parse::<FilterKind>(), Ok(FilterKind::Trilinear));
-        assert!("box".parse::<FilterKind>().is_err());
+        assert_eq!(FilterKind::from_str("mipmap", true), Ok(FilterKind::Trilinear));
+        assert!(FilterKind::from_str("box", true).is_err());
     }
 }

@@ -12,7 +12,6 @@ pub mod slices;
 
 pub use bilinear::{bilinear, BilinearFilter};
 pub use ewa::EwaFilter;
-pub use kind::UnknownFilter;
 pub use mipmap::TrilinearFilter;
 pub use nearest::NearestFilter;
 pub use sat::{texel_box, texel_boxes, SatFilter, TexelBox};
