@@ -9,7 +9,7 @@
 //! [`metrics`] compares images.
 #![warn(missing_docs)]
 // `unsafe` is allowed in exactly two places, each block with a `// SAFETY:` line: the
-// Embree FFI wrapper and the BVH's SIMD kernels (`accel::bvh::simd`). The compiler
+// Embree FFI wrapper and the BVH's SIMD kernels (`accel::bvh::simd::{avx2, avx512}`). The compiler
 // enforces it; nothing else may opt out.
 #![deny(unsafe_code)]
 

@@ -3,8 +3,8 @@
 
 use glam::Vec3;
 use satrender::accel::brute::BruteForce;
+use satrender::accel::bvh::lanes::{Frustum, Packet, TriLanes};
 use satrender::accel::bvh::node::{Node8, WIDTH};
-use satrender::accel::bvh::packet::{Frustum, Packet, TriLanes};
 use satrender::accel::bvh::simd::{self, Isa};
 use satrender::accel::bvh::triangle::{intersect_lane, Best, RayPre, Tri4};
 use satrender::accel::bvh::Bvh;

@@ -6,19 +6,25 @@
 //!   [`triangle::Tri4`] block of at most four triangles.
 //! - [`triangle`]: the watertight test (Woop, Benthin, Wald 2013) on blocks, bit-identical
 //!   to [`crate::accel::triangle`] and to the brute-force reference.
+//! - [`lanes`]: a group of up to 16 rays in structure-of-arrays form (packet data).
+//! - [`kernels`]: the box/triangle kernel trait the traversal loops are generic over,
+//!   and the scalar reference kernels.
 //! - [`traverse`]: single-ray ordered closest hit and any hit.
 //! - [`packet`]: group traversal of up to 16 coherent rays.
-//! - [`simd`]: AVX2 / AVX-512 kernels behind run-time detection, scalar fallback
-//!   (the backend's only module with unchecked intrinsics code).
+//! - [`simd`]: run-time choice of kernel set ([`simd::Isa`]) and the entry points;
+//!   `simd::avx2` and `simd::avx512` hold the intrinsics, the backend's only `unsafe`.
+//!
+//! Imports point one way: node, triangle, lanes <- kernels <- traverse <- packet <- simd.
 //!
 //! Ties between triangles at exactly the same `t` (shared edges and vertices) go to the
 //! smaller (geometry id, primitive id): that makes every traversal order, packet width
 //! and kernel set return the same hit, and the same hit as [`crate::accel::brute`].
 
 pub mod build;
+pub mod kernels;
+pub mod lanes;
 pub mod node;
 pub mod packet;
-#[allow(unsafe_code)] // SIMD intrinsics; every block has its SAFETY line.
 pub mod simd;
 pub mod traverse;
 pub mod triangle;

@@ -6,14 +6,11 @@
 //! distance); the stack keeps each entry's distance so a popped subtree farther than
 //! the current hit is skipped without touching its node.
 
+use super::kernels::Kernels;
+use super::kernels::ROBUST_EXIT;
 use super::node::{is_leaf, leaf_parts, ChildRef, Node8, WIDTH};
-use super::simd::Kernels;
 use super::triangle::{Best, RayPre, Tri4};
 use crate::ray::Ray;
-
-/// Slab exits are scaled by this to keep box tests conservative under rounding
-/// (Ize 2013, "Robust BVH Ray Traversal", JCGT 2(2): `1 + 2 gamma(3)`).
-pub const ROBUST_EXIT: f32 = 1.0 + 3.0 * f32::EPSILON;
 
 /// Traversal stack: a small inline array (cheap to set up per ray) that spills to the
 /// heap in the rare deep case. Depth is bounded anyway (at most `WIDTH - 1` entries
@@ -67,30 +64,6 @@ pub struct Tree<'a> {
     pub nodes: &'a [Node8],
     /// Leaf blocks.
     pub blocks: &'a [Tri4],
-}
-
-/// Scalar reference box test of one ray against the 8 children of `n`: bit `c` of the
-/// mask is set if child `c`'s box overlaps `[tnear, tfar]`; `dist[c]` is its entry.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // `c` indexes six rows of `n.bounds` in lockstep.
-pub fn node_scalar(n: &Node8, r: &RayPre, tfar: f32) -> (u32, [f32; WIDTH]) {
-    let mut mask = 0;
-    let mut dist = [0f32; WIDTH];
-    for c in 0..WIDTH {
-        let tx0 = (n.bounds[r.near[0]][c] - r.org[0]) * r.inv[0];
-        let ty0 = (n.bounds[r.near[1]][c] - r.org[1]) * r.inv[1];
-        let tz0 = (n.bounds[r.near[2]][c] - r.org[2]) * r.inv[2];
-        let tx1 = (n.bounds[r.far[0]][c] - r.org[0]) * r.inv[0];
-        let ty1 = (n.bounds[r.far[1]][c] - r.org[1]) * r.inv[1];
-        let tz1 = (n.bounds[r.far[2]][c] - r.org[2]) * r.inv[2];
-        let te = tx0.max(ty0).max(tz0).max(r.tnear);
-        let tx = tx1.min(ty1).min(tz1).min(tfar) * ROBUST_EXIT;
-        dist[c] = te;
-        if te <= tx {
-            mask |= 1 << c;
-        }
-    }
-    (mask, dist)
 }
 
 /// Whether `ray`'s interval `[tnear, tfar]` is non-empty (false for NaN bounds).
