@@ -7,17 +7,10 @@ use satrender::scene::{self, LoadOptions, Scene};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
+mod common;
+
 fn features() -> PathBuf {
-    let dir = std::env::var_os("SATRENDER_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models"))
-        .join("features");
-    assert!(
-        dir.join("SimpleMorph").is_dir(),
-        "feature models not found at {} (set SATRENDER_MODELS to the shared models folder)",
-        dir.display()
-    );
-    dir
+    common::models("features/SimpleMorph").join("features")
 }
 
 /// A glTF file read by hand: JSON plus its buffers (GLB BIN chunk or .bin files).

@@ -4,6 +4,9 @@
 //! (`farm/openjd/render.yaml`, run by `openjd run`) and the Slurm script
 //! (`farm/slurm/render.sbatch`, tasks run by hand with `SLURM_ARRAY_TASK_ID`) give the
 //! same frame; bad tile sets are refused with an error naming the file, writing nothing.
+//! Both templates render frames of an animated model at frame / fps seconds.
+
+mod common;
 
 use exr::prelude::*;
 use std::path::{Path, PathBuf};
@@ -19,6 +22,16 @@ fn root() -> PathBuf {
 fn scene() -> PathBuf {
     root().join("scenes/default.glb")
 }
+
+/// A small animated Khronos model (a box moving and turning for 3.7 s).
+fn animated() -> PathBuf {
+    common::models("features/BoxAnimated").join("features/BoxAnimated/glTF-Binary/BoxAnimated.glb")
+}
+
+/// Frames per second of the animated farm tests: frames 1 and 2 are at 0.25 s and 0.5 s,
+/// exact in f32 (and in the `--time` flags of the reference renders).
+const FPS: &str = "4";
+const FRAME_TIMES: [(&str, &str); 2] = [("frame.0001.exr", "0.25"), ("frame.0002.exr", "0.5")];
 
 fn run(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().expect("run satrender")
@@ -39,11 +52,35 @@ fn s(p: &Path) -> &str {
 
 /// Renders the default scene to `out` with `extra` options.
 fn render(out: &Path, size: (u32, u32), extra: &[&str]) {
+    render_scene(&scene(), out, size, extra);
+}
+
+/// Renders `scene` to `out` with `extra` options.
+fn render_scene(scene: &Path, out: &Path, size: (u32, u32), extra: &[&str]) {
     let (w, h) = (size.0.to_string(), size.1.to_string());
-    let scene = scene();
-    let mut args = vec!["render", s(&scene), "-o", s(out), "--width", &w, "--height", &h, "-q"];
+    let mut args = vec!["render", s(scene), "-o", s(out), "--width", &w, "--height", &h, "-q"];
     args.extend_from_slice(extra);
     ok(run(&args), &format!("render {extra:?}"));
+}
+
+/// Checks that the frames of `out_dir` are each bit-identical to a full render of the
+/// animated model at their time (with `extra` options), and that they differ.
+fn assert_animated_frames(dir: &Path, out_dir: &Path, size: (u32, u32), extra: &[&str]) {
+    for (frame, time) in FRAME_TIMES {
+        let full = dir.join(format!("full.{frame}"));
+        let mut args = vec!["--time", time];
+        args.extend_from_slice(extra);
+        render_scene(&animated(), &full, size, &args);
+        assert_identical(&full, &out_dir.join(frame));
+    }
+    let (a, b) =
+        (read_exr(&out_dir.join(FRAME_TIMES[0].0)), read_exr(&out_dir.join(FRAME_TIMES[1].0)));
+    let beauty = |i: &ExrImage| {
+        let red = i.layer_data.channel_data.list.iter().find(|c| c.name == *"R");
+        bits(&red.expect("an R channel").sample_data).1
+    };
+    let differ = beauty(&a).iter().zip(beauty(&b)).filter(|(x, y)| *x != y).count();
+    assert!(differ > 100, "the two frames differ in only {differ} samples: no animation?");
 }
 
 type ExrImage = Image<Layer<AnyChannels<FlatSamples>>>;
@@ -122,12 +159,16 @@ fn tiled(dir: &Path, size: (u32, u32), grid: (u32, u32), extra: &[&str]) -> Path
 fn tiles_assemble_bit_identical_to_a_full_render() {
     // Default settings; all AOVs; half floats; jittered supersampling; the per-pixel
     // reference tracer; an odd size whose last tiles are partial render tiles.
-    let configs: [(&[&str], (u32, u32)); 5] = [
+    // Adaptive antialiasing and no antialiasing named explicitly, so both stay covered
+    // whichever is the default.
+    let configs: [(&[&str], (u32, u32)); 7] = [
         (&[], (96, 64)),
         (&["--aov", "all"], (101, 37)),
         (&["--half", "--aov", "albedo,N"], (96, 64)),
         (&["--spp", "3", "--seed", "7", "--aov", "all"], (70, 50)),
         (&["--trace", "per-pixel", "--aov", "Z,case"], (70, 50)),
+        (&["--aa", "adaptive", "--aa-depth", "2", "--aov", "aa,Z"], (101, 37)),
+        (&["--aa", "off", "--aov", "aa"], (96, 64)),
     ];
     for (extra, size) in configs {
         let dir = tempfile::tempdir().unwrap();
@@ -136,6 +177,17 @@ fn tiles_assemble_bit_identical_to_a_full_render() {
         let assembled = tiled(dir.path(), size, (3, 2), extra);
         let n = assert_identical(&full, &assembled);
         assert!(n >= 4, "{extra:?}: {n} channels");
+        if extra.contains(&"adaptive") {
+            // Refinement happened (on the cube's and the horizon's edges), so the
+            // identity covers refined pixels, some of them on tile borders.
+            let img = read_exr(&full);
+            let samples = img.layer_data.channel_data.list.iter().find(|c| c.name == *"aa.samples");
+            let refined = match samples.map(|c| &c.sample_data) {
+                Some(FlatSamples::F32(v)) => v.iter().filter(|&&x| x > 1.0).count(),
+                other => panic!("aa.samples missing or not f32: {other:?}"),
+            };
+            assert!(refined > 20, "only {refined} refined pixels");
+        }
     }
 }
 
@@ -143,14 +195,20 @@ fn tiles_assemble_bit_identical_to_a_full_render() {
 fn openjd() -> Result<PathBuf, String> {
     let path = std::env::var_os("PATH").unwrap_or_default();
     let on_path = std::env::split_paths(&path).map(|d| d.join("openjd"));
-    let candidates = std::env::var_os("OPENJD").map(PathBuf::from).into_iter().chain(on_path);
+    // The venv scripts/openjd.sh installs into, for `cargo test` run after scripts/test.sh.
+    let cache = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")));
+    let venv = cache.map(|c| c.join("satrender/openjd-venv/bin/openjd"));
+    let candidates =
+        std::env::var_os("OPENJD").map(PathBuf::from).into_iter().chain(on_path).chain(venv);
     for c in candidates {
         if Command::new(&c).arg("--version").output().is_ok_and(|o| o.status.success()) {
             return Ok(c);
         }
     }
-    Err("openjd not found on PATH or in $OPENJD (.ci/run installs openjd-cli; \
-         or pip install openjd-cli)"
+    Err("openjd not found on PATH, in $OPENJD or in the venv of scripts/openjd.sh \
+         (scripts/test.sh runs it; or pip install openjd-cli)"
         .into())
 }
 
@@ -168,16 +226,18 @@ fn openjd_template_renders_tiles_and_assembles_each_frame() {
     ok(check, "openjd check");
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("out");
+    // Two frames of an animated model, 3x2 tiles each, every AOV.
     let params = [
         format!("Satrender={BIN}"),
-        format!("Scene={}", scene().display()),
+        format!("Scene={}", animated().display()),
         format!("OutputDir={}", out_dir.display()),
         "Width=96".into(),
         "Height=64".into(),
         "TilesX=3".into(),
         "TilesY=2".into(),
-        "FrameStart=9".into(),
-        "FrameEnd=10".into(),
+        "FrameStart=1".into(),
+        "FrameEnd=2".into(),
+        format!("Fps={FPS}"),
         "Aov=all".into(),
         "RenderArgs=--threads 2".into(),
     ];
@@ -188,12 +248,9 @@ fn openjd_template_renders_tiles_and_assembles_each_frame() {
     }
     let out = cmd.output().unwrap();
     ok(out, "openjd run");
-    let full = dir.path().join("full.exr");
-    render(&full, (96, 64), &["--aov", "all"]);
-    for frame in ["frame.0009.exr", "frame.0010.exr"] {
-        let n = assert_identical(&full, &out_dir.join(frame));
-        assert_eq!(n, 16, "beauty + every AOV (incl. aa.samples)");
-    }
+    assert_animated_frames(dir.path(), &out_dir, (96, 64), &["--aov", "all"]);
+    let n = read_exr(&out_dir.join(FRAME_TIMES[0].0)).layer_data.channel_data.list.len();
+    assert_eq!(n, 16, "beauty + every AOV (incl. aa.samples)");
 }
 
 #[test]
@@ -203,14 +260,15 @@ fn slurm_tasks_by_hand_then_assembly() {
     let out_dir = dir.path().join("out");
     let env = [
         ("SATRENDER", BIN.to_string()),
-        ("SCENE", scene().display().to_string()),
+        ("SCENE", animated().display().to_string()),
         ("OUTPUT_DIR", out_dir.display().to_string()),
         ("WIDTH", "96".into()),
         ("HEIGHT", "64".into()),
         ("TILES_X", "3".into()),
         ("TILES_Y", "2".into()),
-        ("FRAME_START", "4".into()),
-        ("FRAME_END", "4".into()),
+        ("FRAME_START", "1".into()),
+        ("FRAME_END", "2".into()),
+        ("FPS", FPS.into()),
         ("AOV", "N,Z".into()),
     ];
     let bash = |args: &[&str], task: Option<u32>| {
@@ -222,17 +280,15 @@ fn slurm_tasks_by_hand_then_assembly() {
         }
         c.output().unwrap()
     };
-    // Outside the array range: refused.
-    let out = bash(&["task"], Some(6));
+    // Outside the array range (2 frames x 6 tiles): refused.
+    let out = bash(&["task"], Some(12));
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("outside 0..5"));
-    for t in 0..6 {
+    assert!(String::from_utf8_lossy(&out.stderr).contains("outside 0..11"));
+    for t in 0..12 {
         ok(bash(&["task"], Some(t)), &format!("task {t}"));
     }
     ok(bash(&["assemble"], None), "assemble");
-    let full = dir.path().join("full.exr");
-    render(&full, (96, 64), &["--aov", "N,Z"]);
-    assert_identical(&full, &out_dir.join("frame.0004.exr"));
+    assert_animated_frames(dir.path(), &out_dir, (96, 64), &["--aov", "N,Z"]);
 
     // `submit` with a stand-in sbatch that records its arguments: an array over
     // frames x tiles, then the assembly job with afterok on it.
@@ -245,7 +301,7 @@ fn slurm_tasks_by_hand_then_assembly() {
     let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
     let mut c = Command::new("bash");
     c.arg(&script).arg("submit").envs(env.iter().map(|(k, v)| (k, v))).env("PATH", path);
-    c.env("FRAME_END", "6");
+    c.env("FRAME_START", "4").env("FRAME_END", "6");
     ok(c.output().unwrap(), "submit");
     let calls = std::fs::read_to_string(&log).unwrap();
     let lines: Vec<&str> = calls.lines().collect();

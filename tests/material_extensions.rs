@@ -8,19 +8,12 @@ use satrender::render::{Background, RenderSettings, Renderer};
 use satrender::scene::{self, ExtensionSupport, LoadOptions, Scene};
 use satrender::shading::{evaluate, MetalRoughBrdf};
 use satrender::texture::FilterKind;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+
+mod common;
 
 fn features() -> PathBuf {
-    let dir = std::env::var_os("SATRENDER_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models"))
-        .join("features");
-    assert!(
-        dir.join("UnlitTest").is_dir(),
-        "feature models not found at {} (set SATRENDER_MODELS to the shared models folder)",
-        dir.display()
-    );
-    dir
+    common::models("features/UnlitTest").join("features")
 }
 
 fn load(rel: &str) -> Scene {

@@ -9,16 +9,10 @@ use satrender::scene::{load, LoadOptions, Scene};
 use satrender::texture::FilterKind;
 use std::path::PathBuf;
 
+mod common;
+
 fn models_dir() -> PathBuf {
-    let dir = std::env::var_os("SATRENDER_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/models"));
-    assert!(
-        dir.join("DamagedHelmet").is_dir(),
-        "sample models not found in {} (set SATRENDER_MODELS)",
-        dir.display()
-    );
-    dir
+    common::models("DamagedHelmet")
 }
 
 fn helmet() -> Scene {

@@ -4,21 +4,15 @@ use glam::{Mat4, Quat, Vec2, Vec3, Vec4};
 use satrender::scene::{self, load_from_slice, AlphaMode, LoadOptions, Scene, SceneError};
 use satrender::texture::{ColorSpace, Texels, WrapMode};
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 // ---------------------------------------------------------------------------------
 // Sample models
 
+mod common;
+
 fn models() -> PathBuf {
-    let dir = std::env::var_os("SATRENDER_MODELS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models"));
-    assert!(
-        dir.join("DamagedHelmet").is_dir(),
-        "sample models not found at {} (set SATRENDER_MODELS to the shared models folder)",
-        dir.display()
-    );
-    dir
+    common::models("DamagedHelmet")
 }
 
 fn load_model(rel: &str, options: &LoadOptions) -> Result<Scene, SceneError> {

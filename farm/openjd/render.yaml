@@ -8,8 +8,8 @@ specificationVersion: jobtemplate-2023-09
 #   openjd run farm/openjd/render.yaml --step Assemble --run-dependencies \
 #     -p Scene=$PWD/scenes/default.glb -p OutputDir=$PWD/out -p TilesX=3 -p TilesY=2
 #
-# Frames: satrender has no `--time` yet, so every frame of FrameStart..FrameEnd renders the
-# same still (pass per-frame options through RenderArgs if needed).
+# Frames: frame F is rendered at time F / Fps seconds of the file's animation
+# (`satrender render --frame F --fps Fps`; a file without animation gives the same still).
 name: "satrender {{RawParam.Scene}}"
 parameterDefinitions:
   - name: Satrender
@@ -52,6 +52,11 @@ parameterDefinitions:
     type: INT
     default: 1
     minValue: 0
+  - name: Fps
+    type: FLOAT
+    description: Frames per second; frame F shows the animation at F / Fps seconds.
+    default: 24
+    minValue: 0.001
   - name: Spp
     type: INT
     description: Samples per pixel (satrender render --spp).
@@ -102,6 +107,7 @@ steps:
               -o "{{Param.OutputDir}}/tiles/frame.$frame.tile.$tile.exr" \
               --width {{Param.Width}} --height {{Param.Height}} \
               --tile "$tile" --tiles {{Param.TilesX}},{{Param.TilesY}} \
+              --frame '{{Task.Param.Frame}}' --fps '{{Param.Fps}}' \
               --spp {{Param.Spp}} --aov '{{Param.Aov}}' {{Param.RenderArgs}}
   - name: Assemble
     dependencies:

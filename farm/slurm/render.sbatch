@@ -14,11 +14,11 @@
 #
 # Settings come from the environment (sbatch passes it on with --export=ALL):
 #   SATRENDER (default satrender), SCENE, OUTPUT_DIR, WIDTH (1920), HEIGHT (1080),
-#   TILES_X (2), TILES_Y (2), FRAME_START (1), FRAME_END (1), SPP (1), AOV (""),
+#   TILES_X (2), TILES_Y (2), FRAME_START (1), FRAME_END (1), FPS (24), SPP (1), AOV (""),
 #   RENDER_ARGS ("": more `satrender render` options, split at spaces),
 #   SBATCH_ARGS ("": extra sbatch options for both jobs, e.g. "--partition=render").
 # Task id T maps to frame FRAME_START + T / (TILES_X*TILES_Y) and tile T % (TILES_X*TILES_Y).
-# satrender has no `--time` yet: every frame renders the same still.
+# Frame F shows the file's animation at F / FPS seconds (`satrender render --frame F --fps FPS`).
 set -euo pipefail
 
 SATRENDER=${SATRENDER:-satrender}
@@ -28,6 +28,7 @@ TILES_X=${TILES_X:-2}
 TILES_Y=${TILES_Y:-2}
 FRAME_START=${FRAME_START:-1}
 FRAME_END=${FRAME_END:-1}
+FPS=${FPS:-24}
 SPP=${SPP:-1}
 AOV=${AOV:-}
 RENDER_ARGS=${RENDER_ARGS:-}
@@ -68,7 +69,7 @@ case "${1:-task}" in
     # shellcheck disable=SC2086
     exec "$SATRENDER" render "$SCENE" -o "$(tile_file "$frame" "$tile")" \
       --width "$WIDTH" --height "$HEIGHT" --tile "$tile" --tiles "$TILES_X,$TILES_Y" \
-      --spp "$SPP" --aov "$AOV" "${threads[@]}" $RENDER_ARGS
+      --frame "$frame" --fps "$FPS" --spp "$SPP" --aov "$AOV" "${threads[@]}" $RENDER_ARGS
     ;;
   assemble)
     for ((frame = FRAME_START; frame <= FRAME_END; frame++)); do

@@ -191,9 +191,13 @@ pub struct RenderArgs {
     /// PNG.####.png); textures are loaded and prepared once for all frames.
     #[arg(long, value_name = "A..B", value_parser = parse_frames, conflicts_with = "time")]
     pub frames: Option<(u32, u32)>,
-    /// Frames per second of --frames.
-    #[arg(long, default_value_t = 24.0, requires = "frames")]
-    pub fps: f32,
+    /// Render the one frame N at time N / --fps, to OUT.exr as named (for job engines
+    /// that run one task per frame; the same time as frame N of --frames).
+    #[arg(long, value_name = "N", conflicts_with_all = ["time", "frames"])]
+    pub frame: Option<u32>,
+    /// Frames per second of --frames and --frame (default 24).
+    #[arg(long, value_name = "FPS")]
+    pub fps: Option<f32>,
 }
 
 fn parse_frames(s: &str) -> std::result::Result<(u32, u32), String> {
@@ -330,13 +334,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
     }
 
-    if !(args.fps > 0.0 && args.fps.is_finite()) {
+    if args.fps.is_some() && args.frames.is_none() && args.frame.is_none() {
+        bail!("--fps needs --frames A..B or --frame N");
+    }
+    let fps = args.fps.unwrap_or(24.0);
+    if !(fps > 0.0 && fps.is_finite()) {
         bail!("--fps must be a positive number");
     }
-    // (frame number, time): one unnumbered frame at --time, or --frames at --fps.
-    let frames: Vec<(Option<u32>, f32)> = match args.frames {
-        None => vec![(None, args.time)],
-        Some((a, b)) => (a..=b).map(|f| (Some(f), f as f32 / args.fps)).collect(),
+    // (frame number in the file name, time): one unnumbered frame at --time or at
+    // --frame / --fps, or --frames at --fps. Both frame forms compute `f / fps` alike.
+    let frames: Vec<(Option<u32>, f32)> = match (args.frames, args.frame) {
+        (Some((a, b)), _) => (a..=b).map(|f| (Some(f), f as f32 / fps)).collect(),
+        (None, Some(f)) => vec![(None, f as f32 / fps)],
+        (None, None) => vec![(None, args.time)],
     };
     let times: Vec<f32> = frames.iter().map(|f| f.1).collect();
     let options = LoadOptions {
