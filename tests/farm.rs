@@ -9,6 +9,7 @@
 mod common;
 
 use exr::prelude::*;
+use satrender::film::exr::read_all;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::result::Result;
@@ -86,14 +87,7 @@ fn assert_animated_frames(dir: &Path, out_dir: &Path, size: (u32, u32), extra: &
 type ExrImage = Image<Layer<AnyChannels<FlatSamples>>>;
 
 fn read_exr(path: &Path) -> ExrImage {
-    read()
-        .no_deep_data()
-        .largest_resolution_level()
-        .all_channels()
-        .first_valid_layer()
-        .all_attributes()
-        .from_file(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    read_all(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// Bit patterns of a channel's samples (NaN-safe exact comparison).

@@ -3,8 +3,7 @@
 //! Embree and the BVH; and the two backends agree closely with each other.
 
 use satrender::film::{Film, BACKGROUND_DEPTH};
-use satrender::render::trace::TraceMode;
-use satrender::render::{build_accel, Backend, RenderSettings, Renderer};
+use satrender::render::{build_accel, Backend, RenderSettings, Renderer, TraceMode};
 use satrender::scene::{load, LoadOptions, Scene};
 use satrender::texture::FilterKind;
 use std::path::PathBuf;

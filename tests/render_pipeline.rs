@@ -6,9 +6,8 @@ use satrender::accel::brute::BruteForce;
 use satrender::camera::{Camera, CameraModel};
 use satrender::film::{Film, BACKGROUND_DEPTH};
 use satrender::raster::PixelRect;
-use satrender::render::trace::TraceMode;
 use satrender::render::{
-    LimitError, RenderError, RenderLimits, RenderSettings, RenderStats, Renderer,
+    LimitError, RenderError, RenderLimits, RenderSettings, RenderStats, Renderer, TraceMode,
 };
 use satrender::scene::{AlphaMode, Light, LightKind, Material, Mesh, Scene};
 use satrender::texture::FilterKind;

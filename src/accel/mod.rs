@@ -8,6 +8,7 @@ pub mod brute;
 pub mod bvh;
 #[cfg(feature = "embree")]
 pub mod embree_backend;
+#[doc(hidden)] // The watertight test the backends share; internal.
 pub mod triangle;
 
 use crate::ray::{Hit, Ray};

@@ -14,7 +14,7 @@
 //! them and laying them out in memory is the renderer's ([`crate::render::layout`]).
 
 pub mod choose;
-pub mod samples;
+pub(crate) mod samples;
 
 use crate::footprint::CameraSpread;
 use crate::ray::Ray;

@@ -15,10 +15,9 @@ use satrender::film::preview::write_png;
 use satrender::film::{check_output_path, Aov};
 use satrender::integrator::{IntegratorKind, DEFAULT_MAX_DEPTH};
 use satrender::raster::PixelRect;
-use satrender::render::refine::MAX_AA_DEPTH;
-use satrender::render::trace::TraceMode;
 use satrender::render::{
     build_accel, thread_pool, AaMode, Backend, Background, RenderLimits, RenderSettings, Renderer,
+    TraceMode, MAX_AA_DEPTH,
 };
 use satrender::scene::{self, LoadOptions, Scene};
 use satrender::texture::FilterKind;

@@ -2,7 +2,7 @@
 //!
 //! [`mapping`] is the direction <-> `(u, v)` convention (documented and tested there),
 //! [`sampling`] the importance sampling from a summed-area table of luminance x
-//! sin(theta), [`load`] reads OpenEXR (the `exr` crate, which decodes every OpenEXR
+//! sin(theta), [`load()`] reads OpenEXR (the `exr` crate, which decodes every OpenEXR
 //! compression including DWAA/DWAB) and Radiance `.hdr` (the `image` crate).
 //!
 //! Light leaving the map is `intensity x texel`, piecewise constant per texel (the same

@@ -7,13 +7,12 @@
 //!   "Technical Introduction to OpenEXR", *Data Window*), checks that they agree on the
 //!   display window, channels (names, sample types, sampling) and metadata, that they
 //!   cover the display window exactly once, and writes the full frame through
-//!   [`super::write_atomically`]. Samples are copied, never converted, so every channel
+//!   `film::write_atomically` (via `exr::write_layer`). Samples are copied, never converted, so every channel
 //!   of the result is bit-identical to a full render.
 //!
 //! Headers are all read and checked before any pixel data, so a bad set of tiles fails
 //! fast; pixel data is then read one tile at a time (memory: the frame plus one tile).
 
-use super::write_atomically;
 use crate::raster::PixelRect;
 use exr::meta::attribute::ChannelDescription;
 use exr::meta::header::Header;
@@ -456,13 +455,7 @@ pub fn assemble(
         encoding,
         AnyChannels { list: SmallVec::from_vec(channels) },
     );
-    let image = Image::new(header.shared_attributes.clone(), layer);
-    write_atomically(output, |tmp| {
-        image.write().to_file(tmp).map_err(|e| super::FilmError::Encode {
-            path: output.display().to_string(),
-            message: e.to_string(),
-        })
-    })?;
+    super::exr::write_layer(output, header.shared_attributes.clone(), layer)?;
     Ok(AssembleReport { width, height, channels: names, tiles: headers.len(), gap_pixels })
 }
 
@@ -647,14 +640,7 @@ mod tests {
         let out = dir.path().join("frame.exr");
         let report = assemble(&[b.clone(), a.clone()], &out, false).unwrap();
         assert_eq!((report.width, report.height, report.gap_pixels), (8, 4, 0));
-        let img = read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .all_channels()
-            .first_valid_layer()
-            .all_attributes()
-            .from_file(&out)
-            .unwrap();
+        let img = crate::film::exr::read_all(&out).unwrap();
         let z = img.layer_data.channel_data.list.iter().find(|ch| ch.name == *"Z").unwrap();
         let z: Vec<f32> = z.sample_data.values_as_f32().collect();
         assert_eq!(z, (0..32).map(|i| i as f32 * 3.0).collect::<Vec<_>>());

@@ -43,6 +43,21 @@ pub struct ExrOptions {
     pub compression: ExrCompression,
 }
 
+impl Default for ExrOptions {
+    /// Beauty only, f32, 1 spp, identity camera, no extra attributes, ZIP.
+    fn default() -> Self {
+        Self {
+            aovs: Vec::new(),
+            half: false,
+            spp: 1,
+            render_seconds: 0.0,
+            world_to_camera: Mat4::IDENTITY,
+            extra: Vec::new(),
+            compression: ExrCompression::Zip,
+        }
+    }
+}
+
 /// Compression of the written file (OpenEXR's names).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum ExrCompression {
@@ -149,13 +164,37 @@ pub fn write_exr(
         AnyChannels::sort(SmallVec::from_vec(list)),
     );
     let display = IntegerBounds::from_dimensions((film.width as usize, film.height as usize));
-    let image = Image::new(ImageAttributes::new(display), layer);
+    write_layer(path, ImageAttributes::new(display), layer)
+}
+
+/// Writes `layer` as the only part of an image with `shared` attributes (display
+/// window etc.), through a temporary file: the one EXR writer of the renderer and of
+/// farm assembly.
+pub(crate) fn write_layer(
+    path: &Path,
+    shared: ImageAttributes,
+    layer: Layer<AnyChannels<FlatSamples>>,
+) -> std::result::Result<(), FilmError> {
+    let image = Image::new(shared, layer);
     write_atomically(path, |tmp| {
         image.write().to_file(tmp).map_err(|e| FilmError::Encode {
             path: path.display().to_string(),
             message: e.to_string(),
         })
     })
+}
+
+/// Reads every channel (as stored: f16 stays f16) and attribute of the first layer of
+/// an EXR file: for tests that compare files bit for bit.
+#[doc(hidden)]
+pub fn read_all(path: &Path) -> exr::error::Result<Image<Layer<AnyChannels<FlatSamples>>>> {
+    read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
 }
 
 #[cfg(test)]
@@ -268,14 +307,7 @@ mod tests {
                 "{choice:?}: {:?}",
                 header.compression
             );
-            let img = read()
-                .no_deep_data()
-                .largest_resolution_level()
-                .all_channels()
-                .first_valid_layer()
-                .all_attributes()
-                .from_file(&path)
-                .unwrap();
+            let img = read_all(&path).unwrap();
             let channels = &img.layer_data.channel_data.list;
             let names: Vec<String> = channels.iter().map(|c| c.name.to_string()).collect();
             assert_eq!(names, ["A", "B", "G", "R", "Z"], "{choice:?}");

@@ -12,17 +12,26 @@
 //! Pieces: [`emitters`] (area lights by power), [`surface`] (a hit turned into a
 //! shading point with its cone footprint), [`path`] (the estimator).
 
+// The estimator's parts: renderer internals (hidden from the docs).
+#[doc(hidden)]
 pub mod cone;
+#[doc(hidden)]
 pub mod emitters;
+#[doc(hidden)]
 pub mod path;
+#[doc(hidden)]
 pub mod surface;
 
 #[cfg(test)]
 mod render_tests;
 
-pub use cone::RayCone;
 pub use emitters::Emitters;
+// The renderer's handles on the estimator (hidden from the docs).
+#[doc(hidden)]
+pub use cone::RayCone;
+#[doc(hidden)]
 pub use path::{PathCounters, Tracer};
+#[doc(hidden)]
 pub use surface::ShadingPoint;
 
 /// Which estimator lights a surface (`--integrator`).

@@ -1,7 +1,7 @@
 //! Image comparison: how far a rendered image is from a reference.
 //!
 //! [`exr_input`] reads the beauty channels (`R,G,B[,A]`) of an OpenEXR file into a
-//! [`LinearImage`]; [`compare`] computes RMSE, PSNR and relative MSE on the linear HDR
+//! [`LinearImage`]; [`compare()`] computes RMSE, PSNR and relative MSE on the linear HDR
 //! values and FLIP ([`flip`]) on tone-mapped ([`tonemap`]) copies; [`heatmap`] turns
 //! the per-pixel error into a PNG. `satrender diff` and `scripts/quality-table.sh`
 //! are built on this module.

@@ -8,18 +8,23 @@
 
 pub mod backend;
 pub mod background;
+#[doc(hidden)] // Also used by `bench`, and by tests/bench.rs.
 pub mod layout;
 pub mod limits;
+#[doc(hidden)]
 pub mod refine;
+#[doc(hidden)]
 pub mod shade;
+#[doc(hidden)]
 pub mod surface;
+#[doc(hidden)]
 pub mod trace;
 
 pub use backend::{build_accel, Backend};
 pub use background::Background;
 pub use limits::{LimitError, RenderLimits};
-pub use refine::AaMode;
-pub use shade::{SampleValue, ShadeContext, ShadeCounters};
+pub use refine::{AaMode, MAX_AA_DEPTH};
+pub use trace::TraceMode;
 
 use crate::accel::Accel;
 use crate::camera::samples::SampleLayout;
@@ -36,9 +41,10 @@ use crate::texture::{FilterKind, PreparedTexture};
 use glam::Vec3;
 use rayon::prelude::*;
 use refine::Refiner;
+use shade::{SampleValue, ShadeContext, ShadeCounters};
 use std::sync::Mutex;
 use std::time::Instant;
-use trace::{TraceMode, TracedTile};
+use trace::TracedTile;
 
 /// Errors of the render stage.
 #[derive(Debug, thiserror::Error)]

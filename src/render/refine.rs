@@ -3,7 +3,7 @@
 //! subdivision of the pixel where its corner samples disagree).
 //!
 //! **Detection.** A pixel (or sub-pixel) is an edge when the five rays of its bundle
-//! disagree ([`disagree`]): some hit and some miss (silhouette), they hit different
+//! disagree (`disagree`): some hit and some miss (silhouette), they hit different
 //! meshes or materials (object and material boundaries), a corner's depth is off the
 //! centre's tangent plane by more than [`DEPTH_JUMP`] (occlusion boundaries within one
 //! mesh), interpolated normals turn by more than [`NORMAL_ANGLE_DEG`] (creases), a

@@ -2,7 +2,7 @@
 //! materials, textures with their samplers, cameras and lights.
 //!
 //! Everything here is immutable after loading and shared read-only by all threads.
-//! Loading from glTF 2.0 lives in [`load`]; [`info`] summarises a loaded scene.
+//! Loading from glTF 2.0 lives in [`load`](mod@load); [`info`] summarises a loaded scene.
 
 pub mod info;
 pub mod load;

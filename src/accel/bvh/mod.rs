@@ -20,13 +20,23 @@
 //! smaller (geometry id, primitive id): that makes every traversal order, packet width
 //! and kernel set return the same hit, and the same hit as [`crate::accel::brute`].
 
+// The tree's parts are hidden from the docs: public only because tests/bvh.rs and
+// benches/bvh.rs check kernels and layouts against the scalar reference. Users see `Bvh`.
+#[doc(hidden)]
 pub mod build;
+#[doc(hidden)]
 pub mod kernels;
+#[doc(hidden)]
 pub mod lanes;
+#[doc(hidden)]
 pub mod node;
+#[doc(hidden)]
 pub mod packet;
+#[doc(hidden)]
 pub mod simd;
+#[doc(hidden)]
 pub mod traverse;
+#[doc(hidden)]
 pub mod triangle;
 
 use super::{validate_meshes, Accel, AccelError, AccelStats, TriangleMesh, MAX_PACKET};

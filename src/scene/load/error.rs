@@ -27,7 +27,7 @@ pub enum SceneError {
     Io {
         /// The scene file.
         file: String,
-        /// What was being read ("scene", "buffers[0]", ...).
+        /// What was being read (`scene`, `buffers[0]`, ...).
         what: String,
         /// The path that failed.
         path: String,

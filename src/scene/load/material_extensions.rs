@@ -5,41 +5,12 @@
 //! `shading::spec_gloss`).
 
 use super::error::{Diag, SceneError};
-use super::materials::Slot;
+use super::materials::{number, numbers, Slot};
 use crate::scene::{Material, SpecularGlossiness, TextureRef};
 use glam::{Vec3, Vec4};
 use serde_json::{Map, Value};
 
 type SlotFn<'f> = dyn FnMut(Slot<'_>, &mut Diag) -> Result<Option<TextureRef>, SceneError> + 'f;
-
-fn number(v: &Value, key: &str, default: f32, path: &str, diag: &Diag) -> Result<f32, SceneError> {
-    match v.get(key) {
-        None => Ok(default),
-        Some(x) => x
-            .as_f64()
-            .map(|f| f as f32)
-            .filter(|f| f.is_finite())
-            .ok_or_else(|| diag.json(format!("{path}.{key}"), "must be a finite number")),
-    }
-}
-
-fn numbers<const N: usize>(
-    v: &Value,
-    key: &str,
-    default: [f32; N],
-    path: &str,
-    diag: &Diag,
-) -> Result<[f32; N], SceneError> {
-    let Some(x) = v.get(key) else { return Ok(default) };
-    let bad =
-        || diag.json(format!("{path}.{key}"), format!("must be an array of {N} finite numbers"));
-    let a = x.as_array().filter(|a| a.len() == N).ok_or_else(bad)?;
-    let mut out = [0.0; N];
-    for (o, e) in out.iter_mut().zip(a) {
-        *o = e.as_f64().map(|f| f as f32).filter(|f| f.is_finite()).ok_or_else(bad)?;
-    }
-    Ok(out)
-}
 
 /// The `textureInfo` at `v[key]`, resolved through `slot_ref`.
 fn texture(

@@ -53,39 +53,52 @@ impl TextureTable {
     }
 }
 
+/// `v[key]` as a finite number (`default` when absent).
+pub(super) fn number(
+    v: &Value,
+    key: &str,
+    default: f32,
+    path: &str,
+    diag: &Diag,
+) -> Result<f32, SceneError> {
+    match v.get(key) {
+        None => Ok(default),
+        Some(x) => x
+            .as_f64()
+            .map(|f| f as f32)
+            .filter(|f| f.is_finite())
+            .ok_or_else(|| diag.json(format!("{path}.{key}"), "must be a finite number")),
+    }
+}
+
+/// `v[key]` as an array of `N` finite numbers (`default` when absent).
+pub(super) fn numbers<const N: usize>(
+    v: &Value,
+    key: &str,
+    default: [f32; N],
+    path: &str,
+    diag: &Diag,
+) -> Result<[f32; N], SceneError> {
+    let Some(x) = v.get(key) else { return Ok(default) };
+    let bad =
+        || diag.json(format!("{path}.{key}"), format!("must be an array of {N} finite numbers"));
+    let a = x.as_array().filter(|a| a.len() == N).ok_or_else(bad)?;
+    let mut out = [0.0; N];
+    for (o, e) in out.iter_mut().zip(a) {
+        *o = e.as_f64().map(|f| f as f32).filter(|f| f.is_finite()).ok_or_else(bad)?;
+    }
+    Ok(out)
+}
+
 /// Reads a `KHR_texture_transform` object (offset, rotation, scale, texCoord).
 fn parse_transform(
     v: &Value,
     path: &str,
     diag: &Diag,
 ) -> Result<(UvTransform, Option<usize>), SceneError> {
-    let num = |key: &str, default: f32| -> Result<f32, SceneError> {
-        match v.get(key) {
-            None => Ok(default),
-            Some(x) => x
-                .as_f64()
-                .map(|f| f as f32)
-                .filter(|f| f.is_finite())
-                .ok_or_else(|| diag.json(format!("{path}.{key}"), "must be a finite number")),
-        }
-    };
-    let pair = |key: &str, default: Vec2| -> Result<Vec2, SceneError> {
-        match v.get(key) {
-            None => Ok(default),
-            Some(Value::Array(a)) if a.len() == 2 => {
-                let x = a[0].as_f64().map(|f| f as f32).filter(|f| f.is_finite());
-                let y = a[1].as_f64().map(|f| f as f32).filter(|f| f.is_finite());
-                match (x, y) {
-                    (Some(x), Some(y)) => Ok(Vec2::new(x, y)),
-                    _ => Err(diag.json(format!("{path}.{key}"), "must be two finite numbers")),
-                }
-            }
-            Some(_) => Err(diag.json(format!("{path}.{key}"), "must be an array of two numbers")),
-        }
-    };
-    let offset = pair("offset", Vec2::ZERO)?;
-    let scale = pair("scale", Vec2::ONE)?;
-    let rotation = num("rotation", 0.0)?;
+    let offset = Vec2::from(numbers(v, "offset", [0.0; 2], path, diag)?);
+    let scale = Vec2::from(numbers(v, "scale", [1.0; 2], path, diag)?);
+    let rotation = number(v, "rotation", 0.0, path, diag)?;
     let tex_coord = match v.get("texCoord") {
         None => None,
         Some(x) => Some(x.as_u64().ok_or_else(|| {

@@ -5,12 +5,12 @@
 //! validation panic on some malformed inputs and its readers do not decode
 //! `KHR_mesh_quantization`. One file per concept:
 //!
-//! - [`container`]: GLB chunks or plain JSON, version and required extensions;
-//! - [`uri`] and [`buffers`]: `data:` URIs, percent-decoded relative files, buffer views;
-//! - [`accessor`]: every component type, normalisation, stride and sparse accessors;
-//! - [`nodes`], [`topology`], [`geometry`], [`tangents`]: world-space triangle meshes;
-//! - [`materials`], [`images`], [`srgb`]: PBR materials and their decoded textures;
-//! - [`cameras`], [`lights`]: the rest of the scene.
+//! - `container`: GLB chunks or plain JSON, version and required extensions;
+//! - `uri` and `buffers`: `data:` URIs, percent-decoded relative files, buffer views;
+//! - `accessor`: every component type, normalisation, stride and sparse accessors;
+//! - `nodes`, `topology`, `geometry`, `tangents`: world-space triangle meshes;
+//! - `materials`, `images`, `srgb`: PBR materials and their decoded textures;
+//! - `cameras`, `lights`: the rest of the scene.
 
 mod accessor;
 mod animation;

@@ -1,5 +1,5 @@
 //! Cutting a long footprint into short pieces along its major axis, so that each piece
-//! is well described by one axis-aligned box (the anisotropic SAT filter, [`super::sat`]).
+//! is well described by one axis-aligned box (the anisotropic SAT filter, `super::sat`).
 //!
 //! An axis-aligned box fits a footprint only when the footprint is roughly axis-aligned
 //! or roughly square; a long footprint lying diagonally to the texture axes has a square

@@ -7,8 +7,8 @@
 //! `[i, i+1) x [j, j+1)`), the integral over `[0, x) x [0, y)` at real `(x, y)` is the
 //! bilinear interpolation of `S`, so a box with fractional edges is integrated exactly.
 //!
-//! Layout: [`build`] (one-pass parallel construction), [`cuts`] (the fast query for a
-//! box inside one period: integer cell sums, nine weighted products), [`terms`] (the
+//! Layout: `build` (one-pass parallel construction), `cuts` (the fast query for a
+//! box inside one period: integer cell sums, nine weighted products), `terms` (the
 //! general query for any box and wrap mode).
 //!
 //! # Exactness at 4 bytes per channel

@@ -2,7 +2,7 @@
 //!
 //! Three kernel sets implement [`Kernels`]: [`Scalar`] (the reference, plain Rust, in
 //! [`super::kernels`]), [`avx2`] (8 child boxes per instruction for one ray, 4 triangles
-//! per instruction, 8 rays per instruction for packets) and [`avx512`] (as AVX2, but 16
+//! per instruction, 8 rays per instruction for packets) and `avx512` (as AVX2, but 16
 //! rays per instruction for packet box and triangle tests). The per-ISA files are the
 //! BVH's only `unsafe` code (`#[allow(unsafe_code)]` on those two modules alone, under
 //! the crate's `#![deny(unsafe_code)]`): their kernel sets can only be constructed by
