@@ -44,6 +44,9 @@ mod embree {
             // docs.rs builds documentation only and has no Embree library to link.
             return;
         }
+        // Before the Embree link line: the static archive's Embree calls must resolve
+        // against a library named after it.
+        compile_c_baseline(&found);
         if let Some(lib_dir) = &found.lib_dir {
             println!("cargo::rustc-link-search=native={}", lib_dir.display());
             if found.rpath {
@@ -138,6 +141,20 @@ mod embree {
             .iter()
             .any(|ext| lib_dir.join(format!("libembree{major}.{ext}")).exists())
             || lib_dir.join(format!("embree{major}.lib")).exists()
+    }
+
+    /// Compiles the raw-C Embree baseline of `satrender bench` (benches/embree_c) against
+    /// the header that was found, so it measures the same library the wrapper uses.
+    fn compile_c_baseline(found: &Found) {
+        let source = "benches/embree_c/trace16.c";
+        println!("cargo::rerun-if-changed={source}");
+        cc::Build::new()
+            .file(source)
+            .include(&found.include_dir)
+            .define("SATR_EMBREE_MAJOR", found.major.to_string().as_str())
+            .opt_level(3)
+            .warnings(true)
+            .compile("satrender_embree_c");
     }
 
     /// Runs bindgen on `header`, writing `$OUT_DIR/embree_bindings.rs`.

@@ -309,7 +309,9 @@ fn real_backends_agree_with_brute_force_and_across_their_strategies() {
     assert!(backends.contains(&Backend::Bvh));
     let c = BenchConfig { backends, ..config(64, 36) };
     let report = bench_scene("small", &scene, &c, &mut |_| {}).unwrap();
-    assert_eq!(report.cross_checks.len(), c.backends.len() - 1);
+    // Embree brings its raw-C baseline along (one more cross-checked row set).
+    let c_rows = usize::from(cfg!(feature = "embree"));
+    assert_eq!(report.cross_checks.len(), c.backends.len() - 1 + c_rows);
     for check in &report.cross_checks {
         assert_eq!(check.reference, "brute");
         assert!(check.differing_rays <= check.allowed_rays, "{check:?}");
@@ -328,6 +330,13 @@ fn real_backends_agree_with_brute_force_and_across_their_strategies() {
             .map(|r| r.ratio_to_best_embree.unwrap())
             .fold(0.0f64, f64::max);
         assert_eq!(best, 1.0, "the best Embree row is the ratio's reference");
+        // The raw-C baseline traces the same blocks: same hits on this tie-free scene.
+        let embree = report.rows.iter().find(|r| r.backend == "embree").unwrap();
+        let c_rows: Vec<_> = report.rows.iter().filter(|r| r.backend == "embree-c").collect();
+        assert_eq!(c_rows.len(), 2);
+        assert!(c_rows.iter().all(|r| r.strategy == "shared-corners"));
+        assert!(c_rows.iter().all(|r| r.checksum == embree.checksum), "{c_rows:#?}");
+        assert_eq!(report.shared_corner_ratios().len(), 4, "{:?}", report.shared_corner_ratios());
     }
 }
 
@@ -345,7 +354,8 @@ fn bench_quick_command_prints_a_table_and_writes_json() {
     assert!(table.contains("scene default") && table.contains("shared-corners"), "{table}");
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     let rows = report["rows"].as_array().unwrap();
-    let per_scene: usize = defaults().iter().map(|&b| strategies(b).len() * 2).sum();
+    let per_scene: usize = defaults().iter().map(|&b| strategies(b).len() * 2).sum::<usize>()
+        + 2 * usize::from(cfg!(feature = "embree"));
     assert_eq!(rows.len(), 2 * per_scene);
     assert!(rows.iter().any(|r| r["triangles"].as_u64().unwrap() > 150_000));
 }

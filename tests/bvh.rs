@@ -9,7 +9,7 @@ use satrender::accel::bvh::simd::{self, Isa};
 use satrender::accel::bvh::triangle::{intersect_lane, Best, RayPre, Tri4};
 use satrender::accel::bvh::Bvh;
 use satrender::accel::{Accel, TriangleMesh, MAX_PACKET};
-use satrender::ray::{Hit, Ray};
+use satrender::ray::{Hit, HitBlock, Ray, RayBlock};
 
 /// xorshift64*: deterministic, no dependency.
 struct Rng(u64);
@@ -189,6 +189,17 @@ fn packets_equal_single_rays_for_every_width() {
             let mut occ = vec![false; rays.len()];
             bvh.occluded_packets(&rays, &mut occ, width);
             assert_eq!(single_occ, occ, "{} occlusion width {width}", isa.name());
+        }
+        // The structure-of-arrays block path gives the same hits.
+        let mut blocks = vec![RayBlock::INACTIVE; rays.len().div_ceil(16)];
+        for (k, r) in rays.iter().enumerate() {
+            blocks[k / 16].set(k % 16, r);
+        }
+        let mut hits = vec![HitBlock::EMPTY; blocks.len()];
+        bvh.intersect_blocks(&blocks, &mut hits);
+        for i in 0..rays.len() {
+            let h = hits[i / 16].get(i % 16);
+            assert_hits_eq(&single[i], &h, &format!("{} blocks", isa.name()), i);
         }
     }
 }

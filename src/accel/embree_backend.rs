@@ -9,7 +9,8 @@ use crate::embree::{
     BuildQuality, CommittedScene, Device, EmbreeError, RayHitPacket16, RayHitPacket4,
     RayHitPacket8, RayPacket, Scene, SceneOptions, TriangleGeometry,
 };
-use crate::ray::{Hit, Ray};
+use crate::ray::{Hit, HitBlock, Ray, RayBlock, BLOCK_LANES};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// How [`EmbreeAccel`] builds and traces.
@@ -40,7 +41,7 @@ impl Default for EmbreeOptions {
 /// Embree-backed [`Accel`].
 #[derive(Debug)]
 pub struct EmbreeAccel {
-    scene: CommittedScene,
+    scene: Arc<CommittedScene>,
     coherent: bool,
     stats: AccelStats,
 }
@@ -84,12 +85,17 @@ impl EmbreeAccel {
             memory_bytes: device.memory_in_use() + buffer_bytes,
             sah_cost: None,
         };
-        Ok(Self { scene, coherent: options.coherent, stats })
+        Ok(Self { scene: Arc::new(scene), coherent: options.coherent, stats })
     }
 
     /// The committed Embree scene.
     pub fn scene(&self) -> &CommittedScene {
         &self.scene
+    }
+
+    /// The raw-C baseline over the same committed scene (for `satrender bench`).
+    pub fn c_baseline(&self) -> EmbreeCBaseline {
+        EmbreeCBaseline { scene: Arc::clone(&self.scene), stats: self.stats.clone() }
     }
 
     fn intersect_groups<P: RayPacket>(&self, rays: &[Ray], hits: &mut [Option<Hit>], width: usize) {
@@ -165,6 +171,28 @@ impl Accel for EmbreeAccel {
         }
     }
 
+    fn intersect_blocks(&self, rays: &[RayBlock], hits: &mut [HitBlock]) {
+        let mut packet = RayHitPacket16::new(self.coherent);
+        for (block, out) in rays.iter().zip(hits.iter_mut()) {
+            packet.load_block(block);
+            self.scene.intersect_packet(&mut packet);
+            packet.store_hits(out);
+            // Edge ties re-traced singly, as in `intersect_groups`; found branch-free.
+            let mut ties = 0u32;
+            for l in 0..BLOCK_LANES {
+                let (u, v) = (out.u[l], out.v[l]);
+                let tie = (out.geom_id[l] != HitBlock::MISS)
+                    & (u.min(v).min(1.0 - u - v) < EDGE_TIE_BARYCENTRIC);
+                ties |= u32::from(tie) << l;
+            }
+            while ties != 0 {
+                let l = ties.trailing_zeros() as usize;
+                ties &= ties - 1;
+                out.set(l, self.intersect(&block.get(l)));
+            }
+        }
+    }
+
     fn occluded_packets(&self, rays: &[Ray], out: &mut [bool], width: usize) {
         let n = rays.len().min(out.len());
         let (rays, out) = (&rays[..n], &mut out[..n]);
@@ -182,6 +210,34 @@ impl Accel for EmbreeAccel {
 
     fn stats(&self) -> AccelStats {
         self.stats.clone()
+    }
+}
+
+/// Embree traced by the raw-C baseline (`crate::embree::baseline`): `satrender
+/// bench`'s `embree-c` row. Only [`Accel::intersect_blocks`] goes through the C code;
+/// everything else is the wrapper's. Not for rendering: it does not re-trace edge
+/// ties singly, so its hits may depend on the packet width.
+#[derive(Debug)]
+pub struct EmbreeCBaseline {
+    scene: Arc<CommittedScene>,
+    stats: AccelStats,
+}
+
+impl Accel for EmbreeCBaseline {
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.scene.intersect(ray, false)
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.scene.occluded(ray, false)
+    }
+
+    fn intersect_blocks(&self, rays: &[RayBlock], hits: &mut [HitBlock]) {
+        crate::embree::baseline::trace_blocks(&self.scene, rays, hits);
+    }
+
+    fn stats(&self) -> AccelStats {
+        AccelStats { backend: "embree-c", ..self.stats.clone() }
     }
 }
 
@@ -249,6 +305,44 @@ mod tests {
             let mut blocked = vec![false; rays.len()];
             acc.occluded_packets(&rays, &mut blocked, width);
             assert_eq!(blocked, blocked_ref, "width {width}");
+        }
+    }
+
+    #[test]
+    fn blocks_give_the_packet_results_and_bad_lanes_miss() {
+        let (low, idx, high) = two_quads();
+        let meshes = [
+            TriangleMesh { positions: &low, indices: &idx },
+            TriangleMesh { positions: &high, indices: &idx },
+        ];
+        let acc = EmbreeAccel::build(&meshes).unwrap();
+        let mut rays: Vec<Ray> = (0..48)
+            .map(|i| {
+                // No ray through an edge (the C baseline does not re-trace edge ties).
+                let (x, y) = ((i % 8) as f32 * 0.13 - 0.05, (i / 8) as f32 * 0.19 - 0.02);
+                Ray::new(Vec3::new(x, y, 3.0), Vec3::new(0.0, 0.0, -1.0))
+            })
+            .collect();
+        rays[3].dir.x = f32::NAN;
+        rays[17].org.y = f32::INFINITY;
+        rays[20].tnear = -1.0;
+        rays[33] = Ray::INACTIVE;
+        let mut expected = vec![None; rays.len()];
+        acc.intersect_packets(&rays, &mut expected, 16);
+        assert!(expected.iter().flatten().count() > 20);
+        assert_eq!(
+            (expected[3], expected[17], expected[20], expected[33]),
+            (None, None, None, None)
+        );
+        let mut blocks = vec![RayBlock::INACTIVE; 3];
+        for (k, r) in rays.iter().enumerate() {
+            blocks[k / 16].set(k % 16, r);
+        }
+        for accel in [&acc as &dyn Accel, &acc.c_baseline()] {
+            let mut hits = vec![HitBlock::EMPTY; 3];
+            accel.intersect_blocks(&blocks, &mut hits);
+            let got: Vec<_> = (0..rays.len()).map(|k| hits[k / 16].get(k % 16)).collect();
+            assert_eq!(got, expected, "{}", accel.stats().backend);
         }
     }
 

@@ -10,7 +10,7 @@ pub mod bvh;
 pub mod embree_backend;
 pub mod triangle;
 
-use crate::ray::{Hit, Ray};
+use crate::ray::{Hit, HitBlock, Ray, RayBlock, BLOCK_LANES};
 use glam::Vec3;
 
 /// Largest group of rays an [`Accel`] traces together (Embree's widest packet).
@@ -126,6 +126,24 @@ pub trait Accel: Send + Sync {
         let _ = width;
         for (r, h) in rays.iter().zip(hits.iter_mut()) {
             *h = self.intersect(r);
+        }
+    }
+
+    /// Closest hits of 16-ray blocks (`hits.len() == rays.len()`), each block traced as
+    /// one coherent group: the structure-of-arrays path of the shared-corner grid, with
+    /// no per-ray conversion where the backend's packets are SoA too (Embree). Results
+    /// equal [`Accel::intersect_packets`] at width 16 on the same rays.
+    fn intersect_blocks(&self, rays: &[RayBlock], hits: &mut [HitBlock]) {
+        let mut lanes = [Ray::INACTIVE; BLOCK_LANES];
+        let mut out = [None; BLOCK_LANES];
+        for (block, hit) in rays.iter().zip(hits.iter_mut()) {
+            for (l, r) in lanes.iter_mut().enumerate() {
+                *r = block.get(l);
+            }
+            self.intersect_packets(&lanes, &mut out, BLOCK_LANES);
+            for (l, h) in out.iter().enumerate() {
+                hit.set(l, *h);
+            }
         }
     }
 

@@ -33,6 +33,7 @@ pub fn strategies(backend: Backend) -> &'static [Strategy] {
             Strategy::FourPlusOne,
             Strategy::Packet8,
             Strategy::Packet16x3,
+            Strategy::SharedCornersRays,
             Strategy::SharedCorners,
         ],
         Backend::Bvh | Backend::Brute => {
@@ -45,15 +46,49 @@ pub fn strategies(backend: Backend) -> &'static [Strategy] {
 pub fn build(backend: Backend, scene: &Scene) -> Result<BuiltAccel, RenderError> {
     let start = Instant::now();
     let accel = build_accel(scene, backend)?;
-    let build_seconds = start.elapsed().as_secs_f64();
-    let stats = accel.stats();
-    Ok(BuiltAccel {
-        name: backend.name(),
-        strategies: strategies(backend),
-        accel,
-        build_seconds,
-        stats,
-    })
+    Ok(BuiltAccel::new(backend.name(), strategies(backend), accel, start))
+}
+
+/// Name of the raw-C Embree baseline's rows.
+pub const EMBREE_C: &str = "embree-c";
+
+/// Builds `backend` over `scene`; for Embree also the raw-C baseline over the same
+/// Embree scene ([`EMBREE_C`], shared-corner blocks only), so that every run measures
+/// the wrapper's overhead.
+pub fn build_with_baseline(
+    backend: Backend,
+    scene: &Scene,
+) -> Result<Vec<BuiltAccel>, RenderError> {
+    #[cfg(feature = "embree")]
+    if backend == Backend::Embree {
+        let start = Instant::now();
+        let accel = crate::accel::embree_backend::EmbreeAccel::build(&scene.triangle_meshes())?;
+        let c = accel.c_baseline();
+        let wrapper = BuiltAccel::new(backend.name(), strategies(backend), Box::new(accel), start);
+        let baseline = BuiltAccel {
+            name: EMBREE_C,
+            strategies: &[Strategy::SharedCorners],
+            accel: Box::new(c),
+            build_seconds: wrapper.build_seconds,
+            stats: wrapper.stats.clone(),
+        };
+        return Ok(vec![wrapper, baseline]);
+    }
+    Ok(vec![build(backend, scene)?])
+}
+
+impl BuiltAccel {
+    /// `accel`, whose build started at `start`, with its stats.
+    fn new(
+        name: &'static str,
+        strategies: &'static [Strategy],
+        accel: Box<dyn Accel>,
+        start: Instant,
+    ) -> Self {
+        let build_seconds = start.elapsed().as_secs_f64();
+        let stats = accel.stats();
+        Self { name, strategies, accel, build_seconds, stats }
+    }
 }
 
 /// A built backend with its build facts: what the engine measures.

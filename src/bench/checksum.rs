@@ -11,6 +11,7 @@
 //! may report either, and a ray grazing a silhouette edge may hit in one watertight
 //! test and miss in another. [`EDGE_TIE_TOLERANCE`] bounds how many.
 
+use super::engine::TileHits;
 use super::layout::FrameRays;
 use crate::ray::Hit;
 
@@ -52,7 +53,7 @@ pub struct Disagreement {
 impl BundleResults {
     /// Gathers the results of `frame` (traced into `hits`, one vector per tile) into
     /// pixel order.
-    pub fn gather(frame: &FrameRays, hits: &[Vec<Option<Hit>>]) -> Self {
+    pub fn gather(frame: &FrameRays, hits: &[TileHits]) -> Self {
         let w = frame.width as usize;
         let mut keys = vec![MISS; frame.bundles() * 5];
         for (tile, hits) in frame.tiles.iter().zip(hits) {
@@ -62,7 +63,7 @@ impl BundleResults {
                 let y = tile.origin.1 as usize + p / tw;
                 let base = 5 * (y * w + x);
                 for (k, &s) in slots.iter().enumerate() {
-                    keys[base + k] = ray_key(&hits[s as usize]);
+                    keys[base + k] = ray_key(&hits.get(s as usize));
                 }
             }
         }

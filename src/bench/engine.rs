@@ -13,12 +13,12 @@
 
 use super::backend::{self, Backend, BuiltAccel};
 use super::checksum::{BundleResults, EDGE_TIE_TOLERANCE};
-use super::layout::{FrameRays, RayOrder};
+use super::layout::{FrameRays, RayOrder, TileRays};
 use super::report::{BuildRow, CrossCheck, Row, SceneReport};
 use super::stats::Timing;
 use super::{BenchError, Strategy};
 use crate::camera::Camera;
-use crate::ray::Hit;
+use crate::ray::{Hit, HitBlock, BLOCK_LANES};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -75,28 +75,64 @@ pub fn scene_camera(scene: &Scene, width: u32, height: u32) -> Camera {
     crate::camera::choose::default_camera(scene, width, height)
 }
 
-/// Traces `frame` into `hits` (one vector per tile) with `strategy`'s widths on `pool`.
+/// One tile's results: per slot, or per 16-lane block for block strategies.
+#[derive(Clone, Debug)]
+pub struct TileHits {
+    /// Per-slot hits (strategies tracing `Ray` slices).
+    pub slots: Vec<Option<Hit>>,
+    /// Per-block hits ([`Strategy::traces_blocks`]); empty for other orders.
+    pub blocks: Vec<HitBlock>,
+    /// Which of the two the last trace filled.
+    from_blocks: bool,
+}
+
+impl TileHits {
+    /// Buffers for `tile`.
+    pub fn new(tile: &TileRays) -> Self {
+        Self {
+            slots: vec![None; tile.rays.len()],
+            blocks: vec![HitBlock::EMPTY; tile.blocks.len()],
+            from_blocks: false,
+        }
+    }
+
+    /// The hit of slot `k` from the last trace.
+    pub fn get(&self, k: usize) -> Option<Hit> {
+        if self.from_blocks {
+            self.blocks[k / BLOCK_LANES].get(k % BLOCK_LANES)
+        } else {
+            self.slots[k]
+        }
+    }
+}
+
+/// Traces `frame` into `hits` (one buffer per tile) with `strategy` on `pool`.
 pub fn trace_frame(
     accel: &dyn crate::accel::Accel,
     frame: &FrameRays,
-    hits: &mut [Vec<Option<Hit>>],
+    hits: &mut [TileHits],
     strategy: Strategy,
     pool: &rayon::ThreadPool,
 ) {
     pool.install(|| {
         frame.tiles.par_iter().zip(hits.par_iter_mut()).for_each(|(tile, hits)| {
+            hits.from_blocks = strategy.traces_blocks() && !tile.blocks.is_empty();
+            if hits.from_blocks {
+                accel.intersect_blocks(&tile.blocks, &mut hits.blocks);
+                return;
+            }
             for seg in &tile.segments {
                 let r = seg.range.clone();
                 let width = strategy.width(seg.kind);
-                accel.intersect_packets(&tile.rays[r.clone()], &mut hits[r], width);
+                accel.intersect_packets(&tile.rays[r.clone()], &mut hits.slots[r], width);
             }
         })
     });
 }
 
 /// Hit buffers matching `frame`'s tiles.
-pub fn hit_buffers(frame: &FrameRays) -> Vec<Vec<Option<Hit>>> {
-    frame.tiles.iter().map(|t| vec![None; t.rays.len()]).collect()
+pub fn hit_buffers(frame: &FrameRays) -> Vec<TileHits> {
+    frame.tiles.iter().map(TileHits::new).collect()
 }
 
 struct Measured {
@@ -123,10 +159,8 @@ pub fn bench_scene(
     let mut built: Vec<BuiltAccel> = Vec::new();
     for &b in &config.backends {
         log(&format!("{name}: building {} over {} triangles", b.name(), scene.triangle_count()));
-        built.push(backend::build(b, scene).map_err(|source| BenchError::Build {
-            scene: name.to_string(),
-            backend: b.name(),
-            source,
+        built.extend(backend::build_with_baseline(b, scene).map_err(|source| {
+            BenchError::Build { scene: name.to_string(), backend: b.name(), source }
         })?);
     }
     bench_built(name, scene, &built, config, log)
@@ -160,7 +194,7 @@ pub fn bench_built(
         .iter()
         .map(|&o| FrameRays::new(&camera, config.width, config.height, config.tile, o))
         .collect();
-    let mut hits: Vec<Vec<Vec<Option<Hit>>>> = frames.iter().map(hit_buffers).collect();
+    let mut hits: Vec<Vec<TileHits>> = frames.iter().map(hit_buffers).collect();
     let frame_of = |s: Strategy| orders.iter().position(|&o| o == s.order()).unwrap_or(0);
 
     let pools = config
@@ -303,6 +337,8 @@ pub fn bench_built(
     }
     let builds = built
         .iter()
+        // The C baseline traces the Embree scene built for the wrapper.
+        .filter(|b| b.name != backend::EMBREE_C)
         .map(|b| BuildRow {
             backend: b.name,
             build_s: b.build_seconds,

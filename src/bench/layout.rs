@@ -10,7 +10,7 @@
 
 use crate::camera::Camera;
 use crate::raster::PixelRect;
-use crate::ray::Ray;
+use crate::ray::{Ray, RayBlock, BLOCK_LANES};
 use crate::render::layout::{per_pixel_rays, per_pixel_slots, SharedGrid};
 use std::ops::Range;
 
@@ -58,6 +58,9 @@ pub struct TileRays {
     pub size: (u32, u32),
     /// The rays, in order (the shared grid pads blocks with [`Ray::INACTIVE`]).
     pub rays: Vec<Ray>,
+    /// The shared grid's rays as 16-lane blocks (`rays[k]` is lane `k % 16` of block
+    /// `k / 16`), for [`crate::accel::Accel::intersect_blocks`]; empty for other orders.
+    pub blocks: Vec<RayBlock>,
     /// Rays that are not padding.
     pub active: usize,
     /// Segments covering `rays`.
@@ -109,6 +112,7 @@ impl TileRays {
             || (rect.y0..rect.y1).flat_map(move |y| (rect.x0..rect.x1).map(move |x| (x, y)));
         let to_u32 = |s: [usize; 5]| s.map(|k| k as u32);
         let n = rect.area() as usize;
+        let mut blocks = Vec::new();
         let (rays, slots, active, segments) = match order {
             RayOrder::Bundles => {
                 let rays = per_pixel_rays(camera, rect);
@@ -136,7 +140,9 @@ impl TileRays {
             }
             RayOrder::SharedGrid => {
                 let grid = SharedGrid::new(rect);
-                let rays = grid.rays(camera);
+                blocks = grid.blocks(camera);
+                let rays: Vec<Ray> =
+                    blocks.iter().flat_map(|b| (0..BLOCK_LANES).map(|l| b.get(l))).collect();
                 let slots = pixels().map(|(x, y)| to_u32(grid.bundle_slots(x, y))).collect();
                 let seg = Segment { kind: SegmentKind::Grid, range: 0..rays.len() };
                 (rays, slots, grid.active() as usize, vec![seg])
@@ -146,6 +152,7 @@ impl TileRays {
             origin: (rect.x0, rect.y0),
             size: (rect.width(), rect.height()),
             rays,
+            blocks,
             active,
             segments,
             slots,

@@ -123,7 +123,7 @@ impl Report {
             for b in &s.builds {
                 let _ = writeln!(
                     out,
-                    "  build {:<6} {:>8.3} s  {:>8.1} MiB",
+                    "  build {:<8} {:>8.3} s  {:>8.1} MiB",
                     b.backend,
                     b.build_s,
                     b.memory_bytes as f64 / (1024.0 * 1024.0)
@@ -138,7 +138,7 @@ impl Report {
             }
             let _ = writeln!(
                 out,
-                "  {:<6} {:<14} {:>3} {:>10} {:>8} {:>7} {:>6} {:>10} {:>7} {:>6}  checksum",
+                "  {:<8} {:<19} {:>3} {:>10} {:>8} {:>7} {:>6} {:>10} {:>7} {:>6}  checksum",
                 "backend",
                 "strategy",
                 "thr",
@@ -154,7 +154,7 @@ impl Report {
                 let ratio = r.ratio_to_best_embree.map_or("-".to_string(), |v| format!("{v:.2}"));
                 let _ = writeln!(
                     out,
-                    "  {:<6} {:<14} {:>3} {:>10.3} {:>8.2} {:>7.2} {:>6.1} {:>10.2} {:>6.1}% {:>6}  {}",
+                    "  {:<8} {:<19} {:>3} {:>10.3} {:>8.2} {:>7.2} {:>6.1} {:>10.2} {:>6.1}% {:>6}  {}",
                     r.backend,
                     r.strategy,
                     r.threads,
@@ -168,8 +168,43 @@ impl Report {
                     r.checksum
                 );
             }
+            for line in s.shared_corner_ratios() {
+                let _ = writeln!(out, "  {line}");
+            }
         }
         out
+    }
+}
+
+impl SceneReport {
+    /// Shared-corner throughput ratios per thread count: the wrapper over the raw-C
+    /// baseline, the BVH over the wrapper (the issue-14 targets are >= 0.9 and >= 0.8).
+    pub fn shared_corner_ratios(&self) -> Vec<String> {
+        let rate = |backend: &str, threads: usize| {
+            self.rows
+                .iter()
+                .find(|r| {
+                    r.backend == backend && r.strategy == "shared-corners" && r.threads == threads
+                })
+                .map(|r| r.mbundles_per_s)
+        };
+        let mut threads: Vec<usize> = self.rows.iter().map(|r| r.threads).collect();
+        threads.sort_unstable();
+        threads.dedup();
+        let mut lines = Vec::new();
+        for t in threads {
+            let (c, e, b) = (rate("embree-c", t), rate("embree", t), rate("bvh", t));
+            if let (Some(c), Some(e)) = (c, e) {
+                lines.push(format!(
+                    "shared corners, {t} thread(s): embree / embree-c = {:.2}",
+                    e / c
+                ));
+            }
+            if let (Some(e), Some(b)) = (e, b) {
+                lines.push(format!("shared corners, {t} thread(s): bvh / embree = {:.2}", b / e));
+            }
+        }
+        lines
     }
 }
 

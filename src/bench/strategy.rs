@@ -21,8 +21,13 @@ pub enum Strategy {
     /// One bundle per group (5 lanes), the BVH's bundle traversal.
     Bundle,
     /// The shared-corner grid: each tile's `(w+1)(h+1)` corners and `w*h` centres,
-    /// ordered in 4x4 blocks, 16 rays per group.
+    /// ordered in 4x4 blocks, 16 rays per group, traced as structure-of-arrays blocks
+    /// ([`crate::accel::Accel::intersect_blocks`], as the renderer does).
     SharedCorners,
+    /// The same grid and groups handed over as `Ray` slices (one `Ray`/`Hit`
+    /// conversion per lane): what the renderer did before blocks, kept to show
+    /// their worth in the same run.
+    SharedCornersRays,
 }
 
 impl Strategy {
@@ -35,6 +40,7 @@ impl Strategy {
             Strategy::Packet16x3 => "packet16x3",
             Strategy::Bundle => "bundle",
             Strategy::SharedCorners => "shared-corners",
+            Strategy::SharedCornersRays => "shared-corners-rays",
         }
     }
 
@@ -45,8 +51,15 @@ impl Strategy {
                 RayOrder::Bundles
             }
             Strategy::FourPlusOne => RayOrder::CornersThenCentres,
-            Strategy::SharedCorners => RayOrder::SharedGrid,
+            Strategy::SharedCorners | Strategy::SharedCornersRays => RayOrder::SharedGrid,
         }
+    }
+
+    /// Whether the strategy traces the shared grid's structure-of-arrays blocks
+    /// ([`crate::accel::Accel::intersect_blocks`], what the renderer calls) instead of
+    /// `Ray` slices at [`Self::width`].
+    pub fn traces_blocks(self) -> bool {
+        self == Strategy::SharedCorners
     }
 
     /// Group width for a segment of the ray order.
@@ -57,7 +70,7 @@ impl Strategy {
             (Strategy::FourPlusOne, _) => 1,
             (Strategy::Packet8 | Strategy::Bundle, _) => 5,
             (Strategy::Packet16x3, _) => 15,
-            (Strategy::SharedCorners, _) => 16,
+            (Strategy::SharedCorners | Strategy::SharedCornersRays, _) => 16,
         }
     }
 }

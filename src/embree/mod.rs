@@ -21,6 +21,7 @@
 //! # Ok::<(), satrender::embree::EmbreeError>(())
 //! ```
 
+pub mod baseline;
 mod compat;
 mod device;
 mod error;

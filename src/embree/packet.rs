@@ -9,7 +9,7 @@
 use super::compat;
 use super::scene::CommittedScene;
 use super::sys;
-use crate::ray::{Hit, Ray};
+use crate::ray::{Hit, HitBlock, Ray, RayBlock, BLOCK_LANES};
 use glam::Vec3;
 
 mod sealed {
@@ -197,6 +197,59 @@ packet!(
     /// 16 rays (`RTCRayHit16`, 64-byte aligned with its mask).
     RayHitPacket16, Valid16, 16, 64, RTCRayHit16, intersect16, occluded16
 );
+
+const _: () = assert!(BLOCK_LANES == 16);
+
+/// Structure-of-arrays loading and reading: a [`RayBlock`] has `RTCRay16`'s layout
+/// field by field, so a block goes in and its hits come out as whole-array copies,
+/// with no per-lane `Ray`/`Hit` conversion. The fields Embree never writes (mask, time,
+/// id, flags) keep the values [`RayPacket::new`] gave them.
+impl RayHitPacket16 {
+    /// Loads `block`, activating the lanes Embree accepts (finite origin and direction,
+    /// `0 <= tnear <= tfar`, as [`RayPacket::set`]) and resetting every lane's hit.
+    #[inline]
+    #[allow(clippy::needless_range_loop)] // Lane loops over several arrays in lockstep.
+    pub fn load_block(&mut self, block: &RayBlock) {
+        let ray = &mut self.rayhit.ray;
+        ray.org_x = block.org_x;
+        ray.org_y = block.org_y;
+        ray.org_z = block.org_z;
+        ray.dir_x = block.dir_x;
+        ray.dir_y = block.dir_y;
+        ray.dir_z = block.dir_z;
+        ray.tnear = block.tnear;
+        ray.tfar = block.tfar;
+        // Branch-free, so the loop vectorises: `x - x == 0` exactly when x is finite.
+        for l in 0..16 {
+            let finite = |x: f32| x - x == 0.0;
+            let ok = finite(block.org_x[l])
+                & finite(block.org_y[l])
+                & finite(block.org_z[l])
+                & finite(block.dir_x[l])
+                & finite(block.dir_y[l])
+                & finite(block.dir_z[l])
+                & (block.tnear[l] >= 0.0)
+                & (block.tnear[l] <= block.tfar[l]);
+            self.valid.0[l] = -i32::from(ok);
+        }
+        self.rayhit.hit.geomID = [compat::INVALID_GEOMETRY_ID; 16];
+    }
+
+    /// After an intersection query on a loaded block: every lane's hit into `out`
+    /// (inactive lanes and misses get [`HitBlock::MISS`]).
+    #[inline]
+    pub fn store_hits(&self, out: &mut HitBlock) {
+        let (ray, hit) = (&self.rayhit.ray, &self.rayhit.hit);
+        out.t = ray.tfar;
+        out.u = hit.u;
+        out.v = hit.v;
+        out.ng_x = hit.Ng_x;
+        out.ng_y = hit.Ng_y;
+        out.ng_z = hit.Ng_z;
+        out.geom_id = hit.geomID;
+        out.prim_id = hit.primID;
+    }
+}
 
 #[cfg(test)]
 mod tests {

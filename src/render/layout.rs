@@ -12,11 +12,13 @@
 
 use crate::camera::Camera;
 use crate::raster::PixelRect;
-use crate::ray::Ray;
+use crate::ray::{Ray, RayBlock, BLOCK_LANES};
 use glam::Vec2;
 
 /// Side of a square block of the shared-corner grid (4x4 = 16 rays, Embree's widest packet).
 pub const BLOCK: u32 = 4;
+
+const _: () = assert!((BLOCK * BLOCK) as usize == BLOCK_LANES);
 
 /// Slot of grid point `(i, j)` in a 4x4-block layout with `blocks_x` blocks per row.
 pub fn block_slot(i: u32, j: u32, blocks_x: u32) -> usize {
@@ -62,25 +64,35 @@ impl SharedGrid {
         (self.rect.width() as u64 + 1) * (self.rect.height() as u64 + 1) + self.rect.area()
     }
 
-    /// The tile's rays in layout order (padding = [`Ray::INACTIVE`]). Each ray is
-    /// [`Camera::ray`] at its raster point, so a corner shared with a neighbouring
-    /// tile is the bit-identical ray.
-    pub fn rays(&self, camera: &Camera) -> Vec<Ray> {
+    /// The tile's rays in layout order as 16-ray blocks (slot `k` is lane `k % 16` of
+    /// block `k / 16`; padding = [`Ray::INACTIVE`]), written straight into
+    /// structure-of-arrays form. Each ray is [`Camera::ray`] at its raster point, so a
+    /// corner shared with a neighbouring tile is the bit-identical ray.
+    pub fn blocks(&self, camera: &Camera) -> Vec<RayBlock> {
         let r = self.rect;
-        let mut rays = vec![Ray::INACTIVE; self.slots()];
+        let mut blocks = vec![RayBlock::INACTIVE; self.slots() / BLOCK_LANES];
+        let mut put =
+            |slot: usize, ray: Ray| blocks[slot / BLOCK_LANES].set(slot % BLOCK_LANES, &ray);
         let at = |i: u32, j: u32| Vec2::new((r.x0 + i) as f32, (r.y0 + j) as f32);
         for j in 0..=r.height() {
             for i in 0..=r.width() {
-                rays[block_slot(i, j, self.corner_blocks_x)] = camera.ray(at(i, j));
+                put(block_slot(i, j, self.corner_blocks_x), camera.ray(at(i, j)));
             }
         }
         for j in 0..r.height() {
             for i in 0..r.width() {
-                rays[self.corner_slots + block_slot(i, j, self.centre_blocks_x)] =
-                    camera.ray(at(i, j) + Vec2::splat(0.5));
+                put(
+                    self.corner_slots + block_slot(i, j, self.centre_blocks_x),
+                    camera.ray(at(i, j) + Vec2::splat(0.5)),
+                );
             }
         }
-        rays
+        blocks
+    }
+
+    /// The tile's rays in layout order, one `Ray` per slot ([`Self::blocks`] unpacked).
+    pub fn rays(&self, camera: &Camera) -> Vec<Ray> {
+        self.blocks(camera).iter().flat_map(|b| (0..BLOCK_LANES).map(|l| b.get(l))).collect()
     }
 
     /// Slots of pixel `(x, y)`'s bundle (absolute coordinates inside the tile):

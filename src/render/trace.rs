@@ -9,10 +9,10 @@
 //! therefore images.
 
 use super::layout::{per_pixel_rays, per_pixel_slots, SharedGrid};
-use crate::accel::{Accel, MAX_PACKET};
+use crate::accel::Accel;
 use crate::camera::{Camera, RayBundle};
 use crate::raster::PixelRect;
-use crate::ray::{Hit, Ray};
+use crate::ray::{Hit, HitBlock, Ray, RayBlock, BLOCK_LANES};
 
 /// How a tile's bundles are traced.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -24,35 +24,41 @@ pub enum TraceMode {
     PerPixel,
 }
 
-enum Layout {
-    Grid(SharedGrid),
-    PerPixel,
+/// A tile's rays and hits as traced: structure-of-arrays blocks for the shared grid,
+/// one `Ray`/`Option<Hit>` per slot for the per-pixel reference.
+enum Storage {
+    Grid { grid: SharedGrid, rays: Vec<RayBlock>, hits: Vec<HitBlock> },
+    PerPixel { rays: Vec<Ray>, hits: Vec<Option<Hit>> },
 }
 
 /// The traced rays and hits of one tile, from which pixel bundles are read.
 pub struct TracedTile {
     rect: PixelRect,
-    layout: Layout,
-    rays: Vec<Ray>,
-    hits: Vec<Option<Hit>>,
+    storage: Storage,
     rays_traced: u64,
 }
 
 impl TracedTile {
     /// Traces the tile `rect` of `camera`'s image with `accel`.
     pub fn trace(camera: &Camera, accel: &dyn Accel, rect: PixelRect, mode: TraceMode) -> Self {
-        let (layout, rays, width, rays_traced) = match mode {
+        let (storage, rays_traced) = match mode {
             TraceMode::SharedCorners => {
+                // Rays generated straight into 16-lane blocks, traced and read back as
+                // blocks: no per-ray conversion on Embree's side.
                 let grid = SharedGrid::new(rect);
-                (Layout::Grid(grid), grid.rays(camera), MAX_PACKET, grid.active())
+                let rays = grid.blocks(camera);
+                let mut hits = vec![HitBlock::EMPTY; rays.len()];
+                accel.intersect_blocks(&rays, &mut hits);
+                (Storage::Grid { grid, rays, hits }, grid.active())
             }
             TraceMode::PerPixel => {
-                (Layout::PerPixel, per_pixel_rays(camera, rect), 5, rect.area() * 5)
+                let rays = per_pixel_rays(camera, rect);
+                let mut hits = vec![None; rays.len()];
+                accel.intersect_packets(&rays, &mut hits, 5);
+                (Storage::PerPixel { rays, hits }, rect.area() * 5)
             }
         };
-        let mut hits = vec![None; rays.len()];
-        accel.intersect_packets(&rays, &mut hits, width);
-        Self { rect, layout, rays, hits, rays_traced }
+        Self { rect, storage, rays_traced }
     }
 
     /// The tile's rectangle.
@@ -67,11 +73,17 @@ impl TracedTile {
 
     /// The bundle of pixel `(x, y)` (inside the tile) and its hits.
     pub fn bundle(&self, x: u32, y: u32) -> (RayBundle, [Option<Hit>; 5]) {
-        let slots = match &self.layout {
-            Layout::Grid(grid) => grid.bundle_slots(x, y),
-            Layout::PerPixel => per_pixel_slots(self.rect, x, y),
-        };
-        (slots.map(|k| self.rays[k]), slots.map(|k| self.hits[k]))
+        match &self.storage {
+            Storage::Grid { grid, rays, hits } => {
+                let slots = grid.bundle_slots(x, y);
+                let (b, l) = (|k: usize| k / BLOCK_LANES, |k: usize| k % BLOCK_LANES);
+                (slots.map(|k| rays[b(k)].get(l(k))), slots.map(|k| hits[b(k)].get(l(k))))
+            }
+            Storage::PerPixel { rays, hits } => {
+                let slots = per_pixel_slots(self.rect, x, y);
+                (slots.map(|k| rays[k]), slots.map(|k| hits[k]))
+            }
+        }
     }
 }
 

@@ -24,7 +24,7 @@ pub mod traverse;
 pub mod triangle;
 
 use super::{validate_meshes, Accel, AccelError, AccelStats, TriangleMesh, MAX_PACKET};
-use crate::ray::{Hit, Ray};
+use crate::ray::{Hit, HitBlock, Ray, RayBlock, BLOCK_LANES};
 use node::Node8;
 use simd::Isa;
 use traverse::Tree;
@@ -129,6 +129,20 @@ impl Accel for Bvh {
             simd::packet_closest(self.isa, self.tree(), rs, &mut best);
             for (h, b) in hs.iter_mut().zip(&best) {
                 *h = self.hit(b);
+            }
+        }
+    }
+
+    fn intersect_blocks(&self, rays: &[RayBlock], hits: &mut [HitBlock]) {
+        let mut lanes = [Ray::INACTIVE; BLOCK_LANES];
+        let mut best = [Best::new(0.0); MAX_PACKET];
+        for (block, out) in rays.iter().zip(hits.iter_mut()) {
+            for (l, r) in lanes.iter_mut().enumerate() {
+                *r = block.get(l);
+            }
+            simd::packet_closest(self.isa, self.tree(), &lanes, &mut best);
+            for (l, b) in best.iter().enumerate() {
+                out.set(l, self.hit(b));
             }
         }
     }
