@@ -28,6 +28,7 @@ fn config(width: u32, height: u32) -> BenchConfig {
         tile: 8,
         backends: vec![Backend::Brute],
         min_run_seconds: 0.0,
+        render_filters: Vec::new(),
     }
 }
 
@@ -358,4 +359,35 @@ fn bench_quick_command_prints_a_table_and_writes_json() {
         + 2 * usize::from(cfg!(feature = "embree"));
     assert_eq!(rows.len(), 2 * per_scene);
     assert!(rows.iter().any(|r| r["triangles"].as_u64().unwrap() > 150_000));
+}
+
+#[test]
+fn render_rows_measure_each_filter_with_a_stage_breakdown() {
+    let scene = terrain_scene(6);
+    let filters =
+        vec![satrender::texture::FilterKind::Nearest, satrender::texture::FilterKind::Sat];
+    let c = BenchConfig {
+        backends: vec![Backend::Bvh],
+        threads: vec![1],
+        render_filters: filters,
+        ..config(24, 16)
+    };
+    let report = bench_scene("small", &scene, &c, &mut |_| {}).unwrap();
+    let rows = &report.render_rows;
+    assert_eq!(rows.len(), 2, "{rows:#?}");
+    assert_eq!((rows[0].filter, rows[1].filter), ("nearest", "sat"));
+    for r in rows {
+        assert_eq!((r.backend, r.strategy, r.threads), ("bvh", "render", 1));
+        assert!(r.mbundles_per_s > 0.0 && r.profiled_mbundles_per_s > 0.0, "{r:?}");
+        // One camera ray per shared-corner slot is at least (w+1)(h+1)+wh over wh.
+        assert!(r.rays_per_bundle >= 2.0, "{r:?}");
+        assert!(r.ratio_to_tracing.is_some_and(|v| v > 0.0), "{r:?}");
+        let b = r.breakdown;
+        let parts = [b.trace, b.footprint, b.filter, b.shade, b.film, b.other];
+        assert!(parts.iter().all(|p| (0.0..=1.0).contains(p)), "{b:?}");
+        assert!(b.trace > 0.0 && b.shade > 0.0, "{b:?}");
+        assert!(parts.iter().sum::<f64>() >= 0.999, "{b:?}");
+    }
+    let table = Report::new("m".into(), "c".into(), vec![report]).table();
+    assert!(table.contains("render (default settings"), "{table}");
 }

@@ -14,12 +14,14 @@
 use super::backend::{self, Backend, BuiltAccel};
 use super::checksum::{BundleResults, EDGE_TIE_TOLERANCE};
 use super::layout::{FrameRays, RayOrder, TileRays};
+use super::render::RenderBench;
 use super::report::{BuildRow, CrossCheck, Row, SceneReport};
 use super::stats::Timing;
 use super::{BenchError, Strategy};
 use crate::camera::Camera;
 use crate::ray::{Hit, HitBlock, BLOCK_LANES};
 use crate::scene::Scene;
+use crate::texture::FilterKind;
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -42,6 +44,8 @@ pub struct BenchConfig {
     /// once), so that short frames are not timed at the clock's and the scheduler's
     /// granularity. 0 traces each frame once per run.
     pub min_run_seconds: f64,
+    /// Texture filters of the render rows ([`super::render`]); empty: no render rows.
+    pub render_filters: Vec<FilterKind>,
 }
 
 impl BenchConfig {
@@ -345,6 +349,18 @@ pub fn bench_built(
             memory_bytes: b.stats.memory_bytes,
         })
         .collect();
+    let render_rows = RenderBench {
+        name,
+        scene,
+        built,
+        camera: &camera,
+        pools: &pools,
+        threads: &config.threads,
+        runs: config.runs,
+        min_run_seconds: config.min_run_seconds,
+        tracing: &rows,
+    }
+    .run(&config.render_filters, log)?;
     Ok(SceneReport {
         scene: name.to_string(),
         triangles,
@@ -352,5 +368,6 @@ pub fn bench_built(
         builds,
         cross_checks,
         rows,
+        render_rows,
     })
 }

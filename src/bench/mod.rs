@@ -9,6 +9,7 @@
 //! - [`strategy`]: orders plus group widths;
 //! - [`backend`]: which backends, which strategies each runs;
 //! - [`engine`]: verify, then time round-robin;
+//! - [`render`]: whole renders per filter with a stage breakdown;
 //! - [`report`]: table and JSON; [`stats`]: medians;
 //! - [`terrain`]: the generated large scene.
 
@@ -16,6 +17,7 @@ pub mod backend;
 pub mod checksum;
 pub mod engine;
 pub mod layout;
+pub mod render;
 pub mod report;
 pub mod stats;
 pub mod strategy;

@@ -44,6 +44,75 @@ pub struct Row {
     pub ratio_to_best_embree: Option<f64>,
 }
 
+/// One full-render measurement (`"strategy": "render"`): a backend rendering the
+/// scene with one texture filter on one thread count ([`super::render`]).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RenderRow {
+    /// Backend name.
+    pub backend: &'static str,
+    /// Always `"render"`.
+    pub strategy: &'static str,
+    /// Texture filter.
+    pub filter: &'static str,
+    /// Threads in the rayon pool.
+    pub threads: usize,
+    /// Scene name.
+    pub scene: String,
+    /// Million bundles (pixels at one sample) rendered per second, median run.
+    pub mbundles_per_s: f64,
+    /// Million rays (camera + shadow) per second.
+    pub mrays_per_s: f64,
+    /// Rays traced per bundle (camera + shadow).
+    pub rays_per_bundle: f64,
+    /// Timed runs.
+    pub runs: usize,
+    /// Median seconds per render (tracing and shading; texture preparation excluded).
+    pub median_s: f64,
+    /// `(max - min) / median`.
+    pub spread: f64,
+    /// `mbundles_per_s` over the same backend's shared-corner tracing rate at the same
+    /// thread count (the issue-14 goal is >= 1/3).
+    pub ratio_to_tracing: Option<f64>,
+    /// Throughput of the profiled render the breakdown comes from (clock reads cost).
+    pub profiled_mbundles_per_s: f64,
+    /// Where the profiled render's time went.
+    pub breakdown: Breakdown,
+}
+
+/// Fractions of a render's thread time (threads x wall seconds) per stage.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Breakdown {
+    /// Tracing the primary bundles.
+    pub trace: f64,
+    /// UV footprints.
+    pub footprint: f64,
+    /// Material evaluation (texture filtering).
+    pub filter: f64,
+    /// Lighting and shadow rays.
+    pub shade: f64,
+    /// Copying tiles into the film.
+    pub film: f64,
+    /// Everything else (and idle threads at the end of the render).
+    pub other: f64,
+}
+
+impl Breakdown {
+    /// The breakdown of a profiled render on `threads` threads.
+    pub fn of(stats: &crate::render::RenderStats, threads: usize) -> Self {
+        let total = (stats.seconds * threads as f64 * 1e9).max(1.0);
+        let t = &stats.times;
+        let f = |ns: u64| ns as f64 / total;
+        Self {
+            trace: f(t.trace_ns),
+            footprint: f(t.footprint_ns),
+            filter: f(t.filter_ns),
+            shade: f(t.shade_ns),
+            film: f(t.film_ns),
+            other: (1.0 - f(t.total_ns())).max(0.0),
+        }
+    }
+}
+
 /// Build facts of one backend on one scene.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct BuildRow {
@@ -85,6 +154,8 @@ pub struct SceneReport {
     pub cross_checks: Vec<CrossCheck>,
     /// Measured rows.
     pub rows: Vec<Row>,
+    /// Full-render rows (empty without render filters).
+    pub render_rows: Vec<RenderRow>,
 }
 
 /// The whole run, as written by `--json`.
@@ -98,13 +169,16 @@ pub struct Report {
     pub scenes: Vec<SceneReport>,
     /// All rows of all scenes (the machine-readable table).
     pub rows: Vec<Row>,
+    /// All full-render rows of all scenes.
+    pub render_rows: Vec<RenderRow>,
 }
 
 impl Report {
     /// The report over `scenes`.
     pub fn new(machine: String, command: String, scenes: Vec<SceneReport>) -> Self {
         let rows = scenes.iter().flat_map(|s| s.rows.iter().cloned()).collect();
-        Self { machine, command, scenes, rows }
+        let render_rows = scenes.iter().flat_map(|s| s.render_rows.iter().cloned()).collect();
+        Self { machine, command, scenes, rows, render_rows }
     }
 
     /// The human-readable table.
@@ -170,6 +244,37 @@ impl Report {
             }
             for line in s.shared_corner_ratios() {
                 let _ = writeln!(out, "  {line}");
+            }
+            if !s.render_rows.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "  render (default settings; shares of thread time from one profiled render)\n  {:<8} {:<9} {:>3} {:>10} {:>7} {:>10} {:>7} {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
+                    "backend", "filter", "thr", "Mbundle/s", "ray/px", "median ms", "spread", "vs trace",
+                    "trace", "footprint", "filter", "shade", "film", "other"
+                );
+                for r in &s.render_rows {
+                    let ratio = r.ratio_to_tracing.map_or("-".to_string(), |v| format!("{v:.2}"));
+                    let b = r.breakdown;
+                    let pct = |v: f64| format!("{:.1}%", 100.0 * v);
+                    let _ = writeln!(
+                        out,
+                        "  {:<8} {:<9} {:>3} {:>10.3} {:>7.2} {:>10.2} {:>6.1}% {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
+                        r.backend,
+                        r.filter,
+                        r.threads,
+                        r.mbundles_per_s,
+                        r.rays_per_bundle,
+                        1e3 * r.median_s,
+                        100.0 * r.spread,
+                        ratio,
+                        pct(b.trace),
+                        pct(b.footprint),
+                        pct(b.filter),
+                        pct(b.shade),
+                        pct(b.film),
+                        pct(b.other)
+                    );
+                }
             }
         }
         out

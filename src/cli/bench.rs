@@ -1,13 +1,15 @@
-//! `satrender bench`: ray-bundle throughput of every backend and packet strategy.
+//! `satrender bench`: ray-bundle throughput of every backend and packet strategy, and
+//! full renders per texture filter.
 
 use super::render::DEFAULT_SCENE;
 use anyhow::Context;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use satrender::bench::backend::{compiled, defaults};
 use satrender::bench::report::{machine_description, Report};
 use satrender::bench::terrain::{terrain_scene, LARGE_QUADS};
 use satrender::bench::{bench_scene, Backend, BenchConfig};
 use satrender::scene::{load, load_from_slice, LoadOptions, Scene};
+use satrender::texture::FilterKind;
 use std::path::PathBuf;
 
 /// Arguments of `satrender bench`.
@@ -40,6 +42,13 @@ pub struct BenchArgs {
     /// Tile side in pixels.
     #[arg(long, default_value_t = 16)]
     pub tile: u32,
+    /// Texture filters of the full-render rows, comma-separated (default all five;
+    /// quick: sat).
+    #[arg(long = "render", value_delimiter = ',', value_enum, value_name = "FILTERS")]
+    pub render: Vec<FilterKind>,
+    /// Skip the full-render rows.
+    #[arg(long, conflicts_with = "render")]
+    pub no_render: bool,
 }
 
 /// Runs `satrender bench`.
@@ -66,6 +75,15 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         tile: args.tile,
         backends,
         min_run_seconds: if args.quick { 0.05 } else { 0.25 },
+        render_filters: if args.no_render {
+            Vec::new()
+        } else if !args.render.is_empty() {
+            args.render.clone()
+        } else if args.quick {
+            vec![FilterKind::Sat]
+        } else {
+            FilterKind::value_variants().to_vec()
+        },
     };
 
     let scenes: Vec<(String, Scene)> = match &args.scene {

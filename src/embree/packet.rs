@@ -219,9 +219,9 @@ impl RayHitPacket16 {
         ray.dir_z = block.dir_z;
         ray.tnear = block.tnear;
         ray.tfar = block.tfar;
-        // Branch-free, so the loop vectorises: `x - x == 0` exactly when x is finite.
+        // Branch-free (`&`, not `&&`), so the loop vectorises.
         for l in 0..16 {
-            let finite = |x: f32| x - x == 0.0;
+            let finite = f32::is_finite;
             let ok = finite(block.org_x[l])
                 & finite(block.org_y[l])
                 & finite(block.org_z[l])

@@ -10,6 +10,7 @@ pub mod backend;
 pub mod background;
 pub mod layout;
 pub mod limits;
+pub mod profile;
 pub mod refine;
 pub mod shade;
 pub mod surface;
@@ -18,6 +19,7 @@ pub mod trace;
 pub use backend::{build_accel, Backend};
 pub use background::Background;
 pub use limits::{LimitError, RenderLimits};
+pub use profile::StageTimes;
 pub use refine::AaMode;
 pub use shade::{SampleValue, ShadeContext, ShadeCounters};
 
@@ -158,6 +160,8 @@ pub struct RenderStats {
     pub shadow_rays: u64,
     /// Samples whose radiance was NaN or infinite (replaced by zero).
     pub nonfinite: u64,
+    /// Time per stage, summed over threads (zero unless [`Renderer::set_profiling`]).
+    pub times: StageTimes,
 }
 
 impl RenderStats {
@@ -182,6 +186,7 @@ pub struct Renderer<'a> {
     filter: FilterKind,
     env: Option<Environment>,
     emitters: Emitters,
+    profile: bool,
 }
 
 /// A rayon pool of `threads` workers (`None`: rayon's default).
@@ -213,7 +218,14 @@ impl<'a> Renderer<'a> {
             filter,
             env: None,
             emitters: Emitters::new(scene, &Material::default()),
+            profile: false,
         }
+    }
+
+    /// Times the render's stages into [`RenderStats::times`] ([`profile`]); costs a
+    /// few clock reads per pixel.
+    pub fn set_profiling(&mut self, on: bool) {
+        self.profile = on;
     }
 
     /// Sets the environment light and adapts the lights to the integrator:
@@ -314,6 +326,7 @@ impl<'a> Renderer<'a> {
             specular_aa: settings.specular_aa && self.filter != FilterKind::Nearest,
             env: self.env.as_ref(),
             tracer: tracer.as_ref(),
+            profile: self.profile,
         };
         // Tiles are aligned to the full image's tile grid, so a crop's tiles are
         // the same as the full render's where they overlap (not needed for
@@ -327,8 +340,9 @@ impl<'a> Renderer<'a> {
         let shared =
             Mutex::new((Film::new(camera.width, camera.height, window), RenderStats::default()));
         tiles.par_iter().for_each(|&rect| {
-            let (pixels, totals) = render_tile(&ctx, camera, rect, layout, settings);
+            let (pixels, mut totals) = render_tile(&ctx, camera, rect, layout, settings);
             {
+                let clock = profile::start(ctx.profile);
                 let mut guard = shared.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
                 let (film, stats) = &mut *guard;
                 let mut it = pixels.into_iter();
@@ -345,6 +359,8 @@ impl<'a> Renderer<'a> {
                 stats.probe_shadow_rays += totals.probe_shadow_rays;
                 stats.shadow_rays += totals.counters.shadow_rays;
                 stats.nonfinite += totals.nonfinite;
+                profile::lap(clock, &mut totals.counters.times.film_ns);
+                stats.times.add(&totals.counters.times);
             }
             progress(rect.area());
         });
@@ -378,7 +394,9 @@ fn render_tile(
     let mut totals = TileTotals::default();
     let mut out = Vec::with_capacity(rect.area() as usize);
     if layout.spp() == 1 {
+        let clock = profile::start(ctx.profile);
         let tile = TracedTile::trace(camera, ctx.accel, rect, settings.trace);
+        profile::lap(clock, &mut totals.counters.times.trace_ns);
         totals.camera_rays += tile.rays_traced();
         let spread = camera.spread(1.0);
         let depth = match settings.aa {

@@ -20,6 +20,7 @@
 //!   with flipped normals and block light from either side.
 
 use super::background::Background;
+use super::profile::{self, StageTimes};
 use super::surface::{corner_sample, interpolate, SurfacePoint};
 use crate::accel::Accel;
 use crate::camera::RayBundle;
@@ -65,6 +66,8 @@ pub struct ShadeContext<'a> {
     /// The integrator for sampled light (environment, area lights, bounces); `None`:
     /// punctual lights and the flat ambient term only, deterministic.
     pub tracer: Option<&'a Tracer<'a>>,
+    /// Time the stages into [`ShadeCounters::times`] ([`super::profile`]).
+    pub profile: bool,
 }
 
 /// The value of one sample.
@@ -86,6 +89,8 @@ pub struct ShadeCounters {
     pub extra_rays: u64,
     /// Shadow rays traced.
     pub shadow_rays: u64,
+    /// Stage times when profiling ([`super::profile`]).
+    pub times: StageTimes,
 }
 
 /// A ray starting just beyond `t` along the same line (relative offset: the same
@@ -257,8 +262,11 @@ impl ShadeContext<'_> {
                 self.advance(&mut rays, &mut hits, hit, counters);
                 continue;
             }
+            let clock = profile::start(self.profile);
             let fps = self.footprints(&rays, &hits, &sp, spread, material);
+            let clock = profile::lap(clock, &mut counters.times.footprint_ns);
             let mut params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
+            let clock = profile::lap(clock, &mut counters.times.filter_ns);
             if self.specular_aa {
                 params.roughness = self.widened_roughness(&hits, mesh, material, &sp, &params);
             }
@@ -267,6 +275,7 @@ impl ShadeContext<'_> {
                 let (color, normal) = self.radiance(
                     mesh, material, &sp, &params, &rays[0], hit.t, front, spread, sampler, counters,
                 );
+                profile::lap(clock, &mut counters.times.shade_ns);
                 rgb += trans * cover * color;
                 alpha += trans * cover;
                 if visible.is_none() {
