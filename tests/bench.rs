@@ -28,6 +28,7 @@ fn config(width: u32, height: u32) -> BenchConfig {
         tile: 8,
         backends: vec![Backend::Brute],
         min_run_seconds: 0.0,
+        render_filters: Vec::new(),
     }
 }
 
@@ -309,7 +310,9 @@ fn real_backends_agree_with_brute_force_and_across_their_strategies() {
     assert!(backends.contains(&Backend::Bvh));
     let c = BenchConfig { backends, ..config(64, 36) };
     let report = bench_scene("small", &scene, &c, &mut |_| {}).unwrap();
-    assert_eq!(report.cross_checks.len(), c.backends.len() - 1);
+    // Embree brings its raw-C baseline along (one more cross-checked row set).
+    let c_rows = usize::from(cfg!(feature = "embree"));
+    assert_eq!(report.cross_checks.len(), c.backends.len() - 1 + c_rows);
     for check in &report.cross_checks {
         assert_eq!(check.reference, "brute");
         assert!(check.differing_rays <= check.allowed_rays, "{check:?}");
@@ -328,6 +331,13 @@ fn real_backends_agree_with_brute_force_and_across_their_strategies() {
             .map(|r| r.ratio_to_best_embree.unwrap())
             .fold(0.0f64, f64::max);
         assert_eq!(best, 1.0, "the best Embree row is the ratio's reference");
+        // The raw-C baseline traces the same blocks: same hits on this tie-free scene.
+        let embree = report.rows.iter().find(|r| r.backend == "embree").unwrap();
+        let c_rows: Vec<_> = report.rows.iter().filter(|r| r.backend == "embree-c").collect();
+        assert_eq!(c_rows.len(), 2);
+        assert!(c_rows.iter().all(|r| r.strategy == "shared-corners"));
+        assert!(c_rows.iter().all(|r| r.checksum == embree.checksum), "{c_rows:#?}");
+        assert_eq!(report.shared_corner_ratios().len(), 4, "{:?}", report.shared_corner_ratios());
     }
 }
 
@@ -345,7 +355,39 @@ fn bench_quick_command_prints_a_table_and_writes_json() {
     assert!(table.contains("scene default") && table.contains("shared-corners"), "{table}");
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     let rows = report["rows"].as_array().unwrap();
-    let per_scene: usize = defaults().iter().map(|&b| strategies(b).len() * 2).sum();
+    let per_scene: usize = defaults().iter().map(|&b| strategies(b).len() * 2).sum::<usize>()
+        + 2 * usize::from(cfg!(feature = "embree"));
     assert_eq!(rows.len(), 2 * per_scene);
     assert!(rows.iter().any(|r| r["triangles"].as_u64().unwrap() > 150_000));
+}
+
+#[test]
+fn render_rows_measure_each_filter_with_a_stage_breakdown() {
+    let scene = terrain_scene(6);
+    let filters =
+        vec![satrender::texture::FilterKind::Nearest, satrender::texture::FilterKind::Sat];
+    let c = BenchConfig {
+        backends: vec![Backend::Bvh],
+        threads: vec![1],
+        render_filters: filters,
+        ..config(24, 16)
+    };
+    let report = bench_scene("small", &scene, &c, &mut |_| {}).unwrap();
+    let rows = &report.render_rows;
+    assert_eq!(rows.len(), 2, "{rows:#?}");
+    assert_eq!((rows[0].filter, rows[1].filter), ("nearest", "sat"));
+    for r in rows {
+        assert_eq!((r.backend, r.strategy, r.threads), ("bvh", "render", 1));
+        assert!(r.mbundles_per_s > 0.0 && r.profiled_mbundles_per_s > 0.0, "{r:?}");
+        // One camera ray per shared-corner slot is at least (w+1)(h+1)+wh over wh.
+        assert!(r.rays_per_bundle >= 2.0, "{r:?}");
+        assert!(r.ratio_to_tracing.is_some_and(|v| v > 0.0), "{r:?}");
+        let b = r.breakdown;
+        let parts = [b.trace, b.footprint, b.filter, b.shade, b.film, b.other];
+        assert!(parts.iter().all(|p| (0.0..=1.0).contains(p)), "{b:?}");
+        assert!(b.trace > 0.0 && b.shade > 0.0, "{b:?}");
+        assert!(parts.iter().sum::<f64>() >= 0.999, "{b:?}");
+    }
+    let table = Report::new("m".into(), "c".into(), vec![report]).table();
+    assert!(table.contains("render (default settings"), "{table}");
 }
