@@ -179,7 +179,7 @@ fn thin_objects_hit_by_a_bundle_ray_are_found_and_others_are_a_documented_limita
     // need a beam query).
     let s = scene(vec![bar(4.25, 0.1)]);
     let (film, stats) = render(&s, &settings(AaMode::default()));
-    assert!(film.pixels().iter().all(|p| p.rgba.w == 0.0));
+    assert!(film.pixels().all(|p| p.rgba.w == 0.0));
     assert_eq!(stats.refined_pixels, 0);
 }
 
@@ -234,7 +234,7 @@ fn aa_off_is_the_unrefined_renderer_bit_for_bit() {
     let (aa, sa) = render(&s, &settings(AaMode::default()));
     assert!(sa.refined_pixels > 0);
     let mut kept = 0;
-    for (a, o) in aa.pixels().iter().zip(off.pixels()) {
+    for (a, o) in aa.pixels().zip(off.pixels()) {
         if a.samples == 1.0 {
             assert_eq!(a, o);
             kept += 1;

@@ -60,7 +60,7 @@ fn unlit_pixels_are_the_base_colour() {
     // Every fully covered pixel is exactly one material's base colour (no shading, no
     // lighting, no ambient), and both colours appear.
     let mut seen = [0usize; 2];
-    for p in film.pixels().iter().filter(|p| p.rgba.w == 1.0) {
+    for p in film.pixels().filter(|p| p.rgba.w == 1.0) {
         let k = colours
             .iter()
             .position(|c| (p.rgba.truncate() - *c).abs().max_element() < 1e-5)

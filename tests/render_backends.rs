@@ -32,7 +32,7 @@ fn check_modes_agree(backend: Backend) -> Film {
     let scene = helmet();
     let shared = render(&scene, backend, TraceMode::SharedCorners);
     let five = render(&scene, backend, TraceMode::PerPixel);
-    let covered = shared.pixels().iter().filter(|p| p.surface.depth < BACKGROUND_DEPTH).count();
+    let covered = shared.pixels().filter(|p| p.surface.depth < BACKGROUND_DEPTH).count();
     assert!(covered > 1000, "the helmet is in view: {covered} pixels");
     assert!(shared == five, "{backend:?}: shared-corner and five-ray films differ");
     shared
@@ -52,7 +52,6 @@ fn embree_shared_corners_equal_five_rays_and_match_the_bvh() {
     // handful of pixels to differ, none of the rest.
     let differ = e
         .pixels()
-        .iter()
         .zip(b.pixels())
         .filter(|(p, q)| (p.rgba - q.rgba).abs().max_element() > 1e-3)
         .count();
@@ -84,7 +83,7 @@ fn embree_leaves_the_floating_point_environment_and_the_bvh_film_alone() {
     assert!(keeps_denormals() && on_workers(), "denormals are flushed before Embree ran");
     let before = bvh_film();
     let embree = pool.install(|| render(&scene, Backend::Embree, TraceMode::SharedCorners));
-    assert!(embree.pixels().iter().any(|p| p.rgba.w > 0.0));
+    assert!(embree.pixels().any(|p| p.rgba.w > 0.0));
     assert!(keeps_denormals() && on_workers(), "Embree left flush-to-zero set");
     assert!(bvh_film() == before, "the BVH film changed after Embree ran");
 }
@@ -102,7 +101,7 @@ fn a_flat_model_fills_the_default_view() {
     let scene = load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
     assert!(scene.cameras.is_empty());
     let film = render(&scene, Backend::Bvh, TraceMode::SharedCorners);
-    let covered = film.pixels().iter().filter(|p| p.rgba.w > 0.0).count();
+    let covered = film.pixels().filter(|p| p.rgba.w > 0.0).count();
     let share = covered as f64 / film.pixels().len() as f64;
     eprintln!("TwoSidedPlane covers {:.1}% of the default view", share * 100.0);
     assert!(share > 0.05, "{share}");

@@ -124,7 +124,7 @@ fn shared_corner_grid_equals_five_rays_per_pixel() {
     // Shared corners trace fewer rays: 2 per pixel plus tile edges versus 5.
     assert!(sa.camera_rays < sb.camera_rays / 2, "{} vs {}", sa.camera_rays, sb.camera_rays);
     // The image is not trivial: sky, floor in light and shadow, the tilted quad.
-    let covered = a.pixels().iter().filter(|p| p.surface.depth < BACKGROUND_DEPTH).count();
+    let covered = a.pixels().filter(|p| p.surface.depth < BACKGROUND_DEPTH).count();
     assert!(covered > 1000 && covered < 61 * 37, "{covered}");
 }
 
@@ -297,7 +297,7 @@ fn nan_free_and_counted() {
     let s = scene(vec![m], vec![white()], vec![sun(Vec3::new(0.0, -1.0, 0.0), 1.0)]);
     let cam = camera(16, 16);
     let (film, stats) = render(&s, &cam, &RenderSettings::default());
-    assert!(film.pixels().iter().all(|p| p.rgba.is_finite() && p.surface.normal.is_finite()));
+    assert!(film.pixels().all(|p| p.rgba.is_finite() && p.surface.normal.is_finite()));
     assert_eq!(stats.nonfinite, 0);
 }
 

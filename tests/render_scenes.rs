@@ -33,7 +33,6 @@ fn rmse(a: &Film, b: &Film) -> f64 {
     let n = a.pixels().len() as f64;
     let sum: f64 = a
         .pixels()
-        .iter()
         .zip(b.pixels())
         .map(|(p, q)| (p.rgba.truncate() - q.rgba.truncate()).length_squared() as f64 / 3.0)
         .sum();
@@ -50,7 +49,6 @@ fn mean_and_std(v: &[f32]) -> (f32, f32) {
 /// horizon, where a pixel's footprint spans tens of checks along the view.
 fn far_albedo(film: &Film) -> Vec<f32> {
     film.pixels()
-        .iter()
         .filter(|p| p.surface.depth < BACKGROUND_DEPTH && p.surface.depth > 25.0)
         .map(|p| p.surface.albedo.x)
         .collect()

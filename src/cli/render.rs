@@ -400,7 +400,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
 #[allow(clippy::too_many_arguments)]
 fn render_loaded(
     args: &RenderArgs,
-    scene: Scene,
+    mut scene: Scene,
     output: &std::path::Path,
     preview: Option<&std::path::Path>,
     backend: Backend,
@@ -529,6 +529,8 @@ fn render_loaded(
         lambertian_dielectrics: args.lambertian_dielectrics,
         env_sampling: !args.no_env_sampling,
         specular_aa: !args.no_specular_aa,
+        // The film keeps AOVs only when some are written.
+        aovs: !aovs.is_empty(),
         tile_size: 16,
         threads: args.threads,
         limits,
@@ -550,7 +552,10 @@ fn render_loaded(
         let accel = build_accel(&scene, backend)?;
         say(1, &format!("{} built in {:.2} s", backend.name(), t_build.elapsed().as_secs_f64()));
         let t_tex = Instant::now();
-        let mut renderer = Renderer::new(&scene, accel.as_ref(), filter);
+        // The textures move into the renderer: each decoded image is freed once its
+        // table is built (the render reads only the prepared textures).
+        let textures = std::mem::take(&mut scene.textures);
+        let mut renderer = Renderer::with_textures(&scene, accel.as_ref(), filter, textures);
         renderer.set_environment(env.take(), settings.integrator);
         say(
             1,

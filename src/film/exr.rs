@@ -81,7 +81,7 @@ fn clamp_half(v: f32) -> f32 {
 }
 
 fn channel(c: &Channel, half: bool, film: &Film) -> AnyChannel<FlatSamples> {
-    let values = film.pixels().iter().map(c.get);
+    let values = film.pixels().map(|p| (c.get)(&p));
     let samples = if half && c.half {
         FlatSamples::F16(values.map(|v| f16::from_f32(clamp_half(v))).collect())
     } else {
@@ -108,6 +108,13 @@ pub fn write_exr(
         return Err(FilmError::Encode {
             path: path.display().to_string(),
             message: "empty image".into(),
+        });
+    }
+    if !film.keeps_aovs() && !options.aovs.is_empty() {
+        return Err(FilmError::Encode {
+            path: path.display().to_string(),
+            message: "AOVs requested from a film rendered without them (RenderSettings::aovs)"
+                .into(),
         });
     }
     let list: Vec<AnyChannel<FlatSamples>> = BEAUTY
@@ -285,8 +292,8 @@ mod tests {
             };
             let lossy = choice == ExrCompression::Dwaa;
             for (name, want) in [
-                ("R", film.pixels().iter().map(|p| p.rgba.x).collect::<Vec<_>>()),
-                ("Z", film.pixels().iter().map(|p| p.surface.depth).collect()),
+                ("R", film.pixels().map(|p| p.rgba.x).collect::<Vec<_>>()),
+                ("Z", film.pixels().map(|p| p.surface.depth).collect()),
             ] {
                 let got = get(name);
                 assert_eq!(got.len(), want.len());

@@ -36,7 +36,10 @@ impl Default for FilmPixel {
     }
 }
 
-/// A window of rendered pixels.
+/// A window of rendered pixels, stored channel group by channel group: the beauty
+/// always (16 bytes a pixel), the AOVs (visible surface and sample count, 48 bytes
+/// more) only when the film keeps them, so a render that writes no AOVs does not hold
+/// them (a 1920x1080 film: 33 MB instead of 133).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
     /// Full image width (display window).
@@ -45,13 +48,48 @@ pub struct Film {
     pub height: u32,
     /// The rendered region (data window).
     pub window: PixelRect,
-    pixels: Vec<FilmPixel>,
+    rgba: Vec<Vec4>,
+    /// Empty when the film keeps no AOVs.
+    samples: Vec<f32>,
+    /// Empty when the film keeps no AOVs.
+    surfaces: Vec<VisibleSurface>,
 }
 
 impl Film {
-    /// A film for `window` of a `width x height` image, filled with background.
+    /// A film for `window` of a `width x height` image, filled with background, keeping
+    /// every AOV.
     pub fn new(width: u32, height: u32, window: PixelRect) -> Self {
-        Self { width, height, window, pixels: vec![FilmPixel::default(); window.area() as usize] }
+        Self::with_aovs(width, height, window, true)
+    }
+
+    /// As [`Film::new`]; `aovs: false` keeps the beauty only (the AOVs then read as
+    /// background with 0 samples).
+    pub fn with_aovs(width: u32, height: u32, window: PixelRect, aovs: bool) -> Self {
+        let n = window.area() as usize;
+        let p = FilmPixel::default();
+        let m = if aovs { n } else { 0 };
+        Self {
+            width,
+            height,
+            window,
+            rgba: vec![p.rgba; n],
+            samples: vec![p.samples; m],
+            surfaces: vec![p.surface; m],
+        }
+    }
+
+    /// Whether the film keeps the AOVs.
+    pub fn keeps_aovs(&self) -> bool {
+        !self.surfaces.is_empty() || self.rgba.is_empty()
+    }
+
+    fn pixel(&self, i: usize) -> FilmPixel {
+        let p = FilmPixel::default();
+        FilmPixel {
+            rgba: self.rgba[i],
+            surface: self.surfaces.get(i).copied().unwrap_or(p.surface),
+            samples: self.samples.get(i).copied().unwrap_or(p.samples),
+        }
     }
 
     fn index(&self, x: u32, y: u32) -> Option<usize> {
@@ -61,20 +99,25 @@ impl Film {
     }
 
     /// The pixel at absolute image coordinates, if inside the window.
-    pub fn get(&self, x: u32, y: u32) -> Option<&FilmPixel> {
-        self.index(x, y).map(|i| &self.pixels[i])
+    pub fn get(&self, x: u32, y: u32) -> Option<FilmPixel> {
+        self.index(x, y).map(|i| self.pixel(i))
     }
 
-    /// Stores a pixel at absolute image coordinates (ignored outside the window).
+    /// Stores a pixel at absolute image coordinates (ignored outside the window; the
+    /// AOVs are dropped when the film keeps none).
     pub fn set(&mut self, x: u32, y: u32, p: FilmPixel) {
         if let Some(i) = self.index(x, y) {
-            self.pixels[i] = p;
+            self.rgba[i] = p.rgba;
+            if let (Some(s), Some(n)) = (self.surfaces.get_mut(i), self.samples.get_mut(i)) {
+                *s = p.surface;
+                *n = p.samples;
+            }
         }
     }
 
     /// All pixels of the window, row by row.
-    pub fn pixels(&self) -> &[FilmPixel] {
-        &self.pixels
+    pub fn pixels(&self) -> impl ExactSizeIterator<Item = FilmPixel> + '_ {
+        (0..self.rgba.len()).map(|i| self.pixel(i))
     }
 }
 
@@ -182,10 +225,17 @@ mod tests {
         let mut f = Film::new(10, 8, PixelRect { x0: 2, y0: 3, x1: 5, y1: 7 });
         assert_eq!(f.pixels().len(), 12);
         assert!(f.get(1, 3).is_none());
-        let p = FilmPixel { samples: 2.0, ..FilmPixel::default() };
+        let mut p = FilmPixel { samples: 2.0, rgba: Vec4::ONE, ..FilmPixel::default() };
+        p.surface.depth = 3.0;
         f.set(4, 6, p);
-        assert_eq!(f.get(4, 6), Some(&p));
-        assert_eq!(f.pixels()[11], p);
+        assert_eq!(f.get(4, 6), Some(p));
+        assert_eq!(f.pixels().nth(11), Some(p));
+        assert!(f.keeps_aovs());
+        // Without AOVs: the beauty is kept, the AOVs read as background.
+        let mut lean = Film::with_aovs(10, 8, PixelRect { x0: 2, y0: 3, x1: 5, y1: 7 }, false);
+        assert!(!lean.keeps_aovs());
+        lean.set(4, 6, p);
+        assert_eq!(lean.get(4, 6), Some(FilmPixel { rgba: p.rgba, ..FilmPixel::default() }));
     }
 
     #[test]

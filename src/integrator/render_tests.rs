@@ -36,7 +36,7 @@ fn render(
     let mut r = Renderer::new(scene, &accel, FilterKind::Sat);
     r.set_environment(Some(env), settings.integrator);
     let (film, _) = r.render(camera, settings, &|_| {}).unwrap();
-    film.pixels().iter().map(|p| p.rgba).collect()
+    film.pixels().map(|p| p.rgba).collect()
 }
 
 /// The brightness-weighted centroid of an image `w` pixels wide, in pixel indices.

@@ -109,6 +109,9 @@ pub struct RenderSettings {
     pub lambertian_dielectrics: bool,
     /// Importance-sample the environment (with MIS); false: BSDF sampling only.
     pub env_sampling: bool,
+    /// Keep the AOVs in the film (false: the beauty only, 16 instead of 64 bytes a
+    /// pixel; what `satrender render` does when it writes no AOV).
+    pub aovs: bool,
     /// Tile edge in pixels.
     pub tile_size: u32,
     /// Worker threads (`None`: one per core).
@@ -132,6 +135,7 @@ impl Default for RenderSettings {
             max_depth: crate::integrator::DEFAULT_MAX_DEPTH,
             lambertian_dielectrics: false,
             env_sampling: true,
+            aovs: true,
             tile_size: 16,
             threads: None,
             limits: RenderLimits::default(),
@@ -207,8 +211,21 @@ pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RenderEr
 impl<'a> Renderer<'a> {
     /// Prepares every texture of `scene` for `filter` (in parallel on the current pool).
     pub fn new(scene: &'a Scene, accel: &'a dyn Accel, filter: FilterKind) -> Self {
-        let textures =
-            scene.textures.par_iter().map(|t| PreparedTexture::new(t.clone(), filter)).collect();
+        Self::with_textures(scene, accel, filter, scene.textures.clone())
+    }
+
+    /// As [`Renderer::new`], preparing `textures` (the scene's, in the scene's order)
+    /// instead of cloning the scene's references: a caller that moved them out of the
+    /// scene (`std::mem::take(&mut scene.textures)`) frees each decoded image as soon as
+    /// its table or mip chain is built, so the images and the tables never coexist
+    /// (DamagedHelmet: 88 MB of images). Nothing in a render reads `scene.textures`.
+    pub fn with_textures(
+        scene: &'a Scene,
+        accel: &'a dyn Accel,
+        filter: FilterKind,
+        textures: Vec<std::sync::Arc<crate::texture::Texture>>,
+    ) -> Self {
+        let textures = textures.into_par_iter().map(|t| PreparedTexture::new(t, filter)).collect();
         Self {
             scene,
             accel,
@@ -337,8 +354,10 @@ impl<'a> Renderer<'a> {
         // Each finished tile is copied into the film under a lock (256 pixels per
         // lock; contention is negligible), so memory peaks at the film plus the tiles
         // in flight rather than twice the film.
-        let shared =
-            Mutex::new((Film::new(camera.width, camera.height, window), RenderStats::default()));
+        let shared = Mutex::new((
+            Film::with_aovs(camera.width, camera.height, window, settings.aovs),
+            RenderStats::default(),
+        ));
         tiles.par_iter().for_each(|&rect| {
             let (pixels, mut totals) = render_tile(&ctx, camera, rect, layout, settings);
             {

@@ -13,8 +13,15 @@ use glam::Vec4;
 use std::sync::Arc;
 
 /// A texture made ready for one filter (tables or mip chains built once).
+///
+/// It keeps only its filter's data structure and the image's shape, not the source
+/// texels: every filter builds its own copy, so a caller that hands over the last
+/// reference to a [`Texture`] frees the decoded image as soon as the structure is built
+/// ([`crate::render::Renderer::with_textures`]).
 pub struct PreparedTexture {
-    texture: Arc<Texture>,
+    width: u32,
+    height: u32,
+    channels: u8,
     kind: FilterKind,
     filter: Box<dyn Filter>,
 }
@@ -41,16 +48,15 @@ impl PreparedTexture {
                 Box::new(SatFilter::new(sat, ws, wt))
             }
         };
-        Self { texture, kind, filter }
+        Self { width: image.width, height: image.height, channels: image.channels, kind, filter }
     }
 
     /// The filtered RGBA value over `footprint` (channels expanded: 1 -> LLL1,
     /// 2 -> LLLA, 3 -> RGB1). The footprint is in the texture's UV space, i.e. after
     /// `KHR_texture_transform` ([`UvFootprint::transformed`]).
     pub fn sample(&self, footprint: &UvFootprint) -> Vec4 {
-        let image = &self.texture.image;
-        let fp = TexelFootprint::from_uv(footprint, image.width, image.height);
-        expand(self.filter.filter(&fp), image.channels)
+        let fp = TexelFootprint::from_uv(footprint, self.width, self.height);
+        expand(self.filter.filter(&fp), self.channels)
     }
 
     /// The filter this texture was prepared for.
@@ -58,9 +64,9 @@ impl PreparedTexture {
         self.kind
     }
 
-    /// The source texture.
-    pub fn texture(&self) -> &Arc<Texture> {
-        &self.texture
+    /// Width and height of the source image, in texels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
     }
 
     /// Bytes of the filter's data structure per texel.

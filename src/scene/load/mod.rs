@@ -204,7 +204,7 @@ pub fn load_sequence_from_slice<E: From<SceneError>>(
     let animations = animation::summaries(&src, &diag)?;
     let chosen = animation::choose(&root, options.animation.as_deref(), &diag)?;
     let document = Document { root: &root, src: &src, roots: &roots, materials: &materials };
-    for &time in times {
+    for (k, &time) in times.iter().enumerate() {
         if !time.is_finite() {
             return Err(diag.invalid(format!("animation time {time} is not finite")).into());
         }
@@ -215,7 +215,13 @@ pub fn load_sequence_from_slice<E: From<SceneError>>(
         };
         let mut scene = build_posed(&document, &pose, options, &mut frame_diag)?;
         scene.source = name.to_owned();
-        scene.textures.clone_from(&textures);
+        if k + 1 == times.len() {
+            // The last frame owns the decoded images: a renderer that moves them out
+            // of the scene can then free each one once its table is built.
+            scene.textures = std::mem::take(&mut textures);
+        } else {
+            scene.textures.clone_from(&textures);
+        }
         scene.extensions.clone_from(&extensions);
         scene.animations.clone_from(&animations);
         scene.animation = chosen;
