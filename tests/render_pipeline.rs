@@ -373,3 +373,33 @@ fn single_sided_surfaces_stop_light_only_from_their_front() {
         assert!((film.get(30, 20).unwrap().rgba.x - lit).abs() < 1e-3 * lit, "{name}");
     }
 }
+
+#[test]
+fn supersampling_point_filters_trace_one_ray_per_sample_with_the_same_beauty() {
+    // The default scene: a checkerboard texture to the horizon and a cube.
+    let bytes = include_bytes!("../scenes/default.glb");
+    let scene =
+        satrender::scene::load_from_slice(bytes, "default.glb", None, &Default::default()).unwrap();
+    let cam = satrender::camera::choose::default_camera(&scene, 48, 32);
+    let acc = BruteForce::build(&scene.triangle_meshes()).unwrap();
+    for filter in [FilterKind::Nearest, FilterKind::Bilinear] {
+        let r = Renderer::new(&scene, &acc, filter);
+        let base =
+            RenderSettings { spp: 4, seed: 3, specular_aa: false, ..RenderSettings::default() };
+        // Keeping AOVs traces full sub-bundles (the footprint AOVs need the corners).
+        let (bundles, sb) = r.render(&cam, &base, &|_| {}).unwrap();
+        let (centres, sc) =
+            r.render(&cam, &RenderSettings { aovs: false, ..base }, &|_| {}).unwrap();
+        assert_eq!(sb.camera_rays, 48 * 32 * 4 * 5, "{filter:?}");
+        assert_eq!(sc.camera_rays, 48 * 32 * 4, "{filter:?}");
+        let a: Vec<_> = bundles.pixels().map(|p| p.rgba).collect();
+        let b: Vec<_> = centres.pixels().map(|p| p.rgba).collect();
+        assert_eq!(a, b, "{filter:?}: beauty differs");
+        assert!(a.iter().any(|p| p.x != a[0].x), "a flat image proves nothing");
+        // Specular antialiasing reads the corners: full bundles again.
+        let aa = RenderSettings { aovs: false, specular_aa: true, ..base };
+        let (_, sa) = r.render(&cam, &aa, &|_| {}).unwrap();
+        let want = if filter == FilterKind::Nearest { 48 * 32 * 4 } else { 48 * 32 * 4 * 5 };
+        assert_eq!(sa.camera_rays, want, "{filter:?}");
+    }
+}

@@ -348,6 +348,15 @@ impl<'a> Renderer<'a> {
         // Tiles are aligned to the full image's tile grid, so a crop's tiles are
         // the same as the full render's where they overlap (not needed for
         // identical pixels, which never depend on tiling, but it keeps packets alike).
+        // Supersampling at one ray per sample: a point-sampling filter without
+        // specular antialiasing reads only the centre hit's UV, so corner hits change
+        // no pixel of the beauty; they feed only the footprint AOVs (so not when AOVs
+        // are kept) and the sampled-light integrator's ray cones (so not with a tracer).
+        let centres_only = settings.spp > 1
+            && !settings.aovs
+            && !ctx.specular_aa
+            && ctx.tracer.is_none()
+            && matches!(self.filter, FilterKind::Nearest | FilterKind::Bilinear);
         let tiles = window.tiles(settings.tile_size.max(1));
         let layout = SampleLayout::new(settings.spp, settings.seed);
         let start = Instant::now();
@@ -359,7 +368,8 @@ impl<'a> Renderer<'a> {
             RenderStats::default(),
         ));
         tiles.par_iter().for_each(|&rect| {
-            let (pixels, mut totals) = render_tile(&ctx, camera, rect, layout, settings);
+            let (pixels, mut totals) =
+                render_tile(&ctx, camera, rect, layout, settings, centres_only);
             {
                 let clock = profile::start(ctx.profile);
                 let mut guard = shared.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
@@ -409,6 +419,7 @@ fn render_tile(
     rect: PixelRect,
     layout: SampleLayout,
     settings: &RenderSettings,
+    centres_only: bool,
 ) -> (Vec<FilmPixel>, TileTotals) {
     let mut totals = TileTotals::default();
     let mut out = Vec::with_capacity(rect.area() as usize);
@@ -468,9 +479,26 @@ fn render_tile(
                     rays.extend_from_slice(&camera.sub_bundle(s.center, s.size));
                     sizes.push(s.size);
                 }
-                // All of a pixel's sample rays are close: trace them as 16-wide groups.
-                ctx.accel.intersect_packets(&rays, &mut hits, crate::accel::MAX_PACKET);
-                totals.camera_rays += rays.len() as u64;
+                if centres_only {
+                    // One ray per sample: only the centres are traced (16-wide groups);
+                    // the corners keep their rays, unhit, for the tangent-plane footprint.
+                    let centres: Vec<Ray> = rays.iter().step_by(5).copied().collect();
+                    let mut centre_hits = vec![None; centres.len()];
+                    ctx.accel.intersect_packets(
+                        &centres,
+                        &mut centre_hits,
+                        crate::accel::MAX_PACKET,
+                    );
+                    hits.fill(None);
+                    for (i, h) in centre_hits.into_iter().enumerate() {
+                        hits[5 * i] = h;
+                    }
+                    totals.camera_rays += centres.len() as u64;
+                } else {
+                    // All of a pixel's sample rays are close: trace them as 16-wide groups.
+                    ctx.accel.intersect_packets(&rays, &mut hits, crate::accel::MAX_PACKET);
+                    totals.camera_rays += rays.len() as u64;
+                }
                 samples.clear();
                 let mut sampler = PixelSampler::new(settings.seed, x, y);
                 for (i, size) in sizes.iter().enumerate() {
