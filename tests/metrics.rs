@@ -263,3 +263,56 @@ fn diff_command_prints_json_and_writes_heat_map() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("size mismatch") && err.contains("is 6x4"), "{err}");
 }
+
+/// Tone-mapped RMSE is the RMSE of the preview's display values (unquantised), and an
+/// edge mask splits it: here one pixel differs, so the edge region holds all of it.
+#[test]
+fn tonemapped_rmse_and_the_edge_split_follow_the_display_values() {
+    use satrender::film::preview::{aces_fitted, srgb_encode};
+    use satrender::metrics::EdgeMask;
+    let (w, h) = (6, 5);
+    let r = LinearImage::constant("ref", w, h, [0.2, 0.2, 0.2, 1.0]);
+    let mut t = r.clone();
+    t.pixels[2 * w + 3] = [3.0, 3.0, 3.0, 1.0];
+    let display = |v: f32| f64::from(srgb_encode(aces_fitted(glam::Vec3::splat(v)).x));
+    let d = display(3.0) - display(0.2);
+    assert!(d > 0.3, "a clearly visible change: {d}");
+    let c = compare(&r, &t, &CompareOptions::default()).unwrap();
+    let expected = (d * d / (w * h) as f64).sqrt();
+    let got = c.metrics.tonemapped_rmse;
+    assert!(close(got, expected, 1e-6), "{got} vs {expected}");
+
+    // A depth step between columns 2 and 3: the second difference of depth is large
+    // on the triples (1,2,3) and (2,3,4), so columns 1 to 4 are edges.
+    let depth: Vec<f32> = (0..w * h).map(|i| if i % w < 3 { 1.0 } else { 2.0 }).collect();
+    let mask = EdgeMask::from_geometry(w, h, &depth, None);
+    assert_eq!(mask.edge, (0..w * h).map(|i| (1..=4).contains(&(i % w))).collect::<Vec<_>>());
+    let split = c.split(&mask).unwrap();
+    assert_eq!((split.edge.pixels, split.interior.pixels), (4 * h, 2 * h));
+    assert!(close(split.edge.tonemapped_rmse, (d * d / (4 * h) as f64).sqrt(), 1e-6));
+    assert_eq!(split.interior.tonemapped_rmse, 0.0);
+    assert_eq!(split.interior.rmse, 0.0);
+
+    // A mask of another size is refused, naming the mask.
+    let small = EdgeMask::from_geometry(2, 2, &[1.0; 4], None);
+    assert!(c.split(&small).unwrap_err().to_string().contains("edge mask"));
+}
+
+/// `EdgeMask::read` reads the Z channel of a geometry render; a file without one is a
+/// clear error.
+#[test]
+fn edge_mask_reads_z_and_refuses_files_without_it() {
+    use satrender::metrics::EdgeMask;
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (4, 3);
+    let z: Vec<f32> = (0..w * h).map(|i| if i % w == 0 { f32::MAX } else { 1.0 }).collect();
+    let with_z = dir.path().join("geom.exr");
+    write_exr(&with_z, (w, h), (0, 0), (w, h), &[("Z", z)]);
+    let mask = EdgeMask::read(&with_z).unwrap();
+    // Background column 0 and its covered neighbour column 1.
+    assert_eq!(mask.edge, (0..w * h).map(|i| i % w < 2).collect::<Vec<_>>());
+    let rgb = dir.path().join("rgb.exr");
+    constant_rgb(&rgb, w, h, [0.5; 3]);
+    let err = EdgeMask::read(&rgb).unwrap_err().to_string();
+    assert!(err.contains("rgb.exr") && err.contains('Z'), "{err}");
+}

@@ -23,6 +23,11 @@ pub struct DiffArgs {
     /// Print the metrics as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also report the errors over edge and interior pixels, with edges found in this
+    /// geometry render (any EXR with a `Z` channel, and `N` if present: render it with
+    /// `--aov Z,N`).
+    #[arg(long, value_name = "EXR")]
+    pub edges_from: Option<PathBuf>,
     /// Exposure in stops applied before tone mapping for FLIP.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub exposure: f32,
@@ -54,7 +59,11 @@ pub fn run(args: DiffArgs) -> anyhow::Result<()> {
         }
     }
     let options = CompareOptions { exposure: args.exposure, ..CompareOptions::default() };
-    let comparison = compare(&reference, &test, &options)?;
+    let mut comparison = compare(&reference, &test, &options)?;
+    if let Some(path) = &args.edges_from {
+        let mask = satrender::metrics::EdgeMask::read(path)?;
+        comparison.metrics.regions = Some(comparison.split(&mask)?);
+    }
     if let Some(path) = &args.heatmap {
         let kind = match args.heatmap_metric {
             HeatmapArg::Flip => HeatmapKind::Flip,
@@ -85,9 +94,18 @@ fn print_table(m: &ImageMetrics) {
     println!("RMSE       {:.6}", m.rmse);
     println!("PSNR       {:.3} dB", m.psnr_db);
     println!("relMSE     {:.6}", m.rel_mse);
+    println!("tmRMSE     {:.6}", m.tonemapped_rmse);
     println!("FLIP       {:.6}", m.flip_mean);
     println!("max |err|  {:.6}", m.max_abs_error);
     if let Some(a) = m.alpha_rmse {
         println!("alpha RMSE {a:.6}");
+    }
+    if let Some(r) = &m.regions {
+        for (name, g) in [("edge", &r.edge), ("interior", &r.interior)] {
+            println!(
+                "{name:<9}  {} px  RMSE {:.6}  tmRMSE {:.6}  FLIP {:.6}",
+                g.pixels, g.rmse, g.tonemapped_rmse, g.flip_mean
+            );
+        }
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! [`exr_input`] reads the beauty channels (`R,G,B[,A]`) of an OpenEXR file into a
 //! [`LinearImage`]; [`compare`] computes RMSE, PSNR and relative MSE on the linear HDR
-//! values and FLIP ([`flip`]) on tone-mapped ([`tonemap`]) copies; [`heatmap`] turns
+//! values, tone-mapped RMSE and FLIP ([`flip`]) on tone-mapped ([`tonemap`]) copies;
+//! [`regions`] splits them into edge and interior pixels; [`heatmap`] turns
 //! the per-pixel error into a PNG. `satrender diff` and `scripts/quality-table.sh`
 //! are built on this module.
 
@@ -10,10 +11,12 @@ pub mod compare;
 pub mod exr_input;
 pub mod flip;
 pub mod heatmap;
+pub mod regions;
 pub mod tonemap;
 
-pub use compare::{compare, Comparison, ImageMetrics};
+pub use compare::{compare, Comparison, ImageMetrics, RegionMetrics, RegionSplit};
 pub use exr_input::read_beauty;
+pub use regions::EdgeMask;
 
 use std::path::PathBuf;
 
