@@ -206,14 +206,19 @@ pub struct RenderArgs {
     pub no_shadows: bool,
     /// Antialiasing of geometric edges: adaptive refinement of edge pixels (only at
     /// --spp 1) or off.
-    #[arg(long, value_enum, default_value_t = AaArg::Off)]
+    #[arg(long, value_enum, default_value_t = AaArg::Adaptive)]
     pub aa: AaArg,
     /// Levels of 2x2 subdivision for --aa adaptive (2: up to 4x4 sub-pixels).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(0..=MAX_AA_DEPTH as i64))]
     pub aa_depth: u32,
-    /// Turn off specular antialiasing (GGX roughness widened by the normal variation
-    /// inside the footprint; never applied with --filter nearest).
-    #[arg(long)]
+    /// Specular antialiasing: GGX roughness widened by the normal variation inside the
+    /// footprint (never applied with --filter nearest). Off by default: against a
+    /// supersampled reference it costs more accuracy than it gains (see
+    /// shading::specular_aa).
+    #[arg(long, overrides_with = "no_specular_aa")]
+    pub specular_aa: bool,
+    /// Turn specular antialiasing off (the default).
+    #[arg(long, overrides_with = "specular_aa")]
     pub no_specular_aa: bool,
     /// What rays that hit nothing see; colour is premultiplied, so sky and black are
     /// opaque (A = 1) and transparent writes RGB = 0, A = 0.
@@ -603,7 +608,7 @@ fn render_loaded(
         max_depth: args.max_depth,
         lambertian_dielectrics: args.lambertian_dielectrics,
         env_sampling: !args.no_env_sampling,
-        specular_aa: !args.no_specular_aa,
+        specular_aa: args.specular_aa && !args.no_specular_aa,
         tile_size: 16,
         threads: args.threads,
     };
@@ -700,8 +705,15 @@ fn render_loaded(
         write_png(&film, p, args.exposure)?;
     }
     let pixels = stats.pixels.max(1) as f64;
+    let reasons: Vec<String> = satrender::render::refine::EdgeReason::ALL
+        .iter()
+        .filter(|r| stats.edge_reasons[**r as usize] > 0)
+        .map(|r| format!("{} {}", r.name(), stats.edge_reasons[*r as usize]))
+        .collect();
+    let reasons =
+        if reasons.is_empty() { String::new() } else { format!(" [{}]", reasons.join(", ")) };
     say(0, &format!(
-        "rendered {}x{} ({} spp, {}, {}) in {:.3} s: {:.3} M bundles/s, {:.3} M rays/s ({} camera + {} shadow rays); aa: {} pixels refined ({:.2}%), {:.3} extra camera rays/pixel, {:.3} shadow-edge rays/pixel -> {}",
+        "rendered {}x{} ({} spp, {}, {}) in {:.3} s: {:.3} M bundles/s, {:.3} M rays/s ({} camera + {} shadow rays); aa: {} pixels refined ({:.2}%){} with {} sub-pixel samples, {:.3} extra camera rays/pixel, {:.3} shadow-edge rays/pixel -> {}",
         film.window.width(),
         film.window.height(),
         args.spp,
@@ -714,6 +726,8 @@ fn render_loaded(
         stats.shadow_rays,
         stats.refined_pixels,
         100.0 * stats.refined_pixels as f64 / pixels,
+        reasons,
+        stats.refine_shades,
         stats.refine_rays as f64 / pixels,
         stats.probe_shadow_rays as f64 / pixels,
         output.display()

@@ -115,7 +115,7 @@ impl Default for RenderSettings {
             spp: 1,
             seed: 0,
             trace: TraceMode::SharedCorners,
-            aa: AaMode::Off,
+            aa: AaMode::default(),
             shadows: true,
             background: Background::Sky,
             specular_aa: false,
@@ -146,6 +146,11 @@ pub struct RenderStats {
     pub probe_shadow_rays: u64,
     /// Pixels that adaptive refinement subdivided.
     pub refined_pixels: u64,
+    /// Samples shaded for refined pixels (sub-pixel leaves and quincunx corners).
+    pub refine_shades: u64,
+    /// Of `refined_pixels`: how many for each [`refine::EdgeReason`] (indexed by its
+    /// discriminant; a pixel counts under the first criterion that fired).
+    pub edge_reasons: [u64; 6],
     /// Shadow rays traced.
     pub shadow_rays: u64,
     /// Samples whose radiance was NaN or infinite (replaced by zero).
@@ -331,6 +336,10 @@ impl<'a> Renderer<'a> {
                 stats.camera_rays += totals.camera_rays;
                 stats.refine_rays += totals.refine_rays;
                 stats.refined_pixels += totals.refined_pixels;
+                stats.refine_shades += totals.refine_shades;
+                for (s, t) in stats.edge_reasons.iter_mut().zip(totals.edge_reasons) {
+                    *s += t;
+                }
                 stats.probe_shadow_rays += totals.probe_shadow_rays;
                 stats.shadow_rays += totals.counters.shadow_rays;
                 stats.nonfinite += totals.nonfinite;
@@ -352,6 +361,8 @@ struct TileTotals {
     refine_rays: u64,
     probe_shadow_rays: u64,
     refined_pixels: u64,
+    refine_shades: u64,
+    edge_reasons: [u64; 6],
     counters: ShadeCounters,
     nonfinite: u64,
 }
@@ -381,7 +392,8 @@ fn render_tile(
                 let (rays, hits) = tile.bundle(x, y);
                 if let Some(r) = refiner.as_mut() {
                     r.seed(x, y, &rays, &hits);
-                    if r.is_edge(x, y) {
+                    if let Some(reason) = r.edge_reason(x, y) {
+                        totals.edge_reasons[reason as usize] += 1;
                         edges.push((x, y));
                         // Filled in below, once the tile's refinement rays are traced.
                         out.push(FilmPixel::default());
@@ -404,6 +416,7 @@ fn render_tile(
             totals.probe_shadow_rays = r.probe_shadow_rays();
             totals.counters.shadow_rays += r.probe_shadow_rays();
             totals.refined_pixels = edges.len() as u64;
+            totals.refine_shades = r.shades();
             totals.camera_rays += r.rays_traced();
         }
     } else {

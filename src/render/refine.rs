@@ -6,7 +6,8 @@
 //! disagree ([`disagree`]): some hit and some miss (silhouette), they hit different
 //! meshes or materials (object and material boundaries), a corner's depth is off the
 //! centre's tangent plane by more than [`DEPTH_JUMP`] (occlusion boundaries within one
-//! mesh), interpolated normals turn by more than [`NORMAL_ANGLE_DEG`] (creases), a
+//! mesh), interpolated normals turn by more than [`NORMAL_ANGLE_DEG`] between triangles
+//! that share no vertex (creases: hard edges split their vertices), a
 //! corner lands on another UV chart ([`crate::footprint::validity`], seams), or the
 //! corners' shadow rays disagree about which lights they see (shadow edges; these
 //! shadow rays start at corners only, which are never shaded, so no shadow ray is
@@ -57,13 +58,57 @@ pub const MAX_AA_DEPTH: u32 = 4;
 /// the parts, typically tens of percent; 2% sits well between.
 pub const DEPTH_JUMP: f32 = 0.02;
 
-/// Angle between the centre's and a corner's interpolated normals that makes an edge:
-/// smooth tessellated surfaces turn by a degree or two across a pixel, modelled
-/// creases (split vertex normals) by tens of degrees.
+/// Angle between the centre's and a corner's interpolated normals that makes a crease
+/// (when their triangles share no vertex, see [`disagree`]): smooth tessellated
+/// surfaces turn by a degree or two across a pixel, modelled creases (split vertex
+/// normals) by tens of degrees.
 pub const NORMAL_ANGLE_DEG: f32 = 20.0;
 
 /// `cos(NORMAL_ANGLE_DEG)`.
 const NORMAL_COS: f32 = 0.939_692_6;
+
+/// Why a cell's rays disagree: the first criterion of [`disagree`] that fired (they
+/// are tested in this order, cheapest first).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EdgeReason {
+    /// Some rays hit and some miss.
+    Silhouette = 0,
+    /// Rays hit different meshes or materials.
+    Object = 1,
+    /// A corner's depth is off the centre's tangent plane by more than [`DEPTH_JUMP`].
+    Occlusion = 2,
+    /// Interpolated normals turn by more than [`NORMAL_ANGLE_DEG`] between triangles
+    /// that share no vertex.
+    Crease = 3,
+    /// A corner lies on another UV chart.
+    Seam = 4,
+    /// The corners' shadow rays see different lights.
+    Shadow = 5,
+}
+
+impl EdgeReason {
+    /// Every reason, in [`EdgeReason`] discriminant order.
+    pub const ALL: [EdgeReason; 6] = [
+        EdgeReason::Silhouette,
+        EdgeReason::Object,
+        EdgeReason::Occlusion,
+        EdgeReason::Crease,
+        EdgeReason::Seam,
+        EdgeReason::Shadow,
+    ];
+
+    /// Lower-case name, for summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            EdgeReason::Silhouette => "silhouette",
+            EdgeReason::Object => "object",
+            EdgeReason::Occlusion => "occlusion",
+            EdgeReason::Crease => "crease",
+            EdgeReason::Seam => "seam",
+            EdgeReason::Shadow => "shadow",
+        }
+    }
+}
 
 /// Whether and how deep pixels are refined.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -91,6 +136,9 @@ struct Point {
     /// Material index and interpolated surface of the hit (`None` on a miss or a hit
     /// the scene cannot describe).
     surface: Option<(usize, SurfacePoint)>,
+    /// Vertex indices of the hit triangle (to tell smoothly shaded neighbours, which
+    /// share vertices, from creases, where vertices are split).
+    triangle: [u32; 3],
     /// Lights reaching the hit ([`ShadeContext::light_mask`]), computed when first
     /// needed.
     lights: Option<u32>,
@@ -153,6 +201,8 @@ pub struct Refiner<'c, 'a> {
     index: Vec<u32>,
     points: Vec<Point>,
     rays_traced: u64,
+    /// Samples shaded for refined pixels (leaves and quincunx corners).
+    shades: u64,
     /// Shadow rays of the shadow-edge test (not of shading).
     probes: ShadeCounters,
 }
@@ -177,6 +227,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             index: vec![ABSENT; stride as usize * rows as usize],
             points: Vec::new(),
             rays_traced: 0,
+            shades: 0,
             probes: ShadeCounters::default(),
         }
     }
@@ -184,6 +235,11 @@ impl<'c, 'a> Refiner<'c, 'a> {
     /// Camera rays traced for refinement so far (each lattice point at most once).
     pub fn rays_traced(&self) -> u64 {
         self.rays_traced
+    }
+
+    /// Samples shaded for refined pixels so far (leaves and quincunx corners).
+    pub fn shades(&self) -> u64 {
+        self.shades
     }
 
     /// Shadow rays traced by the shadow-edge test so far (from corners, once each).
@@ -196,11 +252,13 @@ impl<'c, 'a> Refiner<'c, 'a> {
     }
 
     fn describe(&self, ray: Ray, hit: Option<Hit>) -> Point {
+        let mut triangle = [u32::MAX; 3];
         let surface = hit.and_then(|h| {
             let (mesh, _) = self.ctx.mesh_material(h.geom_id)?;
+            triangle = mesh.indices.get(h.prim_id as usize).copied()?;
             interpolate(mesh, &h).map(|sp| (mesh.material, sp))
         });
-        Point { ray, hit, surface, lights: None, shaded: None }
+        Point { ray, hit, surface, triangle, lights: None, shaded: None }
     }
 
     fn insert(&mut self, at: (u32, u32), ray: Ray, hit: Option<Hit>) {
@@ -230,21 +288,21 @@ impl<'c, 'a> Refiner<'c, 'a> {
         }
     }
 
-    /// Whether seeded pixel `(x, y)` is an edge pixel.
-    pub fn is_edge(&mut self, x: u32, y: u32) -> bool {
+    /// Why seeded pixel `(x, y)` is an edge pixel (`None`: it is not).
+    pub fn edge_reason(&mut self, x: u32, y: u32) -> Option<EdgeReason> {
         let cell = self.pixel_cell(x, y);
         self.cell_disagrees(&cell)
     }
 
-    fn cell_disagrees(&mut self, cell: &Cell) -> bool {
+    fn cell_disagrees(&mut self, cell: &Cell) -> Option<EdgeReason> {
         let idx = cell.points().map(|p| self.index[self.point_index(p)] as usize);
         let pts = idx.map(|i| self.points[i]);
-        if disagree(&pts) {
-            return true;
+        if let Some(reason) = disagree(&pts) {
+            return Some(reason);
         }
         // Shadow edges: only when every corner saw the same lit surface.
         if pts[0].hit.is_none() || self.ctx.lighting.lights.is_empty() || !self.ctx.shadows {
-            return false;
+            return None;
         }
         let mut first = None;
         for &i in &idx[1..] {
@@ -259,10 +317,10 @@ impl<'c, 'a> Refiner<'c, 'a> {
                 }
             };
             if *first.get_or_insert(mask) != mask {
-                return true;
+                return Some(EdgeReason::Shadow);
             }
         }
-        false
+        None
     }
 
     /// Traces the not yet traced lattice points among `wanted`, in 16-ray packets.
@@ -304,7 +362,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
                 for child in cell.children() {
                     // A cell of side 2 has its centre on the finest lattice step and
                     // cannot be split again: it is a leaf at the maximum depth.
-                    if child.size >= 4 && self.cell_disagrees(&child) {
+                    if child.size >= 4 && self.cell_disagrees(&child).is_some() {
                         next.push(child);
                         next_owner.push(o);
                     } else {
@@ -350,7 +408,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
         // own raster position, so a leaf's value does not depend on visiting order.
         let mut sampler = self.leaf_sampler(rays[0].dir);
         let centre = self.ctx.shade(&rays, &hits, spread, &mut sampler, counters);
-        if c.size > 2 || !disagree(&idx.map(|i| self.points[i])) {
+        self.shades += 1;
+        if c.size > 2 || disagree(&idx.map(|i| self.points[i])).is_none() {
             out.push((centre, area));
             return;
         }
@@ -369,6 +428,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
                     let hit = [self.points[i].hit, None, None, None, None];
                     let mut sampler = self.leaf_sampler(bundle[0].dir);
                     let v = self.ctx.shade(&bundle, &hit, spread, &mut sampler, counters);
+                    self.shades += 1;
                     self.points[i].shaded = Some(v);
                     v
                 }
@@ -397,31 +457,37 @@ impl<'c, 'a> Refiner<'c, 'a> {
 /// Whether a cell's five points (centre first) disagree geometrically: hit against
 /// miss, different meshes or materials, a depth jump off the centre's tangent plane,
 /// turned normals, or another UV chart.
-fn disagree(pts: &[Point; 5]) -> bool {
+fn disagree(pts: &[Point; 5]) -> Option<EdgeReason> {
     let c = &pts[0];
     if pts[1..].iter().any(|p| p.hit.is_some() != c.hit.is_some()) {
-        return true;
+        return Some(EdgeReason::Silhouette);
     }
     let Some((c_mat, c_sp)) = c.surface else {
         // All miss (or the centre hit is not describable: nothing to compare).
-        return pts[1..].iter().any(|p| p.surface.is_some());
+        return pts[1..].iter().any(|p| p.surface.is_some()).then_some(EdgeReason::Object);
     };
     let center_uv = c_sp.center_surface(0);
     let map = center_uv.map(|cs| UvMap::new(cs.dpdu, cs.dpdv));
     for p in &pts[1..] {
-        let (Some((mat, sp)), Some(hit)) = (p.surface, p.hit) else { return true };
+        let (Some((mat, sp)), Some(hit)) = (p.surface, p.hit) else {
+            return Some(EdgeReason::Object);
+        };
         if mat != c_mat || sp.geom_id != c_sp.geom_id {
-            return true;
+            return Some(EdgeReason::Object);
         }
         // Where the corner ray meets the centre's tangent plane (rays are
         // `org + t dir`, so `t` is comparable with the hit's).
         let denom = p.ray.dir.dot(c_sp.ng);
         let predicted = (c_sp.position - p.ray.org).dot(c_sp.ng) / denom;
         if !(predicted.is_finite() && (hit.t - predicted).abs() <= DEPTH_JUMP * predicted.abs()) {
-            return true;
+            return Some(EdgeReason::Occlusion);
         }
-        if c_sp.n.dot(sp.n) < NORMAL_COS {
-            return true;
+        // A crease: the normals turn sharply *and* the two triangles share no vertex.
+        // Triangles that share a vertex share its normal, so the shading normal is
+        // continuous between them however fast it turns (smooth curvature); split
+        // vertices are how meshes model hard edges.
+        if c_sp.n.dot(sp.n) < NORMAL_COS && !p.triangle.iter().any(|v| c.triangle.contains(v)) {
+            return Some(EdgeReason::Crease);
         }
         if let (Some(cs), Some(map), Some(uv)) = (&center_uv, &map, sp.uv[0]) {
             let corner = SurfaceSample {
@@ -431,9 +497,9 @@ fn disagree(pts: &[Point; 5]) -> bool {
                 uv,
             };
             if !corner_is_valid(cs, map, &corner) {
-                return true;
+                return Some(EdgeReason::Seam);
             }
         }
     }
-    false
+    None
 }
