@@ -4,7 +4,7 @@
 use glam::{Vec3, Vec4};
 use satrender::accel::bvh::Bvh;
 use satrender::camera::choose::{choose_camera, CameraRequest};
-use satrender::render::{Background, RenderSettings, Renderer};
+use satrender::render::{AaMode, Background, RenderSettings, Renderer};
 use satrender::scene::{self, ExtensionSupport, LoadOptions, Scene};
 use satrender::shading::{evaluate, MetalRoughBrdf};
 use satrender::texture::FilterKind;
@@ -60,9 +60,13 @@ fn unlit_pixels_are_the_base_colour() {
     let request = CameraRequest { width: Some(96), height: Some(54), ..CameraRequest::default() };
     let cam = choose_camera(&s, &request).unwrap().camera;
     let r = Renderer::new(&s, &acc, FilterKind::Sat);
-    // A transparent background: covered pixels are exactly those with alpha 1.
-    let settings =
-        RenderSettings { background: Background::Transparent, ..RenderSettings::default() };
+    // A transparent background: covered pixels are exactly those with alpha 1. No edge
+    // refinement: pixels on the boundary between the two materials would blend them.
+    let settings = RenderSettings {
+        background: Background::Transparent,
+        aa: AaMode::Off,
+        ..RenderSettings::default()
+    };
     let (film, _) = r.render(&cam, &settings, &|_| {}).unwrap();
     // Every fully covered pixel is exactly one material's base colour (no shading, no
     // lighting, no ambient), and both colours appear.

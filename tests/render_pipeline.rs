@@ -7,7 +7,7 @@ use satrender::camera::{Camera, CameraModel};
 use satrender::film::{Film, BACKGROUND_DEPTH};
 use satrender::raster::PixelRect;
 use satrender::render::trace::TraceMode;
-use satrender::render::{RenderSettings, RenderStats, Renderer};
+use satrender::render::{AaMode, RenderSettings, RenderStats, Renderer};
 use satrender::scene::{AlphaMode, Light, LightKind, Material, Mesh, Scene};
 use satrender::texture::FilterKind;
 
@@ -109,13 +109,20 @@ fn render(scene: &Scene, cam: &Camera, settings: &RenderSettings) -> (Film, Rend
 fn shared_corner_grid_equals_five_rays_per_pixel() {
     let s = busy_scene();
     let cam = camera(61, 37);
+    // Unrefined, so the ray counts are those of the two trace modes alone (refinement is
+    // tested in tests/antialias.rs).
     let shared = RenderSettings {
         trace: TraceMode::SharedCorners,
         tile_size: 16,
+        aa: AaMode::Off,
         ..RenderSettings::default()
     };
-    let per_pixel =
-        RenderSettings { trace: TraceMode::PerPixel, tile_size: 7, ..RenderSettings::default() };
+    let per_pixel = RenderSettings {
+        trace: TraceMode::PerPixel,
+        tile_size: 7,
+        aa: AaMode::Off,
+        ..RenderSettings::default()
+    };
     let (a, sa) = render(&s, &cam, &shared);
     let (b, sb) = render(&s, &cam, &per_pixel);
     assert_eq!(a, b, "images differ");

@@ -31,13 +31,26 @@
 //!
 //! The supersampled reference (`--filter nearest --spp N`) averages nothing and is
 //! therefore never widened (the renderer switches this off for the nearest filter).
+//!
+//! **Off by default** (`--specular-aa` turns it on), because measured against that
+//! reference it makes images worse: widening `alpha^2` keeps a lobe's energy but gives
+//! GGX's long tails to the whole footprint, whereas the true footprint average of a
+//! narrow lobe keeps the narrow lobe's tails; under a bright point light those tails
+//! show. On DamagedHelmet (600x600, `scripts/specular-aa.sh`) the interior tone-mapped
+//! RMSE against `--filter nearest --spp 256` is 0.0077 without it, 0.013 with the
+//! curvature term and 0.035 with the Toksvig term (the visor's scratch normal maps are
+//! lines in normal space, far from Toksvig's isotropic Gaussian); on the bumpy glossy
+//! sphere (`scenes/glossy_sphere.glb`) it changes nothing measurable (0.0178 vs
+//! 0.0179). What it does do is bound the brightest pixel (fireflies of a sub-pixel
+//! highlight).
 
 use glam::Vec3;
 
 /// Variance of the pixel filter in pixel units that turns normal derivatives into a
-/// normal variance (Tokuyoshi and Kaplanyan 2019 use 0.25, i.e. a filter of standard
-/// deviation half a pixel).
-pub const SIGMA2: f32 = 0.25;
+/// normal variance: 1/12, the variance of the unit box filter the renderer's pixels and
+/// its supersampled reference integrate over (Tokuyoshi and Kaplanyan 2019 use 0.25 for
+/// the wider kernel of temporal antialiasing, which over-widens a box pixel threefold).
+pub const SIGMA2: f32 = 1.0 / 12.0;
 
 /// Clamp on the curvature term (Tokuyoshi and Kaplanyan 2019: 0.18), so a footprint that
 /// spans a crease of the same mesh is not blurred into a diffuse surface.
