@@ -28,6 +28,7 @@ struct Builder {
     meshes: Vec<Value>,
     nodes: Vec<Value>,
     cameras: Vec<Value>,
+    lights: Vec<Value>,
 }
 
 /// A triangle mesh with normals and UVs.
@@ -141,6 +142,17 @@ impl Builder {
         self.nodes.len() - 1
     }
 
+    /// A `KHR_lights_punctual` point light node at `at` (`intensity` candela).
+    fn point_light_node(&mut self, name: &str, at: Vec3, intensity: f32) -> usize {
+        self.lights.push(json!({ "name": name, "type": "point", "intensity": intensity }));
+        self.nodes.push(json!({
+            "name": name,
+            "translation": [at.x, at.y, at.z],
+            "extensions": { "KHR_lights_punctual": { "light": self.lights.len() - 1 } }
+        }));
+        self.nodes.len() - 1
+    }
+
     fn glb(mut self, roots: &[usize]) -> Vec<u8> {
         while self.bin.len() % 4 != 0 {
             self.bin.push(0);
@@ -156,6 +168,10 @@ impl Builder {
             "bufferViews": self.buffer_views,
             "buffers": [{ "byteLength": self.bin.len() }]
         });
+        if !self.lights.is_empty() {
+            doc["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+            doc["extensions"] = json!({ "KHR_lights_punctual": { "lights": self.lights } });
+        }
         for (key, list) in [
             ("images", self.images),
             ("samplers", self.samplers),
@@ -359,6 +375,71 @@ fn default_scene() -> Vec<u8> {
     b.glb(&[fl, cu, cam])
 }
 
+/// A UV sphere of radius `r` at the origin: `rings x segments` quads, u around (0 to
+/// `tiles.0`), v from the north pole down (0 to `tiles.1`), so a REPEAT texture tiles.
+fn sphere(r: f32, rings: u32, segments: u32, tiles: (f32, f32)) -> MeshData {
+    let mut m = MeshData { positions: vec![], normals: vec![], uvs: vec![], indices: vec![] };
+    for i in 0..=rings {
+        let v = i as f32 / rings as f32;
+        let theta = v * std::f32::consts::PI;
+        for j in 0..=segments {
+            let u = j as f32 / segments as f32;
+            let phi = u * std::f32::consts::TAU;
+            let n = [theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin()];
+            m.positions.push(n.map(|c| c * r));
+            m.normals.push(n);
+            m.uvs.push([u * tiles.0, v * tiles.1]);
+        }
+    }
+    let row = segments + 1;
+    for i in 0..rings {
+        for j in 0..segments {
+            let (a, b) = (i * row + j, (i + 1) * row + j);
+            m.indices.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+        }
+    }
+    m
+}
+
+/// A tangent-space normal map of bumps: the height field
+/// `h = sin(2 pi k x) sin(2 pi k y)` (k bumps per side) turned into unit normals,
+/// encoded as `n * 0.5 + 0.5` (glTF 2.0 section 3.9.3).
+fn bump_normal_map(size: u32, k: f32, strength: f32) -> image::RgbImage {
+    image::RgbImage::from_fn(size, size, |x, y| {
+        let w = std::f32::consts::TAU * k / size as f32;
+        let (fx, fy) = ((x as f32 + 0.5) * w, (y as f32 + 0.5) * w);
+        // Slopes of the height field; +Y of the map points to decreasing v (glTF).
+        let dx = strength * fx.cos() * fy.sin();
+        let dy = -strength * fx.sin() * fy.cos();
+        let n = Vec3::new(-dx, -dy, 1.0).normalize();
+        let enc = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
+        image::Rgb([enc(n.x), enc(n.y), enc(n.z)])
+    })
+}
+
+/// The specular-aliasing test: a metallic, low-roughness sphere with a bumpy normal map
+/// tiled 8 x 4 times (16 bumps per tile: bumps of about 6 pixels and texels of about a
+/// tenth of a pixel at 600x600, so every pixel averages many texels of normals) under
+/// one point light, seen from the front.
+fn glossy_sphere() -> Vec<u8> {
+    let mut b = Builder::default();
+    let normals = b.texture("bumps", &bump_normal_map(512, 16.0, 0.8), REPEAT, REPEAT);
+    b.materials.push(json!({
+        "name": "bumpy_gold",
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [0.95, 0.78, 0.45, 1.0],
+            "metallicFactor": 1.0,
+            "roughnessFactor": 0.15
+        },
+        "normalTexture": { "index": normals, "texCoord": 0 }
+    }));
+    let mat = b.materials.len() - 1;
+    let ball = b.mesh_node("sphere", &sphere(1.0, 96, 192, (8.0, 4.0)), mat);
+    let light = b.point_light_node("lamp", Vec3::new(2.5, 3.0, 4.0), 60.0);
+    let cam = b.camera_node("camera", perspective(40.0), Vec3::new(0.0, 0.3, 3.6), Vec3::ZERO);
+    b.glb(&[ball, light, cam])
+}
+
 fn main() -> std::io::Result<()> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     std::fs::create_dir_all(&dir)?;
@@ -367,6 +448,7 @@ fn main() -> std::io::Result<()> {
         ("cube_far.glb", cube_far()),
         ("wrap_modes.glb", wrap_modes()),
         ("default.glb", default_scene()),
+        ("glossy_sphere.glb", glossy_sphere()),
     ] {
         std::fs::write(dir.join(name), &bytes)?;
         println!("wrote scenes/{name} ({} bytes)", bytes.len());

@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
-# Quality table: texture filters at one bundle per pixel, and nearest at 4/16/64
-# jittered samples per pixel, against a `--filter nearest --spp 1024` reference
+# Quality table: the default render (SAT filter, adaptive edge refinement), texture
+# filters at one bundle per pixel without refinement (`--aa off`), and nearest at
+# 4/16/64 jittered samples per pixel, against a `--filter nearest --spp 1024` reference
 # (many jittered point samples with point-sampled textures converge to the true pixel
 # average), per scene. Prints a Markdown table: error metrics from `satrender diff`
-# and the render time that `satrender render` reports.
+# (linear RMSE, PSNR, relMSE; tone-mapped RMSE and FLIP over the whole frame and split
+# into edge and interior pixels, the edges found in the reference's Z and N AOVs, see
+# src/metrics/regions.rs) and the render time that `satrender render` reports.
 #
 # usage: scripts/quality-table.sh [OUTDIR]
 #   env: SATRENDER   the binary (default: target/release/satrender, built if missing)
 #        SATRENDER_MODELS  sample models (default: ../shared/models)
-#        WIDTH       image width (default 160; height follows the camera)
+#        WIDTH       image width (default 160)
+#        HEIGHT      image height (default: follows the camera)
+#        SCENES      space-separated .glb files (default: scenes/*.glb and DamagedHelmet)
 #        REF_SPP     reference samples per pixel (default 1024)
 #        THREADS     render threads (default: all cores)
 set -euo pipefail
@@ -21,6 +26,7 @@ width=${WIDTH:-160}
 ref_spp=${REF_SPP:-1024}
 threads=()
 [[ -n "${THREADS:-}" ]] && threads=(--threads "$THREADS")
+[[ -n "${HEIGHT:-}" ]] && threads+=(--height "$HEIGHT")
 
 if [[ ! -x "$bin" ]]; then
     (cd "$root" && cargo build --release --quiet)
@@ -29,7 +35,9 @@ mkdir -p "$out"
 
 scenes=("$root"/scenes/*.glb)
 helmet="$models/DamagedHelmet/glTF-Binary/DamagedHelmet.glb"
-if [[ -f "$helmet" ]]; then
+if [[ -n "${SCENES:-}" ]]; then
+    read -r -a scenes <<<"$SCENES"
+elif [[ -f "$helmet" ]]; then
     scenes+=("$helmet")
 else
     echo "quality-table: $helmet not found (set SATRENDER_MODELS); skipping DamagedHelmet" >&2
@@ -53,25 +61,34 @@ metric() {
     awk -v k="$2" '$1 == k { print $2 }' <<<"$1"
 }
 
+# region TABLE NAME FIELD: tmRMSE of the edge or interior line ("edge N px RMSE a tmRMSE b FLIP c").
+region() {
+    awk -v k="$2" '$1 == k { print $7 }' <<<"$1"
+}
+
 echo "Reference: \`--filter nearest --spp $ref_spp\`; width $width px; $(nproc) CPUs ($(lscpu 2>/dev/null | sed -n 's/^Model name: *//p' | head -n 1))."
 echo
-echo "| scene | image | RMSE | PSNR dB | relMSE | FLIP | render s |"
-echo "| --- | --- | ---: | ---: | ---: | ---: | ---: |"
+echo "| scene | image | RMSE | PSNR dB | relMSE | tmRMSE | tmRMSE edge | tmRMSE interior | FLIP | render s |"
+echo "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
 for scene in "${scenes[@]}"; do
     s=$(basename "$scene" .glb)
-    ref_time=$(render "$s-ref" "$scene" --filter nearest --spp "$ref_spp" --seed 7)
-    configs=("sat:--filter sat" "ewa:--filter ewa" "trilinear:--filter trilinear"
-        "bilinear:--filter bilinear" "nearest:--filter nearest"
+    ref_time=$(render "$s-ref" "$scene" --filter nearest --spp "$ref_spp" --seed 7 --aov Z,N)
+    configs=("default (sat, --aa adaptive):" "sat --aa off:--filter sat --aa off"
+        "sat --aa off --specular-aa:--filter sat --aa off --specular-aa"
+        "ewa --aa off:--filter ewa --aa off" "trilinear --aa off:--filter trilinear --aa off"
+        "bilinear --aa off:--filter bilinear --aa off" "nearest --aa off:--filter nearest --aa off"
         "nearest-4spp:--filter nearest --spp 4" "nearest-16spp:--filter nearest --spp 16"
         "nearest-64spp:--filter nearest --spp 64")
     for c in "${configs[@]}"; do
         label=${c%%:*}
         read -r -a args <<<"${c#*:}"
-        t=$(render "$s-$label" "$scene" "${args[@]}")
-        d=$("$bin" diff "$out/$s-ref.exr" "$out/$s-$label.exr")
-        printf '| %s | %s | %.5f | %.2f | %.5f | %.4f | %s |\n' "$s" "$label" \
+        file=$(tr -c 'A-Za-z0-9-' _ <<<"$label")
+        t=$(render "$s-$file" "$scene" "${args[@]}")
+        d=$("$bin" diff "$out/$s-ref.exr" "$out/$s-$file.exr" --edges-from "$out/$s-ref.exr")
+        printf '| %s | %s | %.5f | %.2f | %.5f | %.5f | %.5f | %.5f | %.4f | %s |\n' "$s" "$label" \
             "$(metric "$d" RMSE)" "$(metric "$d" PSNR)" "$(metric "$d" relMSE)" \
+            "$(metric "$d" tmRMSE)" "$(region "$d" edge)" "$(region "$d" interior)" \
             "$(metric "$d" FLIP)" "$t"
     done
-    printf '| %s | reference (%s spp) | | | | | %s |\n' "$s" "$ref_spp" "$ref_time"
+    printf '| %s | reference (%s spp) | | | | | | | | %s |\n' "$s" "$ref_spp" "$ref_time"
 done
