@@ -414,7 +414,15 @@ impl<'c, 'a> Refiner<'c, 'a> {
             return;
         }
         out.push((centre, 0.5 * area));
+        let centre_point = self.points[idx[0]];
         for (k, &i) in idx.iter().enumerate().skip(1) {
+            // A corner on the centre's own smooth surface would shade to almost the
+            // centre's value at 1/16 of a pixel away: reuse it. Only corners across
+            // the edge (background, another surface) are shaded on their own.
+            if pair_disagrees(&centre_point, &self.points[i]).is_none() {
+                out.push((centre, 0.125 * area));
+                continue;
+            }
             let v = match self.points[i].shaded {
                 Some(v) => v,
                 None => {
@@ -462,43 +470,48 @@ fn disagree(pts: &[Point; 5]) -> Option<EdgeReason> {
     if pts[1..].iter().any(|p| p.hit.is_some() != c.hit.is_some()) {
         return Some(EdgeReason::Silhouette);
     }
-    let Some((c_mat, c_sp)) = c.surface else {
+    if c.surface.is_none() {
         // All miss (or the centre hit is not describable: nothing to compare).
         return pts[1..].iter().any(|p| p.surface.is_some()).then_some(EdgeReason::Object);
+    }
+    pts[1..].iter().find_map(|p| pair_disagrees(c, p))
+}
+
+/// Why corner `p` is on another surface than centre `c` (`None`: the same smooth
+/// surface; both missing counts as the same background).
+fn pair_disagrees(c: &Point, p: &Point) -> Option<EdgeReason> {
+    if p.hit.is_some() != c.hit.is_some() {
+        return Some(EdgeReason::Silhouette);
+    }
+    let Some((c_mat, c_sp)) = c.surface else {
+        return p.surface.is_some().then_some(EdgeReason::Object);
     };
-    let center_uv = c_sp.center_surface(0);
-    let map = center_uv.map(|cs| UvMap::new(cs.dpdu, cs.dpdv));
-    for p in &pts[1..] {
-        let (Some((mat, sp)), Some(hit)) = (p.surface, p.hit) else {
-            return Some(EdgeReason::Object);
-        };
-        if mat != c_mat || sp.geom_id != c_sp.geom_id {
-            return Some(EdgeReason::Object);
-        }
-        // Where the corner ray meets the centre's tangent plane (rays are
-        // `org + t dir`, so `t` is comparable with the hit's).
-        let denom = p.ray.dir.dot(c_sp.ng);
-        let predicted = (c_sp.position - p.ray.org).dot(c_sp.ng) / denom;
-        if !(predicted.is_finite() && (hit.t - predicted).abs() <= DEPTH_JUMP * predicted.abs()) {
-            return Some(EdgeReason::Occlusion);
-        }
-        // A crease: the normals turn sharply *and* the two triangles share no vertex.
-        // Triangles that share a vertex share its normal, so the shading normal is
-        // continuous between them however fast it turns (smooth curvature); split
-        // vertices are how meshes model hard edges.
-        if c_sp.n.dot(sp.n) < NORMAL_COS && !p.triangle.iter().any(|v| c.triangle.contains(v)) {
-            return Some(EdgeReason::Crease);
-        }
-        if let (Some(cs), Some(map), Some(uv)) = (&center_uv, &map, sp.uv[0]) {
-            let corner = SurfaceSample {
-                geom_id: sp.geom_id,
-                prim_id: sp.prim_id,
-                position: sp.position,
-                uv,
-            };
-            if !corner_is_valid(cs, map, &corner) {
-                return Some(EdgeReason::Seam);
-            }
+    let (Some((mat, sp)), Some(hit)) = (p.surface, p.hit) else {
+        return Some(EdgeReason::Object);
+    };
+    if mat != c_mat || sp.geom_id != c_sp.geom_id {
+        return Some(EdgeReason::Object);
+    }
+    // Where the corner ray meets the centre's tangent plane (rays are
+    // `org + t dir`, so `t` is comparable with the hit's).
+    let denom = p.ray.dir.dot(c_sp.ng);
+    let predicted = (c_sp.position - p.ray.org).dot(c_sp.ng) / denom;
+    if !(predicted.is_finite() && (hit.t - predicted).abs() <= DEPTH_JUMP * predicted.abs()) {
+        return Some(EdgeReason::Occlusion);
+    }
+    // A crease: the normals turn sharply *and* the two triangles share no vertex.
+    // Triangles that share a vertex share its normal, so the shading normal is
+    // continuous between them however fast it turns (smooth curvature); split
+    // vertices are how meshes model hard edges.
+    if c_sp.n.dot(sp.n) < NORMAL_COS && !p.triangle.iter().any(|v| c.triangle.contains(v)) {
+        return Some(EdgeReason::Crease);
+    }
+    if let (Some(cs), Some(uv)) = (c_sp.center_surface(0), sp.uv[0]) {
+        let map = UvMap::new(cs.dpdu, cs.dpdv);
+        let corner =
+            SurfaceSample { geom_id: sp.geom_id, prim_id: sp.prim_id, position: sp.position, uv };
+        if !corner_is_valid(&cs, &map, &corner) {
+            return Some(EdgeReason::Seam);
         }
     }
     None
