@@ -66,12 +66,23 @@ fn extent_strategy() -> impl Strategy<Value = (f64, f64)> {
 }
 
 fn check(img: &TexelImage, sat: &SummedAreaTable, b: [f64; 4]) -> Result<(), TestCaseError> {
+    // The relative tolerance's floor is the image's largest value: an average of zero
+    // texels is a difference of prefix sums of that size, whose f64 rounding (~1e-16 of
+    // it) is not an error of the table (a floor of 1e-6 alone failed at 1e-15).
+    let mut scale = 1e-6f64;
+    for j in 0..img.height {
+        for i in 0..img.width {
+            for c in 0..img.channels as usize {
+                scale = scale.max(texel(img, i, j, c).abs());
+            }
+        }
+    }
     for ws in MODES {
         for wt in MODES {
             let got = sat.box_average(b[0], b[1], b[2], b[3], ws, wt);
             let want = brute_average(img, b, ws, wt);
             for c in 0..4 {
-                let tol = 1e-9 * want[c].abs().max(1e-6);
+                let tol = 1e-9 * want[c].abs().max(scale);
                 prop_assert!(
                     (got[c] - want[c]).abs() <= tol,
                     "{ws:?}/{wt:?} box {b:?} channel {c}: sat {} brute {}",
