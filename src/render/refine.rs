@@ -59,7 +59,7 @@ pub const MAX_AA_DEPTH: u32 = 4;
 pub const DEPTH_JUMP: f32 = 0.02;
 
 /// Angle between the centre's and a corner's interpolated normals that makes a crease
-/// (when their triangles share no vertex, see [`disagree`]): smooth tessellated
+/// (when their triangles share no vertex, see the module docs): smooth tessellated
 /// surfaces turn by a degree or two across a pixel, modelled creases (split vertex
 /// normals) by tens of degrees.
 pub const NORMAL_ANGLE_DEG: f32 = 20.0;
@@ -67,7 +67,7 @@ pub const NORMAL_ANGLE_DEG: f32 = 20.0;
 /// `cos(NORMAL_ANGLE_DEG)`.
 const NORMAL_COS: f32 = 0.939_692_6;
 
-/// Why a cell's rays disagree: the first criterion of [`disagree`] that fired (they
+/// Why a cell's rays disagree: the first detection criterion that fired (they
 /// are tested in this order, cheapest first).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EdgeReason {
