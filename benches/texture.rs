@@ -1,7 +1,8 @@
 //! Texture filtering speed: SAT build throughput and per-query cost of each filter for
 //! footprints from 1 to 1,000,000 texels, plus each structure's bytes per texel, and the
 //! anisotropic SAT's cost on long diagonal footprints (anisotropy 4, 16, 64) next to the
-//! single-box SAT and EWA.
+//! single-box SAT and EWA; the raw single-box query (`sat_box_rgba`) and the anisotropic
+//! lookup on a table in cache (`anisotropic_256_texels_cached`).
 //!
 //! Run briefly: `cargo bench --no-default-features --bench texture -- --warm-up-time 1 --measurement-time 3`
 //! On a shared machine, `SATRENDER_BENCH_CLOCK=cpu` measures process CPU time instead of
@@ -188,9 +189,70 @@ fn anisotropic<M: Measurement>(c: &mut Criterion<M>) {
     g.finish();
 }
 
+/// The raw single-box query (`SummedAreaTable::box_average`, RGBA): 1024 boxes of
+/// `side x side` texels at scattered positions with fractional edges, inside one
+/// period (the fast path), on a 2048^2 table and on a 128^2 one that stays in cache.
+fn sat_box<M: Measurement>(c: &mut Criterion<M>) {
+    let r = WrapMode::Repeat;
+    let mut g = c.benchmark_group("sat_box_rgba");
+    for size in [SIZE, 128] {
+        let sat = SummedAreaTable::new(&rgba8(size));
+        for side in [1.0, 4.0, 16.0] {
+            let n = f64::from(size) - side - 1.0;
+            let boxes: Vec<[f64; 4]> = (0..1024)
+                .map(|k| {
+                    let t = f64::from(k);
+                    let (x, y) = ((t * 0.618_034).fract() * n, (t * 0.414_214).fract() * n);
+                    [x + 0.3, y + 0.6, x + 0.3 + side, y + 0.6 + side * 0.75]
+                })
+                .collect();
+            let id = BenchmarkId::new(format!("{size}x{size}"), side as u64);
+            g.bench_with_input(id, &boxes, |b, boxes| {
+                let mut i = 0usize;
+                b.iter(|| {
+                    i = (i + 1) & 1023;
+                    let [x0, y0, x1, y1] = boxes[i];
+                    black_box(sat.box_average(x0, y0, x1, y1, r, r))
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+/// The anisotropic lookup on a 128^2 table (in cache): the filter's own cost without
+/// the memory traffic of the 2048^2 rows of `anisotropic`.
+fn anisotropic_cached<M: Measurement>(c: &mut Criterion<M>) {
+    let r = WrapMode::Repeat;
+    let f = SatFilter::new(SummedAreaTable::new(&rgba8(128)), r, r);
+    let mut g = c.benchmark_group("anisotropic_256_texels_cached");
+    for ratio in [4.0, 16.0] {
+        // The same footprints moved into the 128^2 texture (wrapping would leave the
+        // fast path for some).
+        let fps: Vec<TexelFootprint> = anisotropic_footprints(ratio)
+            .into_iter()
+            .map(|fp| {
+                let c = fp.center.rem_euclid(DVec2::splat(48.0)) + DVec2::splat(40.0);
+                let d = c - fp.center;
+                TexelFootprint { center: c, corners: fp.corners.map(|k| k + d) }
+            })
+            .collect();
+        g.bench_with_input(BenchmarkId::new("sat", ratio as u64), &fps, |b, fps| {
+            let mut i = 0usize;
+            b.iter(|| {
+                i = (i + 1) & 1023;
+                black_box(f.filter(&fps[i]))
+            })
+        });
+    }
+    g.finish();
+}
+
 fn run<M: Measurement>(mut c: Criterion<M>) {
     sat_build(&mut c);
+    sat_box(&mut c);
     queries(&mut c);
+    anisotropic_cached(&mut c);
     anisotropic(&mut c);
     c.final_summary();
 }

@@ -33,7 +33,7 @@ use crate::ray::{Hit, Ray};
 use crate::sampling::PixelSampler;
 use crate::scene::{AlphaMode, Material, Scene};
 use crate::shading::{evaluate, incident, specular_aa, Lighting, MetalRoughBrdf};
-use crate::texture::PreparedTexture;
+use crate::texture::{LookupCache, PreparedTexture};
 use glam::{Vec2, Vec3, Vec4};
 
 /// Most surfaces a camera or shadow ray passes (cut-outs, blends, culled back faces).
@@ -115,22 +115,24 @@ impl ShadeContext<'_> {
         Some((mesh, self.scene.materials.get(mesh.material).unwrap_or(self.default_material)))
     }
 
-    /// Filtered texture value of `tref` with the footprints of each UV set.
+    /// Filtered texture value of `tref` with the footprints of each UV set; `cache`
+    /// carries the previous lookup's boxes to the next texture of the same point.
     fn lookup(
         &self,
         fps: &[Option<UvFootprint>; 2],
         tref: &crate::scene::TextureRef,
+        cache: &mut LookupCache,
     ) -> Option<Vec4> {
         let fp = fps.get(tref.tex_coord).copied().flatten()?;
         let tex = self.textures.get(tref.texture)?;
-        Some(tex.sample(&fp.transformed(&tref.transform)))
+        Some(tex.sample_cached(&fp.transformed(&tref.transform), cache))
     }
 
     /// Alpha of `material` at a point whose footprints are `fps`.
     fn alpha(&self, material: &Material, color: Vec4, fps: &[Option<UvFootprint>; 2]) -> f32 {
         let mut a = material.base_color_factor.w * color.w;
         if let Some(t) = &material.base_color_texture {
-            if let Some(v) = self.lookup(fps, t) {
+            if let Some(v) = self.lookup(fps, t, &mut LookupCache::default()) {
                 a *= v.w;
             }
         }
@@ -265,7 +267,8 @@ impl ShadeContext<'_> {
             let clock = profile::start(self.profile);
             let fps = self.footprints(&rays, &hits, &sp, spread, material);
             let clock = profile::lap(clock, &mut counters.times.footprint_ns);
-            let mut params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
+            let mut cache = LookupCache::default();
+            let mut params = evaluate(material, sp.color, |t| self.lookup(&fps, t, &mut cache));
             let clock = profile::lap(clock, &mut counters.times.filter_ns);
             if self.specular_aa {
                 params.roughness = self.widened_roughness(&hits, mesh, material, &sp, &params);

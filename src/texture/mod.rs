@@ -17,6 +17,7 @@ mod prepared;
 pub mod sat;
 pub mod wrap;
 
+pub use filter::LookupCache;
 pub use prepared::{expand, PreparedTexture};
 
 /// Texel storage. Values are linear; integer formats are normalised (`x / 255`,

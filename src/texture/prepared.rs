@@ -2,7 +2,8 @@
 //! and shared read-only by all render threads.
 
 use super::filter::{
-    BilinearFilter, EwaFilter, Filter, NearestFilter, SatFilter, TexelFootprint, TrilinearFilter,
+    BilinearFilter, EwaFilter, Filter, LookupCache, NearestFilter, SatFilter, TexelFootprint,
+    TrilinearFilter,
 };
 use super::level::TexelLevel;
 use super::mip_chain::MipChain;
@@ -57,6 +58,15 @@ impl PreparedTexture {
     pub fn sample(&self, footprint: &UvFootprint) -> Vec4 {
         let fp = TexelFootprint::from_uv(footprint, self.width, self.height);
         expand(self.filter.filter(&fp), self.channels)
+    }
+
+    /// [`PreparedTexture::sample`] for one of several lookups of the same footprint
+    /// (a material's textures at one shading point): what `cache` holds from the
+    /// previous lookup is reused when the texel-space footprint is the same (equal
+    /// sizes and UV transforms), else replaced. The same value as `sample`.
+    pub fn sample_cached(&self, footprint: &UvFootprint, cache: &mut LookupCache) -> Vec4 {
+        let fp = TexelFootprint::from_uv(footprint, self.width, self.height);
+        expand(self.filter.filter_cached(&fp, cache), self.channels)
     }
 
     /// The filter this texture was prepared for.

@@ -14,7 +14,7 @@ pub use bilinear::{bilinear, BilinearFilter};
 pub use ewa::EwaFilter;
 pub use mipmap::TrilinearFilter;
 pub use nearest::NearestFilter;
-pub use sat::{texel_box, texel_boxes, SatFilter, TexelBox};
+pub use sat::{texel_box, texel_boxes, BoxSet, LookupCache, SatFilter, TexelBox};
 pub use slices::MAX_SLICES;
 
 use crate::footprint::UvFootprint;
@@ -90,6 +90,13 @@ pub trait Filter: Send + Sync {
     /// The filtered value of the image's channels over `fp` (normalised linear values,
     /// channels beyond the image's count are 0).
     fn filter(&self, fp: &TexelFootprint) -> [f32; 4];
+
+    /// [`Filter::filter`], reusing what `cache` kept from the previous lookup where the
+    /// filter can (the SAT filter's boxes); the same value as `filter`.
+    fn filter_cached(&self, fp: &TexelFootprint, cache: &mut LookupCache) -> [f32; 4] {
+        let _ = cache;
+        self.filter(fp)
+    }
 
     /// Bytes of the filter's data structures per level-0 texel.
     fn bytes_per_texel(&self) -> f64;

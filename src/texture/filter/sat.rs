@@ -20,9 +20,7 @@
 //! exactly; a footprint that fills its bounding box (an axis-aligned rectangle) always
 //! takes the single box, which is then exact.
 
-use super::slices::{
-    principal_axes, singular_values, slice_count, slice_quad, surely_one_slice, MAX_SLICES,
-};
+use super::slices::{slice_count, slice_quad_into, Jacobian, Slice, MAX_SLICES};
 use super::{Filter, TexelFootprint};
 use crate::texture::sat::SummedAreaTable;
 use crate::texture::WrapMode;
@@ -71,13 +69,18 @@ fn shrunk_box(fp: &TexelFootprint, area: f64, min_side: f64) -> TexelBox {
 /// Whether `fp` needs several boxes, and if so along which unit direction, how many,
 /// and by how much each piece's box is widened: `None` when one box suffices
 /// (anisotropy at most 1 after widening the minor axis to `min_side`, `max_boxes = 1`,
-/// or a footprint filling its bounding box).
+/// or a footprint filling its bounding box). The Jacobian's Gram matrix is computed
+/// once for all of these decisions.
 fn slicing(fp: &TexelFootprint, min_side: f64, max_boxes: usize) -> Option<(DVec2, usize, f64)> {
-    let (dx, dy) = fp.axes();
-    if max_boxes <= 1 || surely_one_slice(dx, dy, min_side) {
+    if max_boxes <= 1 {
         return None;
     }
-    let (major, minor) = singular_values(dx, dy);
+    let (dx, dy) = fp.axes();
+    let jacobian = Jacobian::new(dx, dy);
+    if jacobian.surely_one_slice(min_side) {
+        return None;
+    }
+    let (major, minor) = jacobian.singular_values();
     let n = slice_count(major, minor, min_side, max_boxes.min(MAX_SLICES));
     if n == 1 {
         return None;
@@ -88,7 +91,7 @@ fn slicing(fp: &TexelFootprint, min_side: f64, max_boxes: usize) -> Option<(DVec
     if fp.area() >= (1.0 - 1e-9) * bb.x * bb.y {
         return None;
     }
-    let (dir, _, _) = principal_axes(dx, dy);
+    let dir = jacobian.major_direction();
     // Beyond the slice limit the anisotropy is clamped as pbrt-v4's EWA clamps it: the
     // minor axis is widened (each piece's box grows by the factor, up to the piece's
     // bounding box), trading aliasing for blur.
@@ -96,33 +99,94 @@ fn slicing(fp: &TexelFootprint, min_side: f64, max_boxes: usize) -> Option<(DVec
     dir.is_finite().then_some((dir, n, widen))
 }
 
-/// The weighted boxes of `fp` cut into `n` pieces along `dir` (see [`texel_boxes`]);
-/// `None` when the cut fails (no piece, or non-finite boxes).
-fn sliced_boxes(
-    fp: &TexelFootprint,
-    (dir, n, widen): (DVec2, usize, f64),
-    min_side: f64,
-) -> Option<([(TexelBox, f64); MAX_SLICES], usize)> {
-    let (slices, len) = slice_quad(&fp.corners, dir, n);
-    if len == 0 {
-        return None;
+/// The weighted boxes one lookup averages over: at most [`MAX_SLICES`], weights
+/// summing to one. Filled in place ([`BoxSet::fill`]), so a lookup returns no large
+/// array by value, and reusable for every texture of the same size
+/// ([`LookupCache`]): the boxes depend only on the texel-space footprint.
+#[derive(Clone, Debug)]
+pub struct BoxSet {
+    boxes: [TexelBox; MAX_SLICES],
+    weights: [f64; MAX_SLICES],
+    len: usize,
+    /// Scratch for the slicer.
+    slices: [Slice; MAX_SLICES],
+}
+
+impl Default for BoxSet {
+    fn default() -> Self {
+        let empty = TexelBox { min: DVec2::ZERO, max: DVec2::ZERO };
+        Self {
+            boxes: [empty; MAX_SLICES],
+            weights: [0.0; MAX_SLICES],
+            len: 0,
+            slices: [Slice::EMPTY; MAX_SLICES],
+        }
     }
-    // The pieces sit where they lie relative to the quad's centroid, moved with the
-    // single box's centre (the centre ray's position, which need not be the centroid).
-    let centroid: DVec2 = slices[..len].iter().map(|s| s.center * s.weight).sum();
-    let shift = fp.center - centroid;
-    let empty = TexelBox { min: DVec2::ZERO, max: DVec2::ZERO };
-    let mut out = [(empty, 0.0); MAX_SLICES];
-    for (o, s) in out.iter_mut().zip(&slices[..len]) {
-        let piece = TexelFootprint {
-            center: s.center + shift,
-            corners: [s.min, DVec2::new(s.max.x, s.min.y), s.max, DVec2::new(s.min.x, s.max.y)],
-        };
-        *o = (shrunk_box(&piece, s.area * widen, min_side), s.weight);
+}
+
+impl BoxSet {
+    /// The boxes and their weights.
+    pub fn iter(&self) -> impl Iterator<Item = (&TexelBox, f64)> + '_ {
+        self.boxes[..self.len].iter().zip(self.weights[..self.len].iter().copied())
     }
-    let finite =
-        out[..len].iter().all(|(b, w)| b.min.is_finite() && b.max.is_finite() && w.is_finite());
-    finite.then_some((out, len))
+
+    /// How many boxes.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are none (only before the first [`BoxSet::fill`]).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The boxes of `fp` as [`texel_boxes`] describes them.
+    pub fn fill(&mut self, fp: &TexelFootprint, min_side: f64, max_boxes: usize) {
+        if let Some(s) = slicing(fp, min_side, max_boxes) {
+            if self.fill_sliced(fp, s, min_side) {
+                return;
+            }
+        }
+        self.single(fp, min_side);
+    }
+
+    /// The one box of `fp`.
+    fn single(&mut self, fp: &TexelFootprint, min_side: f64) {
+        self.boxes[0] = texel_box(fp, min_side);
+        self.weights[0] = 1.0;
+        self.len = 1;
+    }
+
+    /// The weighted boxes of `fp` cut into `n` pieces along `dir`; false (and nothing
+    /// usable) when the cut fails (no piece, or non-finite boxes).
+    fn fill_sliced(
+        &mut self,
+        fp: &TexelFootprint,
+        (dir, n, widen): (DVec2, usize, f64),
+        min_side: f64,
+    ) -> bool {
+        let len = slice_quad_into(&fp.corners, dir, n, &mut self.slices);
+        if len == 0 {
+            return false;
+        }
+        let slices = &self.slices[..len];
+        // The pieces sit where they lie relative to the quad's centroid, moved with the
+        // single box's centre (the centre ray's position, which need not be the centroid).
+        let centroid: DVec2 = slices.iter().map(|s| s.center * s.weight).sum();
+        let shift = fp.center - centroid;
+        let mut finite = true;
+        for ((b, w), s) in self.boxes.iter_mut().zip(&mut self.weights).zip(slices) {
+            let piece = TexelFootprint {
+                center: s.center + shift,
+                corners: [s.min, DVec2::new(s.max.x, s.min.y), s.max, DVec2::new(s.min.x, s.max.y)],
+            };
+            *b = shrunk_box(&piece, s.area * widen, min_side);
+            *w = s.weight;
+            finite &= b.min.is_finite() && b.max.is_finite() && w.is_finite();
+        }
+        self.len = len;
+        finite
+    }
 }
 
 /// The weighted boxes the SAT filter averages over for `fp`, at most `max_boxes` of them
@@ -135,15 +199,23 @@ pub fn texel_boxes(
     min_side: f64,
     max_boxes: usize,
 ) -> ([(TexelBox, f64); MAX_SLICES], usize) {
-    if let Some(sliced) =
-        slicing(fp, min_side, max_boxes).and_then(|s| sliced_boxes(fp, s, min_side))
-    {
-        return sliced;
+    let mut set = BoxSet::default();
+    set.fill(fp, min_side, max_boxes);
+    let mut out = [(set.boxes[0], 0.0); MAX_SLICES];
+    for (o, (b, w)) in out.iter_mut().zip(set.iter()) {
+        *o = (*b, w);
     }
-    let single = texel_box(fp, min_side);
-    let mut out = [(single, 0.0); MAX_SLICES];
-    out[0].1 = 1.0;
-    (out, 1)
+    (out, set.len)
+}
+
+/// One footprint's boxes kept for the next lookup: the textures of a material mostly
+/// share a size and a UV set, so their texel-space footprints, and hence their boxes,
+/// are the same, and slicing (the larger part of an anisotropic lookup) runs once per
+/// shading point instead of once per texture. Results are identical with or without it.
+#[derive(Clone, Debug, Default)]
+pub struct LookupCache {
+    key: Option<(TexelFootprint, usize)>,
+    set: BoxSet,
 }
 
 /// Box filtering with a [`SummedAreaTable`]: anisotropic (several boxes along the major
@@ -178,21 +250,49 @@ impl SatFilter {
     }
 }
 
-impl Filter for SatFilter {
-    fn filter(&self, fp: &TexelFootprint) -> [f32; 4] {
+impl SatFilter {
+    /// The weighted average of the table over `set`'s boxes.
+    fn average(&self, set: &BoxSet) -> [f32; 4] {
         let (ws, wt) = self.wrap;
         let query = |b: &TexelBox| self.sat.box_average(b.min.x, b.min.y, b.max.x, b.max.y, ws, wt);
-        let sliced = slicing(fp, 1.0, self.max_boxes).and_then(|s| sliced_boxes(fp, s, 1.0));
-        let Some((boxes, len)) = sliced else {
-            return query(&texel_box(fp, 1.0)).map(|x| x as f32);
-        };
+        if set.len == 1 {
+            return query(&set.boxes[0]).map(|x| x as f32);
+        }
         let mut sum = [0.0f64; 4];
-        for (b, w) in &boxes[..len] {
+        for (b, w) in set.iter() {
             for (s, x) in sum.iter_mut().zip(query(b)) {
                 *s += w * x;
             }
         }
         sum.map(|x| x as f32)
+    }
+}
+
+impl Filter for SatFilter {
+    fn filter(&self, fp: &TexelFootprint) -> [f32; 4] {
+        let Some(s) = slicing(fp, 1.0, self.max_boxes) else {
+            // One box: no box set to set up.
+            let b = texel_box(fp, 1.0);
+            let (ws, wt) = self.wrap;
+            return self
+                .sat
+                .box_average(b.min.x, b.min.y, b.max.x, b.max.y, ws, wt)
+                .map(|x| x as f32);
+        };
+        let mut set = BoxSet::default();
+        if !set.fill_sliced(fp, s, 1.0) {
+            set.single(fp, 1.0);
+        }
+        self.average(&set)
+    }
+
+    fn filter_cached(&self, fp: &TexelFootprint, cache: &mut LookupCache) -> [f32; 4] {
+        let key = Some((*fp, self.max_boxes));
+        if cache.key != key {
+            cache.set.fill(fp, 1.0, self.max_boxes);
+            cache.key = key;
+        }
+        self.average(&cache.set)
     }
 
     fn bytes_per_texel(&self) -> f64 {

@@ -90,14 +90,20 @@ fn accumulate_row<T: Cell, S: Source<T>, const C: usize>(
     }
 }
 
-/// The exclusive `(w + 1) x (h + 1)` table of `src`, `C` channels per cell.
+/// Zero cells after the table, so that a query may read four lanes at any cell
+/// whatever the channel count ([`super::cuts::integral_lanes`]).
+pub(super) const PAD: usize = 3;
+
+/// The exclusive `(w + 1) x (h + 1)` table of `src`, `C` channels per cell, followed by
+/// [`PAD`] zero cells.
 pub(super) fn build<T: Cell, S: Source<T>, const C: usize>(src: &Layout<'_, S>) -> Vec<T> {
     let sel: [usize; C] = std::array::from_fn(|k| src.sel[k]);
     let (w, h, cs) = (src.w, src.h, src.cs);
     let stride = (w + 1) * C;
     let row_len = w * cs;
     let row = |j: usize| &src.data[j * row_len..(j + 1) * row_len];
-    let mut s = vec![T::default(); stride * (h + 1)];
+    let cells = stride * (h + 1);
+    let mut s = vec![T::default(); cells + PAD];
     let bands = (rayon::current_num_threads() * 4).min(h / MIN_BAND_ROWS).max(1);
     let band_rows = h.div_ceil(bands);
     // Pass 1: each band's rows summed into one row (the band's own exclusive table's
@@ -125,7 +131,7 @@ pub(super) fn build<T: Cell, S: Source<T>, const C: usize>(src: &Layout<'_, S>) 
     }
     carries.push(carry);
     // Pass 2: every band writes its rows from its carry, in one sweep.
-    let body = &mut s[stride..];
+    let body = &mut s[stride..cells];
     body.par_chunks_mut(band_rows * stride).zip(carries.par_iter()).enumerate().for_each(
         |(b, (band, carry))| {
             let mut prev: &[T] = carry;

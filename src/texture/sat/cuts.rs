@@ -123,24 +123,6 @@ impl Prefix for u32 {
     }
 }
 
-/// A `u32` cell whose differences are known to stay below `2^31` (small boxes): they
-/// convert through `i32`, a single SIMD instruction on baseline x86-64.
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Small(pub u32);
-
-impl Prefix for Small {
-    fn zero() -> Self {
-        Small(0)
-    }
-    fn sub(self, lower: Self) -> Self {
-        Small(self.0.wrapping_sub(lower.0))
-    }
-    fn to_f64(self) -> f64 {
-        // Below 2^31 by the caller's bound: the cast is exact.
-        f64::from(self.0 as i32)
-    }
-}
-
 impl Prefix for u64 {
     fn zero() -> Self {
         0
@@ -200,6 +182,84 @@ pub(super) fn integral<P: Prefix, const C: usize>(
             }
         }
         prev = diff;
+    }
+    acc
+}
+
+/// Four table lanes: a cell's channels (and, for fewer than four, whatever follows;
+/// those lanes are computed and ignored).
+type Lanes = [u32; 4];
+
+/// The four lanes at column `i` of `row` (`C` channels per cell; the table's padding
+/// keeps the read in range at the last cell).
+#[inline(always)]
+fn lanes<const C: usize>(row: &[u32], i: u32) -> Lanes {
+    let o = i as usize * C;
+    let mut v = [0u32; 4];
+    v.copy_from_slice(&row[o..o + 4]);
+    v
+}
+
+#[inline(always)]
+fn lanes_sub(a: Lanes, b: Lanes) -> Lanes {
+    [
+        a[0].wrapping_sub(b[0]),
+        a[1].wrapping_sub(b[1]),
+        a[2].wrapping_sub(b[2]),
+        a[3].wrapping_sub(b[3]),
+    ]
+}
+
+/// [`integral`] for a wrapping `u32` table whose box sums stay below `2^32` (below
+/// `2^31` when `SMALL`), all channels of a cell at once as four lanes: the integer
+/// cells are four-lane wrapping differences, and the weighted sum is taken per row of
+/// cells (`wy_q * sum over p of wx_p cell(p, q)`), two f64 lanes per instruction on
+/// baseline x86-64. Lanes `C..4` hold garbage.
+#[inline(always)]
+pub(super) fn integral_lanes<const C: usize, const SMALL: bool>(
+    s: &[u32],
+    stride: usize,
+    cx: &Cuts,
+    cy: &Cuts,
+) -> [f64; 4] {
+    let to_f64 = |v: Lanes| -> [f64; 4] {
+        if SMALL {
+            // Below 2^31 by the caller's bound: exact through i32 (one SIMD conversion).
+            [
+                f64::from(v[0] as i32),
+                f64::from(v[1] as i32),
+                f64::from(v[2] as i32),
+                f64::from(v[3] as i32),
+            ]
+        } else {
+            [f64::from(v[0]), f64::from(v[1]), f64::from(v[2]), f64::from(v[3])]
+        }
+    };
+    let mut acc = [0.0f64; 4];
+    let mut prev = [[0u32; 4]; 3];
+    for b in 0..4 {
+        let row = &s[cy.idx[b] as usize * stride..];
+        let c = [
+            lanes::<C>(row, cx.idx[0]),
+            lanes::<C>(row, cx.idx[1]),
+            lanes::<C>(row, cx.idx[2]),
+            lanes::<C>(row, cx.idx[3]),
+        ];
+        let d = [lanes_sub(c[1], c[0]), lanes_sub(c[2], c[1]), lanes_sub(c[3], c[2])];
+        if b > 0 {
+            let mut t = [0.0f64; 4];
+            for p in 0..3 {
+                let cell = to_f64(lanes_sub(d[p], prev[p]));
+                for k in 0..4 {
+                    t[k] += cx.w[p] * cell[k];
+                }
+            }
+            let wy = cy.w[b - 1];
+            for k in 0..4 {
+                acc[k] += wy * t[k];
+            }
+        }
+        prev = d;
     }
     acc
 }

@@ -40,7 +40,7 @@ mod terms;
 
 use super::{ChannelMask, TexelImage, Texels, WrapMode};
 use build::{Cell, Layout, Source};
-use cuts::{Cuts, Prefix, Small};
+use cuts::{Cuts, Prefix};
 use terms::AxisTerms;
 
 /// The element type a table was built with.
@@ -280,11 +280,13 @@ impl SummedAreaTable {
     /// Table bytes per source texel (all stored channels; includes the zero row and
     /// column and the coarse table).
     pub fn bytes_per_texel(&self) -> f64 {
+        // The few padding cells after the table are left out.
         let bytes = match &self.table {
             Table::U32 { s, coarse } => {
-                4 * s.len() + coarse.as_ref().map_or(0, |c| 8 * c.data.len())
+                4 * (s.len().saturating_sub(build::PAD))
+                    + coarse.as_ref().map_or(0, |c| 8 * c.data.len())
             }
-            Table::F64(s) => 8 * s.len(),
+            Table::F64(s) => 8 * s.len().saturating_sub(build::PAD),
         };
         bytes as f64 / (self.wf * self.hf)
     }
@@ -325,17 +327,18 @@ impl SummedAreaTable {
             None => {
                 let tx = AxisTerms::new(x0, x1, self.width, ws);
                 let ty = AxisTerms::new(y0, y1, self.height, wt);
-                (self.general::<C>(&tx, &ty), tx.extent * ty.extent)
+                let mut sum = [0.0; 4];
+                sum[..C].copy_from_slice(&self.general::<C>(&tx, &ty));
+                (sum, tx.extent * ty.extent)
             }
         };
         let k = self.scale / extent;
-        let mut out = [0.0; 4];
         if C == 4 {
             // Every channel stored: slots are the identity.
-            out[..C].copy_from_slice(&sum);
-            return out.map(|v| v * k);
+            return sum.map(|v| v * k);
         }
-        for (v, &slot) in sum.iter().zip(&self.source) {
+        let mut out = [0.0; 4];
+        for (v, &slot) in sum[..C].iter().zip(&self.source) {
             out[slot & 3] = v * k;
         }
         out
@@ -364,30 +367,29 @@ impl SummedAreaTable {
         out
     }
 
-    fn fast<const C: usize>(&self, cx: &Cuts, cy: &Cuts) -> [f64; C] {
+    /// The box's integral per stored channel (slots `C..4` unspecified).
+    fn fast<const C: usize>(&self, cx: &Cuts, cy: &Cuts) -> [f64; 4] {
+        let widen = |v: [f64; C]| {
+            let mut out = [0.0; 4];
+            out[..C].copy_from_slice(&v);
+            out
+        };
         match &self.table {
             Table::U32 { s, coarse } => {
                 let area = cx.span() * cy.span();
                 match coarse {
                     // Every cell's sum is at most max * area < 2^31.
                     _ if area <= self.direct_area / 2 => {
-                        cuts::integral::<Small, C>(cx, cy, |i, j| {
-                            let v: [u32; C] = self.cells(s, i, j);
-                            let mut out = [Small(0); C];
-                            for k in 0..C {
-                                out[k] = Small(v[k]);
-                            }
-                            out
-                        })
+                        cuts::integral_lanes::<C, true>(s, self.stride, cx, cy)
                     }
                     Some(co) if area > self.direct_area => {
-                        cuts::integral::<u64, C>(cx, cy, |i, j| self.exact::<C>(s, co, i, j))
+                        widen(cuts::integral::<u64, C>(cx, cy, |i, j| self.exact::<C>(s, co, i, j)))
                     }
                     // Sums below 2^32: wrapping differences are exact.
-                    _ => cuts::integral::<u32, C>(cx, cy, |i, j| self.cells(s, i, j)),
+                    _ => cuts::integral_lanes::<C, false>(s, self.stride, cx, cy),
                 }
             }
-            Table::F64(s) => cuts::integral::<f64, C>(cx, cy, |i, j| self.cells(s, i, j)),
+            Table::F64(s) => widen(cuts::integral::<f64, C>(cx, cy, |i, j| self.cells(s, i, j))),
         }
     }
 

@@ -14,7 +14,8 @@ fn u32_cells(sat: &SummedAreaTable) -> &[u32] {
 #[test]
 fn exclusive_layout_has_zero_first_row_and_column() {
     let sat = SummedAreaTable::new(&img(2, 2, 1, vec![1, 2, 3, 4]));
-    assert_eq!(u32_cells(&sat), &[0, 0, 0, 0, 1, 3, 0, 4, 10]);
+    // Then the padding that lets a query read four lanes at the last cell.
+    assert_eq!(u32_cells(&sat), &[0, 0, 0, 0, 1, 3, 0, 4, 10, 0, 0, 0]);
 }
 
 /// A sequential exclusive prefix of channel `k` of `d` (`c` channels), in u64.
