@@ -44,13 +44,17 @@ pub struct Hit {
     pub t: f32,
     /// Index of the mesh (geometry) that was hit, as given to the backend.
     pub geom_id: u32,
+    /// Index of the instance (placement of the mesh) that was hit, as given to the
+    /// backend; for a flat build (one identity instance per mesh) it equals `geom_id`.
+    pub inst_id: u32,
     /// Index of the triangle within that mesh.
     pub prim_id: u32,
     /// Barycentric coordinate of vertex 1 (Embree's convention: `p = (1-u-v) p0 + u p1 + v p2`).
     pub u: f32,
     /// Barycentric coordinate of vertex 2.
     pub v: f32,
-    /// Unnormalised geometric normal `(p1 - p0) x (p2 - p0)` in world space.
+    /// Unnormalised geometric normal `(p1 - p0) x (p2 - p0)` in world space (for an
+    /// instance: of the transformed vertices, in the mesh's vertex order).
     pub ng: Vec3,
 }
 
@@ -143,6 +147,8 @@ pub struct HitBlock {
     pub geom_id: [u32; BLOCK_LANES],
     /// Triangle index within the mesh.
     pub prim_id: [u32; BLOCK_LANES],
+    /// Instance index.
+    pub inst_id: [u32; BLOCK_LANES],
 }
 
 impl HitBlock {
@@ -159,6 +165,7 @@ impl HitBlock {
         ng_z: [0.0; BLOCK_LANES],
         geom_id: [Self::MISS; BLOCK_LANES],
         prim_id: [Self::MISS; BLOCK_LANES],
+        inst_id: [Self::MISS; BLOCK_LANES],
     };
 
     /// The hit of `lane` (< [`BLOCK_LANES`]).
@@ -167,6 +174,7 @@ impl HitBlock {
         (self.geom_id[lane] != Self::MISS).then(|| Hit {
             t: self.t[lane],
             geom_id: self.geom_id[lane],
+            inst_id: self.inst_id[lane],
             prim_id: self.prim_id[lane],
             u: self.u[lane],
             v: self.v[lane],
@@ -187,6 +195,7 @@ impl HitBlock {
                 self.ng_z[lane] = h.ng.z;
                 self.geom_id[lane] = h.geom_id;
                 self.prim_id[lane] = h.prim_id;
+                self.inst_id[lane] = h.inst_id;
             }
             None => self.geom_id[lane] = Self::MISS,
         }
@@ -205,7 +214,7 @@ mod tests {
         assert_eq!(b.get(3), r);
         assert_eq!(b.get(4), Ray::INACTIVE);
         let mut h = HitBlock::EMPTY;
-        let hit = Hit { t: 2.0, geom_id: 7, prim_id: 9, u: 0.25, v: 0.5, ng: Vec3::X };
+        let hit = Hit { t: 2.0, geom_id: 7, inst_id: 3, prim_id: 9, u: 0.25, v: 0.5, ng: Vec3::X };
         h.set(5, Some(hit));
         assert_eq!((h.get(5), h.get(6)), (Some(hit), None));
         h.set(5, None);

@@ -506,8 +506,18 @@ fn degenerate_and_empty_meshes() {
         assert!(bvh.intersect(&ray).is_none(), "case {k}");
         assert!(!bvh.occluded(&ray), "case {k}");
         let rays = vec![ray; 7];
-        let mut hits =
-            vec![Some(Hit { t: 0.0, geom_id: 0, prim_id: 0, u: 0.0, v: 0.0, ng: Vec3::ZERO }); 7];
+        let mut hits = vec![
+            Some(Hit {
+                t: 0.0,
+                geom_id: 0,
+                inst_id: 0,
+                prim_id: 0,
+                u: 0.0,
+                v: 0.0,
+                ng: Vec3::ZERO
+            });
+            7
+        ];
         bvh.intersect_packets(&rays, &mut hits, 5);
         assert!(hits.iter().all(|h| h.is_none()), "case {k}");
     }

@@ -391,8 +391,18 @@ fn committed_scene_is_traced_from_rayon_threads() {
 fn empty_scene_misses_everything() {
     let acc = EmbreeAccel::build(&[]).unwrap();
     let rays = random_rays(&mut Pcg(7), 100);
-    let mut hits =
-        vec![Some(Hit { t: 0.0, geom_id: 0, prim_id: 0, u: 0.0, v: 0.0, ng: Vec3::ZERO }); 100];
+    let mut hits = vec![
+        Some(Hit {
+            t: 0.0,
+            geom_id: 0,
+            inst_id: 0,
+            prim_id: 0,
+            u: 0.0,
+            v: 0.0,
+            ng: Vec3::ZERO
+        });
+        100
+    ];
     acc.intersect_packets(&rays, &mut hits, 8);
     assert!(hits.iter().all(Option::is_none));
     assert_eq!(acc.stats().triangles, 0);

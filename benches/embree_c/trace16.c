@@ -37,7 +37,7 @@ typedef struct {
 typedef struct {
     float t[LANES], u[LANES], v[LANES];
     float ng_x[LANES], ng_y[LANES], ng_z[LANES];
-    uint32_t geom_id[LANES], prim_id[LANES];
+    uint32_t geom_id[LANES], prim_id[LANES], inst_id[LANES];
 } satr_hit_block;
 
 /* Size checks the Rust side repeats (src/embree/baseline.rs). */
@@ -101,5 +101,7 @@ void satrender_embree_c_trace16(RTCScene scene, const satr_ray_block *rays,
         memcpy(h->ng_z, rh.hit.Ng_z, sizeof h->ng_z);
         memcpy(h->geom_id, rh.hit.geomID, sizeof h->geom_id);
         memcpy(h->prim_id, rh.hit.primID, sizeof h->prim_id);
+        /* The baseline traces flat scenes only, where instance id = geometry id. */
+        memcpy(h->inst_id, rh.hit.geomID, sizeof h->inst_id);
     }
 }

@@ -1,15 +1,25 @@
 //! The Embree backend of [`super::Accel`].
 //!
-//! One Embree device and scene per backend; mesh `i` becomes geometry `i`. Ray groups
+//! One Embree device and top-level scene per backend. A flat scene's mesh `i` becomes
+//! geometry `i`; in an instanced scene, instance `k` becomes top-level geometry `k`:
+//! its mesh's triangles directly when the instance is the identity and the mesh's only
+//! one, else an `RTC_GEOMETRY_TYPE_INSTANCE` over one committed scene per mesh (built
+//! once, shared by all its instances: two-level). Hits are translated back to
+//! (mesh, instance) with a world-space normal. Ray groups
 //! from [`Accel::intersect_packets`] go to the smallest Embree packet (4, 8 or 16) that
 //! holds them, with the unused lanes masked off.
 
-use super::{validate_meshes, Accel, AccelError, AccelStats, TriangleMesh, MAX_PACKET};
+use super::instance::{is_flat, validate_instances, InstanceXf};
+use super::{
+    validate_meshes, Accel, AccelError, AccelStats, InstancedScene, MeshInstance, TriangleMesh,
+    MAX_PACKET,
+};
 use crate::embree::{
-    BuildQuality, CommittedScene, Device, EmbreeError, RayHitPacket16, RayHitPacket4,
-    RayHitPacket8, RayPacket, Scene, SceneOptions, TriangleGeometry,
+    BuildQuality, CommittedScene, Device, EmbreeError, InstanceGeometry, RayHitPacket16,
+    RayHitPacket4, RayHitPacket8, RayPacket, Scene, SceneOptions, TriangleGeometry,
 };
 use crate::ray::{Hit, HitBlock, Ray, RayBlock, BLOCK_LANES};
+use glam::{Mat3, Mat4};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -44,6 +54,13 @@ pub struct EmbreeAccel {
     scene: Arc<CommittedScene>,
     coherent: bool,
     stats: AccelStats,
+    /// Mesh of each instance (top-level geometry id).
+    mesh_of: Vec<u32>,
+    /// Per instance traced through an Embree instance: the cofactor matrix taking
+    /// Embree's object-space `Ng` to world space (`None`: placed directly).
+    cofactor: Vec<Option<Mat3>>,
+    /// Whether any instance goes through an Embree instance.
+    two_level: bool,
 }
 
 impl EmbreeAccel {
@@ -58,34 +75,108 @@ impl EmbreeAccel {
         meshes: &[TriangleMesh<'_>],
         options: &EmbreeOptions,
     ) -> Result<Self, AccelError> {
+        let flat: Vec<_> = (0..meshes.len() as u32)
+            .map(|mesh| MeshInstance { mesh, transform: Mat4::IDENTITY })
+            .collect();
+        Self::build_instanced_with(InstancedScene { meshes, instances: &flat }, options)
+    }
+
+    /// Builds an instanced scene with [`EmbreeOptions::default`].
+    pub fn build_instanced(scene: InstancedScene<'_>) -> Result<Self, AccelError> {
+        Self::build_instanced_with(scene, &EmbreeOptions::default())
+    }
+
+    /// Validates meshes and instances, then builds the two-level Embree scene: instance
+    /// `k` is top-level geometry `k` (see the module documentation).
+    pub fn build_instanced_with(
+        scene: InstancedScene<'_>,
+        options: &EmbreeOptions,
+    ) -> Result<Self, AccelError> {
+        let (meshes, instances) = (scene.meshes, scene.instances);
         validate_meshes(meshes)?;
+        validate_instances(meshes, instances)?;
         let start = Instant::now();
         let device = Device::with_config(&options.device_config)?;
         let scene_options =
             SceneOptions { quality: options.quality, robust: options.robust, compact: false };
-        let mut scene = Scene::new(&device, scene_options)?;
+        let mut uses = vec![0usize; meshes.len()];
+        for inst in instances {
+            uses[inst.mesh as usize] += 1;
+        }
+        let mut top = Scene::new(&device, scene_options)?;
+        let mut bottoms: Vec<Option<Arc<CommittedScene>>> = vec![None; meshes.len()];
         let mut buffer_bytes = 0;
-        for (i, mesh) in meshes.iter().enumerate() {
-            let geometry = TriangleGeometry::new(&device, mesh.positions, mesh.indices)?;
-            buffer_bytes += 12 * geometry.vertex_count() + 4 + 12 * geometry.triangle_count();
-            let id = scene.attach(geometry)?;
-            if id as usize != i {
+        let mut cofactor = Vec::with_capacity(instances.len());
+        for (k, inst) in instances.iter().enumerate() {
+            let g = inst.mesh as usize;
+            let mesh = &meshes[g];
+            let direct = inst.transform == Mat4::IDENTITY && uses[g] == 1;
+            let id = if direct {
+                let geometry = TriangleGeometry::new(&device, mesh.positions, mesh.indices)?;
+                buffer_bytes += 12 * geometry.vertex_count() + 4 + 12 * geometry.triangle_count();
+                cofactor.push(None);
+                top.attach(geometry)?
+            } else {
+                let bottom = match &bottoms[g] {
+                    Some(b) => Arc::clone(b),
+                    None => {
+                        let mut s = Scene::new(&device, scene_options)?;
+                        let geometry =
+                            TriangleGeometry::new(&device, mesh.positions, mesh.indices)?;
+                        buffer_bytes +=
+                            12 * geometry.vertex_count() + 4 + 12 * geometry.triangle_count();
+                        s.attach(geometry)?;
+                        let b = Arc::new(s.commit()?);
+                        bottoms[g] = Some(Arc::clone(&b));
+                        b
+                    }
+                };
+                cofactor.push(Some(InstanceXf::new(inst.transform).cofactor));
+                top.attach_instance(InstanceGeometry::new(&device, bottom, inst.transform)?)?
+            };
+            if id as usize != k {
                 return Err(EmbreeError::invalid_argument(format!(
-                    "mesh {i} got Embree geometry id {id}"
+                    "instance {k} got Embree geometry id {id}"
                 ))
                 .into());
             }
         }
-        let scene = scene.commit()?;
+        let scene = top.commit()?;
         let build_seconds = start.elapsed().as_secs_f64();
+        let two_level = cofactor.iter().any(Option::is_some);
         let stats = AccelStats {
             backend: "embree",
             triangles: scene.triangle_count(),
+            instances: if is_flat(meshes, instances) { 0 } else { instances.len() },
             build_seconds,
             memory_bytes: device.memory_in_use() + buffer_bytes,
             sah_cost: None,
         };
-        Ok(Self { scene: Arc::new(scene), coherent: options.coherent, stats })
+        let mesh_of = instances.iter().map(|i| i.mesh).collect();
+        Ok(Self {
+            scene: Arc::new(scene),
+            coherent: options.coherent,
+            stats,
+            mesh_of,
+            cofactor,
+            two_level,
+        })
+    }
+
+    /// The wrapper's raw hit (top-level geometry id, Embree's `instID[0]`) as the
+    /// backend's: mesh in `geom_id`, instance in `inst_id`, world-space normal.
+    #[inline]
+    fn resolve(&self, h: Hit) -> Option<Hit> {
+        if !self.two_level {
+            return Some(Hit { inst_id: h.geom_id, ..h });
+        }
+        let inst = if h.inst_id == crate::ray::HitBlock::MISS { h.geom_id } else { h.inst_id };
+        let geom_id = *self.mesh_of.get(inst as usize)?;
+        let ng = match self.cofactor.get(inst as usize)? {
+            Some(c) => *c * h.ng,
+            None => h.ng,
+        };
+        Some(Hit { geom_id, inst_id: inst, ng, ..h })
     }
 
     /// The committed Embree scene.
@@ -96,6 +187,12 @@ impl EmbreeAccel {
     /// The raw-C baseline over the same committed scene (for `satrender bench`).
     pub fn c_baseline(&self) -> EmbreeCBaseline {
         EmbreeCBaseline { scene: Arc::clone(&self.scene), stats: self.stats.clone() }
+    }
+
+    /// Whether the scene is traced through Embree instances (the raw-C baseline then
+    /// does not apply: it reports Embree's ids untranslated).
+    pub fn is_two_level(&self) -> bool {
+        self.two_level
     }
 
     fn intersect_groups<P: RayPacket>(&self, rays: &[Ray], hits: &mut [Option<Hit>], width: usize) {
@@ -109,7 +206,7 @@ impl EmbreeAccel {
             }
             self.scene.intersect_packet(&mut packet);
             for (lane, (hit, ray)) in out.iter_mut().zip(group).enumerate() {
-                *hit = packet.hit(lane);
+                *hit = packet.hit(lane).and_then(|h| self.resolve(h));
                 // Embree's packet and single-ray kernels may resolve a ray through a
                 // shared edge to different triangles (same t; seen on DamagedHelmet's
                 // symmetry seam). Re-tracing near-edge hits singly makes every packet
@@ -149,7 +246,7 @@ fn near_edge(hit: Hit) -> bool {
 
 impl Accel for EmbreeAccel {
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.scene.intersect(ray, false)
+        self.scene.intersect(ray, false).and_then(|h| self.resolve(h))
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
@@ -177,6 +274,15 @@ impl Accel for EmbreeAccel {
             packet.load_block(block);
             self.scene.intersect_packet(&mut packet);
             packet.store_hits(out);
+            if self.two_level {
+                for l in 0..BLOCK_LANES {
+                    if out.geom_id[l] != HitBlock::MISS {
+                        out.set(l, out.get(l).and_then(|h| self.resolve(h)));
+                    }
+                }
+            } else {
+                out.inst_id = out.geom_id;
+            }
             // Edge ties re-traced singly, as in `intersect_groups`; found branch-free.
             let mut ties = 0u32;
             for l in 0..BLOCK_LANES {

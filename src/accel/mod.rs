@@ -8,11 +8,13 @@ pub mod brute;
 pub mod bvh;
 #[cfg(feature = "embree")]
 pub mod embree_backend;
+pub mod instance;
 #[doc(hidden)] // The watertight test the backends share; internal.
 pub mod triangle;
 
 use crate::ray::{Hit, HitBlock, Ray, RayBlock, BLOCK_LANES};
 use glam::Vec3;
+pub use instance::MeshInstance;
 
 /// Largest group of rays an [`Accel`] traces together (Embree's widest packet).
 pub const MAX_PACKET: usize = 16;
@@ -49,6 +51,14 @@ pub enum AccelError {
         mesh: usize,
         /// Vertex index.
         vertex: usize,
+    },
+    /// An instance names a missing mesh or has an unusable transform.
+    #[error("instance {instance}: {reason}")]
+    BadInstance {
+        /// Instance id.
+        instance: usize,
+        /// What is wrong.
+        reason: String,
     },
     /// The scene is too large for this backend's id types.
     #[error("scene too large: {0}")]
@@ -93,13 +103,25 @@ pub fn validate_meshes(meshes: &[TriangleMesh<'_>]) -> Result<(), AccelError> {
     Ok(())
 }
 
+/// Meshes in object space and their instances: what every backend's
+/// `build_instanced` takes. A flat scene ([`instance::is_flat`]) is built single-level.
+#[derive(Clone, Copy, Debug)]
+pub struct InstancedScene<'a> {
+    /// The meshes, each stored once; index = geometry id.
+    pub meshes: &'a [TriangleMesh<'a>],
+    /// Their placements; index = instance id.
+    pub instances: &'a [MeshInstance],
+}
+
 /// Facts about a built structure, for `info` and the benchmark tables.
 #[derive(Clone, Debug, Default)]
 pub struct AccelStats {
     /// Backend name (`"embree"`, `"bvh"`, `"brute"`).
     pub backend: &'static str,
-    /// Triangles in the structure.
+    /// Triangles in the structure, counted once per instance.
     pub triangles: usize,
+    /// Instances in a two-level structure (0 for a flat one).
+    pub instances: usize,
     /// Build time in seconds.
     pub build_seconds: f64,
     /// Bytes held by the structure (approximate for Embree: reported by its memory monitor).

@@ -59,8 +59,11 @@ pub fn build_with_baseline(
     backend: Backend,
     scene: &Scene,
 ) -> Result<Vec<BuiltAccel>, RenderError> {
+    // The raw-C baseline reads Embree's ids untranslated: flat scenes only.
     #[cfg(feature = "embree")]
-    if backend == Backend::Embree {
+    if backend == Backend::Embree
+        && scene.with_instanced(|s| crate::accel::instance::is_flat(s.meshes, s.instances))
+    {
         let start = Instant::now();
         let accel = crate::accel::embree_backend::EmbreeAccel::build(&scene.triangle_meshes())?;
         let c = accel.c_baseline();

@@ -22,10 +22,11 @@ pub const EDGE_TIE_TOLERANCE: f64 = 1e-4;
 /// Key of a miss.
 pub const MISS: u64 = u64::MAX;
 
-/// A ray's result as one number: `geom_id << 32 | prim_id`, or [`MISS`].
+/// A ray's result as one number: `inst_id << 32 | prim_id` (the instance names the mesh;
+/// `inst_id == geom_id` in a flat scene), or [`MISS`].
 pub fn ray_key(hit: &Option<Hit>) -> u64 {
     match hit {
-        Some(h) => (u64::from(h.geom_id) << 32) | u64::from(h.prim_id),
+        Some(h) => (u64::from(h.inst_id) << 32) | u64::from(h.prim_id),
         None => MISS,
     }
 }

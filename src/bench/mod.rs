@@ -11,11 +11,13 @@
 //! - [`engine`]: verify, then time round-robin;
 //! - [`render`]: whole renders per filter with a stage breakdown;
 //! - [`report`]: table and JSON; [`stats`]: medians;
-//! - [`terrain`]: the generated large scene.
+//! - [`terrain`]: the generated large scene;
+//! - [`instanced`]: the generated instanced scene (one mesh, 10,000 instances).
 
 pub mod backend;
 pub mod checksum;
 pub mod engine;
+pub mod instanced;
 pub mod layout;
 pub mod render;
 pub mod report;

@@ -5,6 +5,7 @@ use super::render::DEFAULT_SCENE;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use satrender::bench::backend::{compiled, defaults};
+use satrender::bench::instanced::{instanced_scene, FIELD_SIDE};
 use satrender::bench::report::{machine_description, Report};
 use satrender::bench::terrain::{terrain_scene, LARGE_QUADS};
 use satrender::bench::{bench_scene, Backend, BenchConfig};
@@ -16,7 +17,8 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// A glTF scene to measure instead of the built-in default scene and the generated
-    /// large scene (a 1.5 M-triangle terrain).
+    /// large scenes (a 1.5 M-triangle terrain; one 9k-triangle mesh instanced 10,000
+    /// times, traced two-level).
     pub scene: Option<PathBuf>,
     /// CI smoke run: small image, 3 runs, a smaller generated scene (under a minute).
     #[arg(long)]
@@ -105,9 +107,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 &LoadOptions::default(),
             )?;
             let quads = if args.quick { LARGE_QUADS / 3 } else { LARGE_QUADS };
+            let side = if args.quick { FIELD_SIDE / 4 } else { FIELD_SIDE };
             vec![
                 ("default".to_string(), default),
                 (format!("terrain-{}k", 2 * quads * quads / 1000), terrain_scene(quads)),
+                (format!("instanced-{}", side * side), instanced_scene(side)),
             ]
         }
     };

@@ -83,6 +83,10 @@ pub struct RenderArgs {
     /// Let buffer and image URIs with `..` reach files outside the scene's folder.
     #[arg(long)]
     pub allow_outside_uris: bool,
+    /// Expand instanced meshes (several nodes, EXT_mesh_gpu_instancing) into world-space
+    /// copies instead of tracing them as instances of one stored mesh.
+    #[arg(long)]
+    pub no_instancing: bool,
     /// Texture filter.
     #[arg(long, value_enum, ignore_case = true, default_value_t = FilterKind::Sat)]
     pub filter: FilterKind,
@@ -356,6 +360,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let options = LoadOptions {
         scene: args.scene_name.clone(),
         allow_outside_uris: args.allow_outside_uris,
+        instancing: !args.no_instancing,
         time: args.time,
         animation: args.animation.clone(),
         ..LoadOptions::default()

@@ -60,6 +60,7 @@ pub(crate) fn hit_of(rh: &sys::RTCRayHit) -> Option<Hit> {
     (rh.hit.geomID != INVALID_GEOMETRY_ID).then(|| Hit {
         t: rh.ray.tfar,
         geom_id: rh.hit.geomID,
+        inst_id: rh.hit.instID[0],
         prim_id: rh.hit.primID,
         u: rh.hit.u,
         v: rh.hit.v,

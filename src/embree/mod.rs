@@ -1,7 +1,8 @@
 //! Safe wrapper over Debian's Embree 3 or 4 (the only module with FFI `unsafe`).
 //!
 //! Split like Embree's own objects: [`Device`] (factory, error callback, memory
-//! monitor), [`TriangleGeometry`] (Rust-owned, bounds-checked buffers), [`Scene`] →
+//! monitor), [`TriangleGeometry`] (Rust-owned, bounds-checked buffers),
+//! [`InstanceGeometry`] (a committed scene placed by a transform: two-level), [`Scene`] →
 //! [`CommittedScene`] (immutable, `Send + Sync`), packets ([`RayHitPacket4`],
 //! [`RayHitPacket8`], [`RayHitPacket16`]) and [`EmbreeError`]. The Embree 3/4 API
 //! differences live in `compat`; the raw bindgen output in `sys`.
@@ -26,6 +27,7 @@ mod compat;
 mod device;
 mod error;
 mod geometry;
+mod instance;
 mod packet;
 mod scene;
 pub(crate) mod sys;
@@ -33,6 +35,7 @@ pub(crate) mod sys;
 pub use device::{header_version, Device};
 pub use error::EmbreeError;
 pub use geometry::TriangleGeometry;
+pub use instance::InstanceGeometry;
 pub use packet::{RayHitPacket16, RayHitPacket4, RayHitPacket8, RayPacket};
 pub use scene::{BuildQuality, CommittedScene, Scene, SceneOptions};
 

@@ -163,6 +163,7 @@ macro_rules! packet {
                 (hit.geomID[lane] != compat::INVALID_GEOMETRY_ID).then(|| Hit {
                     t: ray.tfar[lane],
                     geom_id: hit.geomID[lane],
+                    inst_id: hit.instID[0][lane],
                     prim_id: hit.primID[lane],
                     u: hit.u[lane],
                     v: hit.v[lane],
@@ -248,6 +249,7 @@ impl RayHitPacket16 {
         out.ng_z = hit.Ng_z;
         out.geom_id = hit.geomID;
         out.prim_id = hit.primID;
+        out.inst_id = hit.instID[0];
     }
 }
 

@@ -8,6 +8,7 @@ use super::compat;
 use super::device::Device;
 use super::error::EmbreeError;
 use super::geometry::TriangleGeometry;
+use super::instance::InstanceGeometry;
 use super::packet::RayPacket;
 use super::sys;
 use crate::ray::{Hit, Ray};
@@ -47,11 +48,26 @@ pub struct SceneOptions {
     pub compact: bool,
 }
 
+/// A geometry attached to a scene, of either kind.
+enum Attached {
+    Triangles(TriangleGeometry),
+    Instance(InstanceGeometry),
+}
+
+impl Attached {
+    fn triangle_count(&self) -> usize {
+        match self {
+            Attached::Triangles(g) => g.triangle_count(),
+            Attached::Instance(i) => i.triangle_count(),
+        }
+    }
+}
+
 /// Owner of the `RTCScene` handle and of everything Embree reads while it lives.
 struct Handle {
     raw: sys::RTCScene,
     /// Geometry `i` has Embree geometry id `i`.
-    geometries: Vec<TriangleGeometry>,
+    geometries: Vec<Attached>,
     device: Device,
 }
 
@@ -109,20 +125,41 @@ impl Scene {
     ///
     /// A geometry from another device is rejected by Embree (`RTC_ERROR_INVALID_ARGUMENT`).
     pub fn attach(&mut self, geometry: TriangleGeometry) -> Result<u32, EmbreeError> {
-        let id = u32::try_from(self.handle.geometries.len())
+        let id = self.next_id()?;
+        geometry.commit(self.options.quality.raw())?;
+        self.bind(geometry.raw(), id, geometry.device())?;
+        self.handle.geometries.push(Attached::Triangles(geometry));
+        Ok(id)
+    }
+
+    /// Attaches an instance (committed by [`InstanceGeometry::new`]); returns its
+    /// geometry id, numbered with the triangle geometries (hits through it report this
+    /// id as `inst_id`).
+    pub fn attach_instance(&mut self, instance: InstanceGeometry) -> Result<u32, EmbreeError> {
+        let id = self.next_id()?;
+        self.bind(instance.raw(), id, instance.device())?;
+        self.handle.geometries.push(Attached::Instance(instance));
+        Ok(id)
+    }
+
+    fn next_id(&self) -> Result<u32, EmbreeError> {
+        u32::try_from(self.handle.geometries.len())
             .ok()
             .filter(|&id| id != compat::INVALID_GEOMETRY_ID)
-            .ok_or_else(|| EmbreeError::invalid_argument("too many geometries"))?;
-        geometry.commit(self.options.quality.raw())?;
+            .ok_or_else(|| EmbreeError::invalid_argument("too many geometries"))
+    }
+
+    /// Binds committed geometry `raw` (owned by the caller, who moves it into
+    /// `self.handle.geometries` right after) under `id`.
+    fn bind(&self, raw: sys::RTCGeometry, id: u32, device: &Device) -> Result<(), EmbreeError> {
         // SAFETY: scene and geometry handles are live; Embree checks that both belong to
         // the same device and that `id` is unused before binding. On success the scene
-        // holds its own reference and reads the geometry's buffers, which stay alive
-        // because `geometry` moves into `self.handle.geometries`.
-        unsafe { sys::rtcAttachGeometryByID(self.handle.raw, geometry.raw(), id) };
+        // holds its own reference and reads the geometry's buffers (or instanced scene),
+        // which stay alive because the caller moves the geometry into
+        // `self.handle.geometries`.
+        unsafe { sys::rtcAttachGeometryByID(self.handle.raw, raw, id) };
         self.handle.device.check("rtcAttachGeometryByID")?;
-        geometry.device().check("rtcAttachGeometryByID")?;
-        self.handle.geometries.push(geometry);
-        Ok(id)
+        device.check("rtcAttachGeometryByID")
     }
 
     /// Number of attached geometries.
@@ -178,7 +215,7 @@ impl CommittedScene {
 
     /// Total number of triangles.
     pub fn triangle_count(&self) -> usize {
-        self.handle.geometries.iter().map(TriangleGeometry::triangle_count).sum()
+        self.handle.geometries.iter().map(Attached::triangle_count).sum()
     }
 
     /// Bounding box `(lower, upper)` of the built scene (empty scene: lower > upper).

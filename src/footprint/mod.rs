@@ -38,7 +38,8 @@ pub enum BundleCase {
 /// What the renderer knows about one ray's hit, for footprint purposes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceSample {
-    /// Geometry (mesh) id.
+    /// Object id: the instance that was hit (the mesh in a flat scene), so that corners
+    /// on another placement of the same mesh count as another surface.
     pub geom_id: u32,
     /// Triangle id.
     pub prim_id: u32,

@@ -19,15 +19,15 @@ const Y: Vec3 = Vec3::new(0.2126, 0.7152, 0.0722);
 pub struct Emitters {
     tris: Vec<(u32, u32)>,
     cdf: Vec<f64>,
-    /// `P(triangle) / area` by (geometry, triangle).
+    /// `P(triangle) / area` by (instance, triangle).
     pdf_area: HashMap<(u32, u32), f32>,
 }
 
 /// A point drawn on an emitter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EmitterSample {
-    /// Geometry id.
-    pub geom_id: u32,
+    /// Instance id.
+    pub inst_id: u32,
     /// Triangle id.
     pub prim_id: u32,
     /// Barycentrics of vertices 1 and 2.
@@ -46,17 +46,18 @@ impl Emitters {
     pub fn new(scene: &Scene, default_material: &Material) -> Self {
         let mut tris = Vec::new();
         let mut power = Vec::new();
-        for (g, mesh) in scene.meshes.iter().enumerate() {
-            let m = scene.materials.get(mesh.material).unwrap_or(default_material);
+        for g in 0..scene.instance_count() as u32 {
+            let Some(obj) = scene.object(g) else { continue };
+            let m = scene.materials.get(obj.material).unwrap_or(default_material);
             let y = (m.emissive_factor * m.emissive_strength).max(Vec3::ZERO).dot(Y);
             if !(y > 0.0 && y.is_finite()) {
                 continue;
             }
-            for (t, tri) in mesh.indices.iter().enumerate() {
-                let Some(p) = positions(&mesh.positions, tri) else { continue };
+            for t in 0..obj.indices.len() as u32 {
+                let Some(p) = obj.indices(t).map(|i| obj.positions(i)) else { continue };
                 let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
                 if area > 0.0 && area.is_finite() {
-                    tris.push((g as u32, t as u32));
+                    tris.push((g, t));
                     power.push((f64::from(area) * f64::from(y), area));
                 }
             }
@@ -83,10 +84,10 @@ impl Emitters {
         self.tris.len()
     }
 
-    /// Density per unit area of the point sampler at a point of triangle
-    /// `(geom, prim)` (0 for a triangle that does not emit).
-    pub fn pdf_area(&self, geom: u32, prim: u32) -> f32 {
-        self.pdf_area.get(&(geom, prim)).copied().unwrap_or(0.0)
+    /// Density per unit area of the point sampler at a point of triangle `prim` of
+    /// instance `inst` (0 for a triangle that does not emit).
+    pub fn pdf_area(&self, inst: u32, prim: u32) -> f32 {
+        self.pdf_area.get(&(inst, prim)).copied().unwrap_or(0.0)
     }
 
     /// Draws a point: `pick` chooses the triangle, `r` the point on it.
@@ -95,15 +96,15 @@ impl Emitters {
         let x = f64::from(pick.clamp(0.0, 1.0)) * total;
         let k = self.cdf.partition_point(|c| *c <= x).min(self.tris.len() - 1);
         let (g, t) = self.tris[k];
-        let mesh = scene.meshes.get(g as usize)?;
-        let p = positions(&mesh.positions, mesh.indices.get(t as usize)?)?;
+        let obj = scene.object(g)?;
+        let p = obj.positions(obj.indices(t)?);
         let s = r.x.sqrt();
         let bary = Vec2::new(1.0 - s, r.y * s);
         let w0 = 1.0 - bary.x - bary.y;
         let position = p[0] * w0 + p[1] * bary.x + p[2] * bary.y;
-        let normal = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+        let normal = obj.face_normal(p).normalize_or_zero();
         Some(EmitterSample {
-            geom_id: g,
+            inst_id: g,
             prim_id: t,
             bary,
             position,
@@ -111,10 +112,6 @@ impl Emitters {
             pdf_area: self.pdf_area(g, t),
         })
     }
-}
-
-fn positions(pos: &[Vec3], tri: &[u32; 3]) -> Option<[Vec3; 3]> {
-    Some([*pos.get(tri[0] as usize)?, *pos.get(tri[1] as usize)?, *pos.get(tri[2] as usize)?])
 }
 
 #[cfg(test)]

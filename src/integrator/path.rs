@@ -111,14 +111,14 @@ impl Tracer<'_> {
         let mut trans = 1.0;
         for _ in 0..MAX_LAYERS {
             let Some(hit) = self.accel.intersect(&ray) else { return trans };
-            let Some((mesh, m)) = material_of(self.scene, self.default_material, hit.geom_id)
+            let Some((mesh, m)) = material_of(self.scene, self.default_material, hit.inst_id)
             else {
                 return 0.0;
             };
             if m.alpha_mode == AlphaMode::Opaque {
                 return 0.0;
             }
-            let Some(sp) = interpolate(mesh, &hit) else { return 0.0 };
+            let Some(sp) = interpolate(&mesh, &hit) else { return 0.0 };
             let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
             let mut a = m.base_color_factor.w * sp.color.w;
             if let Some(t) = &m.base_color_texture {
@@ -195,7 +195,7 @@ impl Tracer<'_> {
                 let cos_l = -e.normal.dot(l);
                 let n_l = x.n.dot(l);
                 if dist > 0.0 && n_l > 0.0 && x.ng.dot(l) > 0.0 && cos_l.abs() > 1e-6 {
-                    let le = self.emitted_at(e.geom_id, e.prim_id, e.bary, cos_l > 0.0);
+                    let le = self.emitted_at(e.inst_id, e.prim_id, e.bary, cos_l > 0.0);
                     if le != Vec3::ZERO {
                         let pdf = e.pdf_area * dist2 / cos_l.abs();
                         let f = x.brdf.eval(x.n, v, l);
@@ -209,17 +209,19 @@ impl Tracer<'_> {
         sum
     }
 
-    /// Emitted radiance of triangle `(geom, prim)` at barycentrics `bary` towards its
-    /// front (`front`) or back side (textures point-sampled).
-    fn emitted_at(&self, geom: u32, prim: u32, bary: glam::Vec2, front: bool) -> Vec3 {
-        let Some((mesh, m)) = material_of(self.scene, self.default_material, geom) else {
+    /// Emitted radiance of triangle `prim` of instance `inst` at barycentrics `bary`
+    /// towards its front (`front`) or back side (textures point-sampled).
+    fn emitted_at(&self, inst: u32, prim: u32, bary: glam::Vec2, front: bool) -> Vec3 {
+        let Some((mesh, m)) = material_of(self.scene, self.default_material, inst) else {
             return Vec3::ZERO;
         };
         if !front && !m.double_sided {
             return Vec3::ZERO;
         }
-        let hit = Hit { t: 0.0, geom_id: geom, prim_id: prim, u: bary.x, v: bary.y, ng: Vec3::Z };
-        let Some(sp) = interpolate(mesh, &hit) else { return Vec3::ZERO };
+        let geom_id = self.scene.mesh_index(inst).unwrap_or(inst);
+        let (u, v) = (bary.x, bary.y);
+        let hit = Hit { t: 0.0, geom_id, inst_id: inst, prim_id: prim, u, v, ng: Vec3::Z };
+        let Some(sp) = interpolate(&mesh, &hit) else { return Vec3::ZERO };
         let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
         evaluate(m, sp.color, |t| {
             let fp = fps.get(t.tex_coord).copied().flatten()?;
@@ -299,7 +301,7 @@ impl Tracer<'_> {
             let le = eh.emission();
             if le != Vec3::ZERO {
                 let cos_l = eh.sp.ng.dot(-bs.l).abs();
-                let p_area = self.emitters.pdf_area(hit.geom_id, hit.prim_id);
+                let p_area = self.emitters.pdf_area(hit.inst_id, hit.prim_id);
                 let p_light = if cos_l > 1e-6 { p_area * hit.t * hit.t / cos_l } else { 0.0 };
                 sum += beta * le * self.mis(bs.pdf, p_light);
             }

@@ -5,7 +5,7 @@ use super::cone::{triangle_curvature, uv_footprint, RayCone};
 use crate::footprint::UvFootprint;
 use crate::ray::Hit;
 use crate::render::surface::{interpolate, SurfacePoint};
-use crate::scene::{Material, Mesh, Scene};
+use crate::scene::{Material, Object, Scene};
 use crate::shading::{evaluate, normal_map, MetalRoughBrdf, SurfaceParams};
 use crate::texture::PreparedTexture;
 use glam::Vec3;
@@ -62,16 +62,13 @@ pub fn brdf_for(p: &SurfaceParams, lambertian_dielectrics: bool) -> MetalRoughBr
     }
 }
 
-/// Curvature of the hit triangle from its vertex normals (0 without normals).
-pub fn hit_curvature(mesh: &Mesh, prim: u32) -> f32 {
-    let Some(t) = mesh.indices.get(prim as usize) else { return 0.0 };
-    let idx = [t[0] as usize, t[1] as usize, t[2] as usize];
-    let get = |v: &[Vec3]| -> Option<[Vec3; 3]> {
-        Some([*v.get(idx[0])?, *v.get(idx[1])?, *v.get(idx[2])?])
-    };
-    match (get(&mesh.positions), get(&mesh.normals)) {
-        (Some(p), Some(n)) => triangle_curvature(p, n),
-        _ => 0.0,
+/// Curvature of the hit triangle from its world-space vertex normals (0 without
+/// normals).
+pub fn hit_curvature(obj: &Object<'_>, prim: u32) -> f32 {
+    let Some(t) = obj.indices(prim) else { return 0.0 };
+    match obj.normals(t) {
+        Some(n) => triangle_curvature(obj.positions(t), n),
+        None => 0.0,
     }
 }
 
@@ -80,8 +77,8 @@ pub fn hit_curvature(mesh: &Mesh, prim: u32) -> f32 {
 pub struct EvaluatedHit<'s> {
     /// Interpolated attributes.
     pub sp: SurfacePoint,
-    /// Mesh.
-    pub mesh: &'s Mesh,
+    /// The instance hit (mesh + placement).
+    pub mesh: Object<'s>,
     /// Material.
     pub material: &'s Material,
     /// Material inputs after the texture lookups.
@@ -90,14 +87,14 @@ pub struct EvaluatedHit<'s> {
     pub front: bool,
 }
 
-/// Looks up `mesh`'s material (the default for a missing index).
+/// Looks up instance `inst`'s mesh and material (the default for a missing index).
 pub fn material_of<'s>(
     scene: &'s Scene,
     default: &'s Material,
-    geom: u32,
-) -> Option<(&'s Mesh, &'s Material)> {
-    let mesh = scene.meshes.get(geom as usize)?;
-    Some((mesh, scene.materials.get(mesh.material).unwrap_or(default)))
+    inst: u32,
+) -> Option<(Object<'s>, &'s Material)> {
+    let obj = scene.object(inst)?;
+    Some((obj, scene.materials.get(obj.material).unwrap_or(default)))
 }
 
 /// Evaluates the material at `hit` of a ray with unit direction `dir` whose cone has
@@ -110,8 +107,8 @@ pub fn evaluate_hit<'s>(
     dir: Vec3,
     cone: RayCone,
 ) -> Option<EvaluatedHit<'s>> {
-    let (mesh, material) = material_of(scene, default, hit.geom_id)?;
-    let sp = interpolate(mesh, hit)?;
+    let (mesh, material) = material_of(scene, default, hit.inst_id)?;
+    let sp = interpolate(&mesh, hit)?;
     let front = sp.ng.dot(dir) < 0.0;
     let fps: [Option<UvFootprint>; 2] = std::array::from_fn(|set| {
         let uv = sp.uv[set]?;
@@ -136,7 +133,7 @@ impl EvaluatedHit<'_> {
             ng,
             n,
             brdf: brdf_for(p, lambertian),
-            curvature: hit_curvature(self.mesh, self.sp.prim_id),
+            curvature: hit_curvature(&self.mesh, self.sp.prim_id),
         }
     }
 

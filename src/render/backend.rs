@@ -2,7 +2,6 @@
 
 use super::RenderError;
 use crate::accel::brute::BruteForce;
-use crate::accel::bvh::Bvh;
 use crate::accel::Accel;
 use crate::scene::Scene;
 
@@ -38,17 +37,19 @@ impl Backend {
     }
 }
 
-/// Builds `backend` over the scene's meshes.
+/// Builds `backend` over the scene's meshes and instances (two-level when the scene
+/// is instanced, flat otherwise).
 pub fn build_accel(scene: &Scene, backend: Backend) -> Result<Box<dyn Accel>, RenderError> {
-    let meshes = scene.triangle_meshes();
-    match backend {
-        Backend::Brute => Ok(Box::new(BruteForce::build(&meshes)?)),
-        Backend::Bvh => Ok(Box::new(Bvh::build(&meshes)?)),
+    scene.with_instanced(|s| match backend {
+        Backend::Brute => Ok(Box::new(BruteForce::build_instanced(s)?) as Box<dyn Accel>),
+        Backend::Bvh => Ok(crate::accel::bvh::build_scene(s)?),
         #[cfg(feature = "embree")]
-        Backend::Embree => Ok(Box::new(crate::accel::embree_backend::EmbreeAccel::build(&meshes)?)),
+        Backend::Embree => {
+            Ok(Box::new(crate::accel::embree_backend::EmbreeAccel::build_instanced(s)?) as _)
+        }
         #[cfg(not(feature = "embree"))]
         Backend::Embree => Err(RenderError::Unavailable(backend.name())),
-    }
+    })
 }
 
 #[cfg(test)]

@@ -254,9 +254,9 @@ impl<'c, 'a> Refiner<'c, 'a> {
     fn describe(&self, ray: Ray, hit: Option<Hit>) -> Point {
         let mut triangle = [u32::MAX; 3];
         let surface = hit.and_then(|h| {
-            let (mesh, _) = self.ctx.mesh_material(h.geom_id)?;
+            let (mesh, _) = self.ctx.mesh_material(&h)?;
             triangle = mesh.indices.get(h.prim_id as usize).copied()?;
-            interpolate(mesh, &h).map(|sp| (mesh.material, sp))
+            interpolate(&mesh, &h).map(|sp| (mesh.material, sp))
         });
         Point { ray, hit, surface, triangle, lights: None, shaded: None }
     }
@@ -489,7 +489,7 @@ fn pair_disagrees(c: &Point, p: &Point) -> Option<EdgeReason> {
     let (Some((mat, sp)), Some(hit)) = (p.surface, p.hit) else {
         return Some(EdgeReason::Object);
     };
-    if mat != c_mat || sp.geom_id != c_sp.geom_id {
+    if mat != c_mat || sp.inst_id != c_sp.inst_id {
         return Some(EdgeReason::Object);
     }
     // Where the corner ray meets the centre's tangent plane (rays are

@@ -3,7 +3,7 @@
 //! Alpha (glTF 2.0 specification, section 3.9.4):
 //! - `MASK`: where alpha (base colour factor x texture x COLOR_0, filtered over the
 //!   footprint) is below `alphaCutoff` the surface is not there: the centre ray
-//!   continues past it, and so does every corner ray that hit the same mesh, so the
+//!   continues past it, and so does every corner ray that hit the same instance, so the
 //!   surface behind gets a proper footprint. Shadow rays pass cut-outs too.
 //! - `BLEND`: the surface is composited over what lies behind it with its alpha
 //!   (`C = a C_front + (1 - a) C_behind`, front to back, at most [`MAX_LAYERS`]
@@ -31,7 +31,7 @@ use crate::integrator::surface::{brdf_for, shading_frame};
 use crate::integrator::{PathCounters, RayCone, ShadingPoint, Tracer};
 use crate::ray::{Hit, Ray};
 use crate::sampling::PixelSampler;
-use crate::scene::{AlphaMode, Material, Scene};
+use crate::scene::{AlphaMode, Material, Object, Scene};
 use crate::shading::{evaluate, incident, specular_aa, Lighting, MetalRoughBrdf};
 use crate::texture::PreparedTexture;
 use glam::{Vec2, Vec3, Vec4};
@@ -110,9 +110,9 @@ fn offset_scale(p: Vec3) -> f32 {
 }
 
 impl ShadeContext<'_> {
-    fn material(&self, geom: u32) -> Option<(&crate::scene::Mesh, &Material)> {
-        let mesh = self.scene.meshes.get(geom as usize)?;
-        Some((mesh, self.scene.materials.get(mesh.material).unwrap_or(self.default_material)))
+    fn material(&self, hit: &Hit) -> Option<(Object<'_>, &Material)> {
+        let obj = self.scene.object(hit.inst_id)?;
+        Some((obj, self.scene.materials.get(obj.material).unwrap_or(self.default_material)))
     }
 
     /// Filtered texture value of `tref` with the footprints of each UV set.
@@ -167,8 +167,8 @@ impl ShadeContext<'_> {
         for _ in 0..MAX_LAYERS {
             counters.shadow_rays += 1;
             let Some(hit) = self.accel.intersect(&ray) else { return trans };
-            let Some((mesh, material)) = self.material(hit.geom_id) else { return 0.0 };
-            let Some(sp) = interpolate(mesh, &hit) else { return 0.0 };
+            let Some((obj, material)) = self.material(&hit) else { return 0.0 };
+            let Some(sp) = interpolate(&obj, &hit) else { return 0.0 };
             // The ray meets a single-sided face's front: the light is behind the face.
             let culled = !material.double_sided && sp.ng.dot(dir) < 0.0;
             if !culled {
@@ -191,8 +191,8 @@ impl ShadeContext<'_> {
     /// shadow edges between the corners of a pixel. 0 for a hit the scene cannot
     /// describe; all lights count as reaching when shadows are off.
     pub fn light_mask(&self, ray: &Ray, hit: &Hit, counters: &mut ShadeCounters) -> u32 {
-        let Some((mesh, _)) = self.material(hit.geom_id) else { return 0 };
-        let Some(sp) = interpolate(mesh, hit) else { return 0 };
+        let Some((obj, _)) = self.material(hit) else { return 0 };
+        let Some(sp) = interpolate(&obj, hit) else { return 0 };
         let ng = if sp.ng.dot(ray.dir) < 0.0 { sp.ng } else { -sp.ng };
         let eps = offset_scale(sp.position);
         let mut mask = 0;
@@ -216,9 +216,9 @@ impl ShadeContext<'_> {
         mask
     }
 
-    /// The mesh and material of geometry `geom`, if the scene has it.
-    pub fn mesh_material(&self, geom: u32) -> Option<(&crate::scene::Mesh, &Material)> {
-        self.material(geom)
+    /// The instance (mesh + placement) and material `hit` names, if the scene has it.
+    pub fn mesh_material(&self, hit: &Hit) -> Option<(Object<'_>, &Material)> {
+        self.material(hit)
     }
 
     /// Shades one bundle: `rays` and their first hits `hits`.
@@ -250,8 +250,8 @@ impl ShadeContext<'_> {
                 return SampleValue { rgb, alpha: alpha.min(1.0), surface: visible };
             };
             let surface = self
-                .material(hit.geom_id)
-                .and_then(|(mesh, m)| interpolate(mesh, &hit).map(|sp| (mesh, m, sp)));
+                .material(&hit)
+                .and_then(|(obj, m)| interpolate(&obj, &hit).map(|sp| (obj, m, sp)));
             let Some((mesh, material, sp)) = surface else {
                 // A hit the scene cannot describe: skip it rather than panic.
                 self.advance(&mut rays, &mut hits, hit, counters);
@@ -268,12 +268,13 @@ impl ShadeContext<'_> {
             let mut params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
             let clock = profile::lap(clock, &mut counters.times.filter_ns);
             if self.specular_aa {
-                params.roughness = self.widened_roughness(&hits, mesh, material, &sp, &params);
+                params.roughness = self.widened_roughness(&hits, &mesh, material, &sp, &params);
             }
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
                 let (color, normal) = self.radiance(
-                    mesh, material, &sp, &params, &rays[0], hit.t, front, spread, sampler, counters,
+                    &mesh, material, &sp, &params, &rays[0], hit.t, front, spread, sampler,
+                    counters,
                 );
                 profile::lap(clock, &mut counters.times.shade_ns);
                 rgb += trans * cover * color;
@@ -304,13 +305,13 @@ impl ShadeContext<'_> {
     fn widened_roughness(
         &self,
         hits: &[Option<Hit>; 5],
-        mesh: &crate::scene::Mesh,
+        mesh: &Object<'_>,
         material: &Material,
         sp: &SurfacePoint,
         params: &crate::shading::SurfaceParams,
     ) -> f32 {
         let corners: [Option<Vec3>; 4] = std::array::from_fn(|k| {
-            let h = hits[k + 1].filter(|h| h.geom_id == sp.geom_id)?;
+            let h = hits[k + 1].filter(|h| h.inst_id == sp.inst_id)?;
             interpolate(mesh, &h).map(|c| c.n)
         });
         let dn = specular_aa::bundle_normal_derivatives(sp.n, corners);
@@ -335,7 +336,7 @@ impl ShadeContext<'_> {
     ) {
         for k in 0..5 {
             if let Some(h) = hits[k] {
-                if k == 0 || h.geom_id == hit.geom_id {
+                if k == 0 || h.inst_id == hit.inst_id {
                     rays[k] = continue_ray(&rays[k], h.t);
                     hits[k] = self.accel.intersect(&rays[k]);
                     counters.extra_rays += 1;
@@ -361,8 +362,8 @@ impl ShadeContext<'_> {
             let center = sp.center_surface(set)?;
             let corners: [Option<SurfaceSample>; 4] = std::array::from_fn(|k| {
                 let h = hits[k + 1]?;
-                let mesh = self.scene.meshes.get(h.geom_id as usize)?;
-                corner_sample(mesh, &h, set)
+                let obj = self.scene.object(h.inst_id)?;
+                corner_sample(&obj, &h, set)
             });
             let fp = from_bundle(rays, &center, &corners, spread);
             let finite = fp.center.is_finite() && fp.corners.iter().all(|c| c.is_finite());
@@ -376,7 +377,7 @@ impl ShadeContext<'_> {
     #[allow(clippy::too_many_arguments)]
     fn radiance(
         &self,
-        mesh: &crate::scene::Mesh,
+        mesh: &Object<'_>,
         material: &Material,
         sp: &SurfacePoint,
         params: &crate::shading::SurfaceParams,

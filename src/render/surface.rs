@@ -1,21 +1,28 @@
-//! Interpolating a mesh's vertex attributes at a hit (barycentrics from [`Hit`]).
+//! Interpolating an instance's vertex attributes at a hit (barycentrics from [`Hit`]).
+//!
+//! The triangle's vertices and attributes are taken to world space vertex by vertex
+//! through the instance's placement ([`crate::scene::Object`]), then interpolated: the
+//! same arithmetic as a world-space copy of the mesh, so instancing does not change the
+//! image beyond float noise (and a flat scene's identity placement changes nothing).
 
 use crate::footprint::{triangle_dpdu_dpdv, CenterSurface, SurfaceSample};
 use crate::ray::Hit;
-use crate::scene::Mesh;
+use crate::scene::Object;
 use glam::{Vec2, Vec3, Vec4};
 
 /// Everything the shader needs about one hit point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfacePoint {
-    /// Geometry id.
+    /// Geometry (mesh) id.
     pub geom_id: u32,
+    /// Instance id (which placement of the mesh; equals `geom_id` in a flat scene).
+    pub inst_id: u32,
     /// Triangle id.
     pub prim_id: u32,
     /// World-space position (interpolated from the vertices, not `org + t dir`,
     /// which loses precision far from the origin).
     pub position: Vec3,
-    /// Unit geometric normal of the triangle (counter-clockwise front).
+    /// Unit geometric normal of the triangle's front face in world space.
     pub ng: Vec3,
     /// Unit interpolated shading normal (`ng` where the normals degenerate).
     pub n: Vec3,
@@ -23,18 +30,11 @@ pub struct SurfacePoint {
     pub tangent: Option<Vec4>,
     /// TEXCOORD_0 and TEXCOORD_1 at the hit.
     pub uv: [Option<Vec2>; 2],
-    /// Per UV set: the triangle's `dP/du`, `dP/dv` (zero when the UV mapping is degenerate).
+    /// Per UV set: the triangle's world-space `dP/du`, `dP/dv` (zero when the UV mapping
+    /// is degenerate).
     pub dpduv: [Option<(Vec3, Vec3)>; 2],
     /// COLOR_0 (white without one).
     pub color: Vec4,
-}
-
-/// The triangle's vertex indices, or `None` for an id the mesh does not have
-/// (a backend bug or a stale id must not panic).
-fn triangle(mesh: &Mesh, prim_id: u32) -> Option<[usize; 3]> {
-    let t = mesh.indices.get(prim_id as usize)?;
-    let t = [t[0] as usize, t[1] as usize, t[2] as usize];
-    (t.iter().all(|&i| i < mesh.positions.len())).then_some(t)
 }
 
 fn lerp3<T>(a: [T; 3], w: [f32; 3]) -> T
@@ -52,33 +52,36 @@ fn weights(hit: &Hit) -> [f32; 3] {
     [1.0 - hit.u - hit.v, hit.u, hit.v]
 }
 
-/// Interpolates `mesh` at `hit`; `None` when the hit's triangle is not in the mesh.
-pub fn interpolate(mesh: &Mesh, hit: &Hit) -> Option<SurfacePoint> {
-    let t = triangle(mesh, hit.prim_id)?;
+/// Interpolates instance `obj` at `hit`; `None` when the hit's triangle is not in the
+/// mesh.
+pub fn interpolate(obj: &Object<'_>, hit: &Hit) -> Option<SurfacePoint> {
+    let t = obj.indices(hit.prim_id)?;
     let w = weights(hit);
-    let p = [mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]];
+    let p = obj.positions(t);
     let position = lerp3(p, w);
-    let ng = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+    let ng = obj.face_normal(p).normalize_or_zero();
     let ng = if ng == Vec3::ZERO { hit.ng.normalize_or(Vec3::Z) } else { ng };
-    let n = attr(&mesh.normals, t)
+    let n = obj
+        .normals(t)
         .map(|n| lerp3(n, w).normalize_or_zero())
         .filter(|n| *n != Vec3::ZERO && n.is_finite())
         .unwrap_or(ng);
-    let tangent = mesh.tangents.as_ref().and_then(|ts| attr(ts, t)).map(|ts| {
+    let tangent = obj.tangents(t).map(|ts| {
         let v = lerp3([ts[0].truncate(), ts[1].truncate(), ts[2].truncate()], w);
         v.extend(if ts[0].w < 0.0 { -1.0 } else { 1.0 })
     });
     let mut uv = [None; 2];
     let mut dpduv = [None; 2];
     for set in 0..2 {
-        if let Some(tc) = mesh.texcoords[set].as_ref().and_then(|tc| attr(tc, t)) {
+        if let Some(tc) = obj.texcoords[set].as_ref().and_then(|tc| attr(tc, t)) {
             uv[set] = Some(lerp3(tc, w));
             dpduv[set] = Some(triangle_dpdu_dpdv(p, tc));
         }
     }
-    let color = mesh.colors.as_ref().and_then(|c| attr(c, t)).map_or(Vec4::ONE, |c| lerp3(c, w));
+    let color = obj.colors.as_ref().and_then(|c| attr(c, t)).map_or(Vec4::ONE, |c| lerp3(c, w));
     Some(SurfacePoint {
         geom_id: hit.geom_id,
+        inst_id: hit.inst_id,
         prim_id: hit.prim_id,
         position,
         ng,
@@ -91,14 +94,14 @@ pub fn interpolate(mesh: &Mesh, hit: &Hit) -> Option<SurfacePoint> {
 }
 
 /// The footprint view of a corner ray's hit for UV set `set`: `None` when the triangle
-/// or UV set is missing.
-pub fn corner_sample(mesh: &Mesh, hit: &Hit, set: usize) -> Option<SurfaceSample> {
-    let t = triangle(mesh, hit.prim_id)?;
+/// or UV set is missing. The sample's object id is the instance.
+pub fn corner_sample(obj: &Object<'_>, hit: &Hit, set: usize) -> Option<SurfaceSample> {
+    let t = obj.indices(hit.prim_id)?;
     let w = weights(hit);
-    let tc = attr(mesh.texcoords.get(set)?.as_ref()?, t)?;
-    let p = [mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]];
+    let tc = attr(obj.texcoords.get(set)?.as_ref()?, t)?;
+    let p = obj.positions(t);
     Some(SurfaceSample {
-        geom_id: hit.geom_id,
+        geom_id: hit.inst_id,
         prim_id: hit.prim_id,
         position: lerp3(p, w),
         uv: lerp3(tc, w),
@@ -112,7 +115,7 @@ impl SurfacePoint {
         let (dpdu, dpdv) = self.dpduv[set]?;
         Some(CenterSurface {
             sample: SurfaceSample {
-                geom_id: self.geom_id,
+                geom_id: self.inst_id,
                 prim_id: self.prim_id,
                 position: self.position,
                 uv,
@@ -142,6 +145,7 @@ impl SurfacePoint {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::{Mesh, Placement};
 
     fn quad() -> Mesh {
         Mesh {
@@ -169,8 +173,9 @@ mod tests {
 
     #[test]
     fn interpolates_position_uv_and_derivatives() {
-        let m = quad();
-        let hit = Hit { t: 1.0, geom_id: 0, prim_id: 0, u: 0.25, v: 0.5, ng: Vec3::Z };
+        let mesh = quad();
+        let m = Object { mesh: &mesh, placement: &Placement::IDENTITY };
+        let hit = Hit { t: 1.0, geom_id: 0, inst_id: 0, prim_id: 0, u: 0.25, v: 0.5, ng: Vec3::Z };
         let s = interpolate(&m, &hit).unwrap();
         assert_eq!(s.position, Vec3::new(1.5, 1.0, 0.0));
         assert_eq!(s.uv[0], Some(Vec2::new(0.75, 0.5)));

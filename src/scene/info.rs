@@ -17,6 +17,10 @@ pub struct SceneInfo {
     pub vertices: usize,
     /// Meshes (geometry ids).
     pub meshes: usize,
+    /// Instances placing the meshes (equals `meshes` for a flat scene).
+    pub instances: usize,
+    /// Triangles stored, each mesh once (`triangles` counts them once per instance).
+    pub stored_triangles: usize,
     /// Materials, including an appended default material.
     pub materials: Vec<String>,
     /// Decoded textures.
@@ -113,6 +117,8 @@ impl SceneInfo {
             triangles: scene.triangle_count(),
             vertices: scene.meshes.iter().map(|m| m.positions.len()).sum(),
             meshes: scene.meshes.len(),
+            instances: scene.instance_count(),
+            stored_triangles: scene.stored_triangle_count(),
             materials: scene.materials.iter().map(|m| m.name.clone()).collect(),
             textures: scene
                 .textures
@@ -185,6 +191,13 @@ impl fmt::Display for SceneInfo {
         writeln!(f, "triangles: {}", self.triangles)?;
         writeln!(f, "vertices:  {}", self.vertices)?;
         writeln!(f, "meshes:    {}", self.meshes)?;
+        if self.instances != self.meshes || self.stored_triangles != self.triangles {
+            writeln!(
+                f,
+                "instances: {} ({} triangles stored, {} drawn)",
+                self.instances, self.stored_triangles, self.triangles
+            )?;
+        }
         writeln!(f, "materials: {} ({})", self.materials.len(), self.materials.join(", "))?;
         writeln!(f, "textures:  {}", self.textures.len())?;
         for t in &self.textures {

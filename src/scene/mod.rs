@@ -1,18 +1,26 @@
-//! The scene as the renderer sees it: world-space triangle meshes, glTF PBR
+//! The scene as the renderer sees it: triangle meshes and their instances, glTF PBR
 //! materials, textures with their samplers, cameras and lights.
+//!
+//! Meshes are stored once; [`Scene::instances`] places them ([`instance`]). A mesh
+//! drawn once is stored in world space with the identity placement (the flat case the
+//! single-level accelerators trace fastest); a mesh drawn several times is stored in its
+//! own space and placed by one transform per instance.
 //!
 //! Everything here is immutable after loading and shared read-only by all threads.
 //! Loading from glTF 2.0 lives in [`load`](mod@load); [`info`] summarises a loaded scene.
 
 pub mod info;
+pub mod instance;
 pub mod load;
+
+pub use instance::{Instance, Object, Placement};
 
 pub use load::{
     load, load_from_slice, load_sequence, load_sequence_from_slice, AnimationInfo, LoadOptions,
     SceneError,
 };
 
-use crate::accel::TriangleMesh;
+use crate::accel::{InstancedScene, MeshInstance, TriangleMesh};
 use crate::texture::Texture;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use std::sync::Arc;
@@ -59,26 +67,28 @@ impl Aabb {
     }
 }
 
-/// One glTF triangle primitive instance, transformed to world space.
+/// One glTF triangle primitive: in world space when drawn once, else in its own space
+/// (then placed by [`Scene::instances`]).
 ///
 /// Its index in [`Scene::meshes`] is its geometry id in the accelerators.
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {
     /// Node and mesh name, for messages.
     pub name: String,
-    /// World-space positions.
+    /// Positions (world or object space, see the type).
     pub positions: Vec<Vec3>,
-    /// World-space unit shading normals, one per vertex (generated when the file has none).
+    /// Unit shading normals, one per vertex (generated when the file has none).
     pub normals: Vec<Vec3>,
-    /// World-space tangents with handedness in `w` (glTF convention), present when a
-    /// normal map needs them.
+    /// Tangents with handedness in `w` (glTF convention), present when a normal map
+    /// needs them.
     pub tangents: Option<Vec<Vec4>>,
     /// TEXCOORD_0 and TEXCOORD_1, when present.
     pub texcoords: [Option<Vec<Vec2>>; 2],
     /// COLOR_0 as linear RGBA, when present.
     pub colors: Option<Vec<Vec4>>,
-    /// Triangles, counter-clockwise front faces in world space (winding already
-    /// flipped for negative-determinant transforms). Every index is in range.
+    /// Triangles, counter-clockwise front faces in the mesh's space (for a world-space
+    /// mesh the winding is already flipped for negative-determinant node transforms;
+    /// an instance's mirroring is applied by its [`Placement`]). Every index is in range.
     pub indices: Vec<[u32; 3]>,
     /// Index into [`Scene::materials`].
     pub material: usize,
@@ -341,8 +351,11 @@ pub struct ExtensionUse {
 pub struct Scene {
     /// Where it came from (file path or `<built-in>`), for messages.
     pub source: String,
-    /// World-space meshes; index = geometry id.
+    /// Meshes, each stored once; index = geometry id.
     pub meshes: Vec<Mesh>,
+    /// Placements of the meshes; index = instance id. Empty means flat: mesh `i` is
+    /// drawn once, in world space, as instance `i`.
+    pub instances: Vec<Instance>,
     /// Materials; meshes without one use an appended default.
     pub materials: Vec<Material>,
     /// Decoded textures, shared by every material that uses them.
@@ -352,7 +365,7 @@ pub struct Scene {
     pub cameras: Vec<SceneCamera>,
     /// Lights from the file.
     pub lights: Vec<Light>,
-    /// World-space bounds of all meshes.
+    /// World-space bounds of all instances.
     pub bounds: Aabb,
     /// The file's `extensionsUsed`, each marked supported or ignored.
     pub extensions: Vec<ExtensionUse>,
@@ -367,14 +380,68 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// Total triangle count.
+    /// Total triangle count, once per instance (what is drawn).
     pub fn triangle_count(&self) -> usize {
+        if self.instances.is_empty() {
+            return self.stored_triangle_count();
+        }
+        self.instances.iter().map(|i| self.meshes.get(i.mesh).map_or(0, |m| m.indices.len())).sum()
+    }
+
+    /// Triangles stored (each mesh once, however many instances place it).
+    pub fn stored_triangle_count(&self) -> usize {
         self.meshes.iter().map(|m| m.indices.len()).sum()
+    }
+
+    /// Number of instances (the mesh count for a flat scene).
+    pub fn instance_count(&self) -> usize {
+        if self.instances.is_empty() {
+            self.meshes.len()
+        } else {
+            self.instances.len()
+        }
+    }
+
+    /// Instance `inst_id` (a hit's [`crate::ray::Hit::inst_id`]) as mesh + placement.
+    pub fn object(&self, inst_id: u32) -> Option<Object<'_>> {
+        if self.instances.is_empty() {
+            let mesh = self.meshes.get(inst_id as usize)?;
+            return Some(Object { mesh, placement: &Placement::IDENTITY });
+        }
+        let inst = self.instances.get(inst_id as usize)?;
+        Some(Object { mesh: self.meshes.get(inst.mesh)?, placement: &inst.placement })
+    }
+
+    /// The mesh index of instance `inst_id`.
+    pub fn mesh_index(&self, inst_id: u32) -> Option<u32> {
+        if self.instances.is_empty() {
+            return ((inst_id as usize) < self.meshes.len()).then_some(inst_id);
+        }
+        self.instances.get(inst_id as usize).map(|i| i.mesh as u32)
     }
 
     /// The geometry the accelerators build from (geometry id = mesh index).
     pub fn triangle_meshes(&self) -> Vec<TriangleMesh<'_>> {
         self.meshes.iter().map(Mesh::triangle_mesh).collect()
+    }
+
+    /// The instances the accelerators build from (instance id = index); identity
+    /// placements of every mesh for a flat scene.
+    pub fn mesh_instances(&self) -> Vec<MeshInstance> {
+        if self.instances.is_empty() {
+            return (0..self.meshes.len())
+                .map(|m| Instance { mesh: m, placement: Placement::IDENTITY }.accel())
+                .collect();
+        }
+        self.instances.iter().map(Instance::accel).collect()
+    }
+
+    /// Builds an accelerator over `meshes` + `instances` with `build`, a backend's
+    /// `build_instanced` (the borrowed views live only for the call).
+    pub fn with_instanced<T>(&self, build: impl FnOnce(InstancedScene<'_>) -> T) -> T {
+        let meshes = self.triangle_meshes();
+        let instances = self.mesh_instances();
+        build(InstancedScene { meshes: &meshes, instances: &instances })
     }
 
     /// The file camera chosen by `selector`: an index into [`Scene::cameras`] or a

@@ -13,8 +13,12 @@
 //! - [`packet`]: group traversal of up to 16 coherent rays.
 //! - [`simd`]: run-time choice of kernel set ([`simd::Isa`]) and the entry points;
 //!   `simd::avx2` and `simd::avx512` hold the intrinsics, the backend's only `unsafe`.
+//! - [`InstancedBvh`] (`instanced`): the two-level structure for instanced scenes: one
+//!   flat tree per mesh in object space, a top-level tree over instance boxes, rays
+//!   mapped into object space per instance.
 //!
-//! Imports point one way: node, triangle, lanes <- kernels <- traverse <- packet <- simd.
+//! Imports point one way: node, triangle, lanes <- kernels <- traverse <- packet <- simd
+//! <- instanced.
 //!
 //! Ties between triangles at exactly the same `t` (shared edges and vertices) go to the
 //! smaller (geometry id, primitive id): that makes every traversal order, packet width
@@ -24,6 +28,7 @@
 // benches/bvh.rs check kernels and layouts against the scalar reference. Users see `Bvh`.
 #[doc(hidden)]
 pub mod build;
+mod instanced;
 #[doc(hidden)]
 pub mod kernels;
 #[doc(hidden)]
@@ -39,8 +44,11 @@ pub mod traverse;
 #[doc(hidden)]
 pub mod triangle;
 
-use super::{validate_meshes, Accel, AccelError, AccelStats, TriangleMesh, MAX_PACKET};
+use super::{
+    validate_meshes, Accel, AccelError, AccelStats, InstancedScene, TriangleMesh, MAX_PACKET,
+};
 use crate::ray::{Hit, HitBlock, Ray, RayBlock, BLOCK_LANES};
+pub use instanced::InstancedBvh;
 use node::Node8;
 use simd::Isa;
 use traverse::Tree;
@@ -54,6 +62,16 @@ pub struct Bvh {
     offsets: Vec<u32>,
     isa: Isa,
     stats: AccelStats,
+}
+
+/// The BVH for `scene`: one flat [`Bvh`] over world-space meshes when the scene is flat
+/// ([`super::instance::is_flat`]; the faster case), else the two-level [`InstancedBvh`].
+pub fn build_scene(scene: InstancedScene<'_>) -> Result<Box<dyn Accel>, AccelError> {
+    if super::instance::is_flat(scene.meshes, scene.instances) {
+        Ok(Box::new(Bvh::build(scene.meshes)?))
+    } else {
+        Ok(Box::new(InstancedBvh::build(scene)?))
+    }
 }
 
 impl Bvh {
@@ -74,6 +92,7 @@ impl Bvh {
         let stats = AccelStats {
             backend: "bvh",
             triangles: acc as usize,
+            instances: 0,
             build_seconds: start.elapsed().as_secs_f64(),
             memory_bytes,
             sah_cost: Some(built.sah_cost),
@@ -115,6 +134,7 @@ impl Bvh {
         Some(Hit {
             t: b.t,
             geom_id: g as u32,
+            inst_id: g as u32,
             prim_id: b.id - self.offsets[g],
             u: b.u,
             v: b.v,

@@ -1,12 +1,40 @@
-//! `EXT_mesh_gpu_instancing`: a node's mesh drawn once per instance, each instance
-//! placed by its own TRANSLATION / ROTATION / SCALE (applied as T * R * S, then the
-//! node's world transform, as the extension's specification defines).
+//! Which meshes are instanced: `EXT_mesh_gpu_instancing` (a node's mesh drawn once per
+//! instance, each placed by its own TRANSLATION / ROTATION / SCALE, applied as T * R * S
+//! and then the node's world transform, as the extension's specification defines) and
+//! meshes that several nodes of the scene reference with the same morph weights. Such a
+//! mesh is built once in object space and placed by one [`crate::scene::Instance`] per
+//! draw; the loader's caller decides nothing else.
 
 use super::accessor::{AccessorSource, Semantic};
 use super::error::{Diag, SceneError};
 use glam::{Mat4, Quat, Vec3};
 use gltf::json::Root;
 use serde_json::Value;
+
+/// A mesh as built: glTF mesh index and the morph weights applied (as bits).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct MeshKey {
+    /// `meshes[mesh]`.
+    pub mesh: usize,
+    /// `f32::to_bits` of each morph weight.
+    pub weights: Vec<u32>,
+}
+
+/// The meshes (with their morph weights, `weights(node)`) that two or more unskinned
+/// `placed` nodes draw.
+pub(crate) fn shared_meshes(
+    root: &Root,
+    placed: &[super::nodes::Placed],
+    weights: impl Fn(usize) -> Vec<u32>,
+) -> std::collections::HashSet<MeshKey> {
+    let mut seen = std::collections::HashMap::<MeshKey, usize>::new();
+    for p in placed {
+        let Some(node) = root.nodes.get(p.node) else { continue };
+        let (Some(m), None) = (node.mesh, node.skin) else { continue };
+        *seen.entry(MeshKey { mesh: m.value(), weights: weights(p.node) }).or_default() += 1;
+    }
+    seen.into_iter().filter(|(_, n)| *n > 1).map(|(k, _)| k).collect()
+}
 
 /// Extension name.
 pub(crate) const EXTENSION: &str = "EXT_mesh_gpu_instancing";

@@ -8,7 +8,9 @@
 //! - `container`: GLB chunks or plain JSON, version and required extensions;
 //! - `uri` and `buffers`: `data:` URIs, percent-decoded relative files, buffer views;
 //! - `accessor`: every component type, normalisation, stride and sparse accessors;
-//! - `nodes`, `topology`, `geometry`, `tangents`: world-space triangle meshes;
+//! - `nodes`, `topology`, `geometry`, `tangents`: triangle meshes, in world space when
+//!   drawn once, else once in object space plus instances (`instancing`: meshes
+//!   referenced by several nodes, EXT_mesh_gpu_instancing);
 //! - `materials`, `images`, `srgb`: PBR materials and their decoded textures;
 //! - `cameras`, `lights`: the rest of the scene.
 
@@ -37,7 +39,7 @@ mod uri;
 pub use animation::AnimationInfo;
 pub use error::SceneError;
 
-use super::{Aabb, Material, Scene};
+use super::{Aabb, Instance, Material, Mesh, Placement, Scene};
 use accessor::AccessorSource;
 use animation::Pose;
 use error::Diag;
@@ -96,6 +98,11 @@ pub struct LoadOptions {
     /// (refused by default, so a downloaded scene cannot read arbitrary files; absolute
     /// paths and remote schemes are refused either way).
     pub allow_outside_uris: bool,
+    /// Keep meshes drawn more than once (several nodes, EXT_mesh_gpu_instancing) once in
+    /// object space with one instance per draw (default); `false` expands every draw
+    /// into its own world-space copy (memory grows with the instances; the reference the
+    /// instanced path is tested against).
+    pub instancing: bool,
 }
 
 impl Default for LoadOptions {
@@ -108,6 +115,7 @@ impl Default for LoadOptions {
             time: 0.0,
             animation: None,
             allow_outside_uris: false,
+            instancing: true,
         }
     }
 }
@@ -287,6 +295,18 @@ fn build_posed(
     let mut stats = GeometryStats::default();
     let mut default_material = None;
     let mut meshes = Vec::new();
+    let mut instances = Vec::new();
+    // Meshes drawn more than once are built once in object space and instanced; the
+    // key includes the morph weights, which change the geometry (skinned nodes, posed
+    // per node, are always built in world space).
+    let shared = instancing::shared_meshes(root, &placed, |node| {
+        let mesh = root.nodes[node].mesh.and_then(|m| root.meshes.get(m.value()));
+        mesh.map_or_else(Vec::new, |mesh| {
+            morph_weights(root, pose, node, mesh).iter().map(|w| w.to_bits()).collect()
+        })
+    });
+    let mut built: std::collections::HashMap<instancing::MeshKey, Vec<usize>> =
+        std::collections::HashMap::new();
     for p in &placed {
         let node = &root.nodes[p.node];
         let Some(m) = node.mesh.map(|m| m.value()) else { continue };
@@ -313,6 +333,25 @@ fn build_posed(
             None => None,
         };
         let weights = morph_weights(root, pose, p.node, gltf_mesh);
+        let key =
+            instancing::MeshKey { mesh: m, weights: weights.iter().map(|w| w.to_bits()).collect() };
+        let instanced = options.instancing
+            && node.skin.is_none()
+            && (copies.is_some() || shared.contains(&key));
+        // Node-to-world transforms of this node's draws.
+        let worlds: Vec<Mat4> = match &copies {
+            None => vec![p.world],
+            Some(instances) => instances.iter().map(|t| p.world * *t).collect(),
+        };
+        if instanced {
+            if let Some(locals) = built.get(&key) {
+                for &w in &worlds {
+                    instances.extend(locals.iter().map(|&l| Instance::new(l, w)));
+                }
+                continue;
+            }
+        }
+        let mut locals = Vec::new();
         for (k, prim) in gltf_mesh.primitives.iter().enumerate() {
             let material = match prim.material.map(|i| i.value()) {
                 // Compared with the file's count: a default material may follow them.
@@ -334,20 +373,19 @@ fn build_posed(
                 gltf_mesh.name.as_deref().unwrap_or(&format!("meshes[{m}]")),
             );
             let normal_map_set = materials[material].normal_texture.as_ref().map(|t| t.tex_coord);
-            let worlds: Vec<(Mat4, String)> = match &copies {
-                None => vec![(p.world, name)],
-                Some(instances) => instances
-                    .iter()
-                    .enumerate()
-                    .map(|(i, t)| (p.world * *t, format!("{name}#{i}")))
-                    .collect(),
-            };
-            for (world, name) in worlds {
+            // An instanced mesh is built once with the identity (object space), a mesh
+            // drawn once straight in world space (the flat case).
+            let draws: Vec<Mat4> = if instanced { vec![Mat4::IDENTITY] } else { worlds.clone() };
+            for (i, world) in draws.into_iter().enumerate() {
                 let job = PrimitiveJob {
                     mesh: m,
                     primitive: k,
                     world,
-                    name,
+                    name: if worlds.len() > 1 && !instanced {
+                        format!("{name}#{i}")
+                    } else {
+                        name.clone()
+                    },
                     material,
                     normal_map_set,
                     morph_weights: weights,
@@ -355,19 +393,64 @@ fn build_posed(
                 };
                 if let Some(mesh) = geometry::build(src, &job, quantization, &mut stats, diag)? {
                     meshes.push(mesh);
+                    if instanced {
+                        locals.push(meshes.len() - 1);
+                    } else {
+                        instances.push(Instance::new(meshes.len() - 1, Mat4::IDENTITY));
+                    }
                 }
             }
+        }
+        if instanced {
+            for &w in &worlds {
+                instances.extend(locals.iter().map(|&l| Instance::new(l, w)));
+            }
+            built.insert(key, locals);
         }
     }
     report(&stats, diag)?;
 
-    let mut bounds = Aabb::EMPTY;
-    for p in meshes.iter().flat_map(|m| &m.positions) {
-        bounds.grow(*p);
-    }
+    let bounds = instance_bounds(&meshes, &instances);
     let cameras = cameras::cameras(root, &placed, diag)?;
     let lights = lights::lights(root, &placed, diag)?;
-    Ok(Scene { meshes, materials, cameras, lights, bounds, ..Scene::default() })
+    Ok(Scene { meshes, instances, materials, cameras, lights, bounds, ..Scene::default() })
+}
+
+/// Above this many instanced vertices, an instance's bounds are its mesh box's
+/// transformed corners instead of its transformed vertices (looser but O(1)).
+const EXACT_BOUNDS_VERTICES: usize = 1 << 24;
+
+/// World-space bounds of all instances: exact (every vertex placed) unless the scene
+/// places more than [`EXACT_BOUNDS_VERTICES`] vertices.
+fn instance_bounds(meshes: &[Mesh], instances: &[Instance]) -> Aabb {
+    let placed: usize = instances.iter().map(|i| meshes[i.mesh].positions.len()).sum();
+    let local: Vec<Aabb> = meshes
+        .iter()
+        .map(|m| {
+            let mut b = Aabb::EMPTY;
+            m.positions.iter().for_each(|p| b.grow(*p));
+            b
+        })
+        .collect();
+    let mut bounds = Aabb::EMPTY;
+    for inst in instances {
+        let (mesh, pl): (&Mesh, &Placement) = (&meshes[inst.mesh], &inst.placement);
+        let b = local[inst.mesh];
+        if pl.identity || b.is_empty() {
+            if !b.is_empty() {
+                bounds.grow(b.min);
+                bounds.grow(b.max);
+            }
+        } else if placed <= EXACT_BOUNDS_VERTICES {
+            mesh.positions.iter().for_each(|p| bounds.grow(pl.point(*p)));
+        } else {
+            let xf = crate::accel::instance::InstanceXf::new(pl.transform);
+            let (lo, hi) = xf.world_box(b.min, b.max);
+            bounds.grow(lo);
+            bounds.grow(hi);
+        }
+    }
+    bounds
 }
 
 /// One warning per kind of thing dropped while building geometry.

@@ -1,0 +1,105 @@
+//! Instances of a committed scene (`RTC_GEOMETRY_TYPE_INSTANCE`, Embree's
+//! `rtcore_geometry.h` instance calls): the two-level structure's placements.
+//!
+//! An [`InstanceGeometry`] holds the instanced [`CommittedScene`] by `Arc`, so a mesh's
+//! scene lives as long as any instance of it, and Embree reads it in place: the mesh is
+//! stored once however many instances place it. A ray that hits through an instance
+//! reports the top-level geometry id of the instance in `instID[0]` (the wrapper's
+//! [`crate::ray::Hit::inst_id`]), and the instanced geometry's id and primitive in
+//! `geomID`/`primID`; the barycentrics and `t` are those of the object-space ray,
+//! and the geometric normal `Ng` is left in object space.
+
+use super::device::Device;
+use super::error::EmbreeError;
+use super::scene::CommittedScene;
+use super::sys;
+use glam::Mat4;
+use std::sync::Arc;
+
+/// A committed Embree instance geometry placing a committed scene with an affine
+/// transform.
+pub struct InstanceGeometry {
+    raw: sys::RTCGeometry,
+    /// The instanced scene, kept alive while Embree may trace into it.
+    instanced: Arc<CommittedScene>,
+    device: Device,
+}
+
+// SAFETY: the geometry is committed in `new`, before it can be shared, and Embree only
+// reads it afterwards; the instanced scene is itself Send + Sync.
+unsafe impl Send for InstanceGeometry {}
+// SAFETY: as above; `&InstanceGeometry` exposes only reads.
+unsafe impl Sync for InstanceGeometry {}
+
+impl Drop for InstanceGeometry {
+    fn drop(&mut self) {
+        // SAFETY: `raw` came from rtcNewGeometry and this is our only reference. A scene
+        // it is attached to holds its own reference (and is released first, since the
+        // scene owns this value); the instanced scene in `self.instanced` drops after.
+        unsafe { sys::rtcReleaseGeometry(self.raw) };
+    }
+}
+
+impl std::fmt::Debug for InstanceGeometry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("InstanceGeometry")
+            .field("instanced_triangles", &self.instanced.triangle_count())
+            .finish()
+    }
+}
+
+impl InstanceGeometry {
+    /// An instance of `instanced` placed by the object-to-world transform `to_world`
+    /// (affine; its last row is ignored), committed and ready to attach. `instanced`
+    /// must come from `device` (Embree rejects scenes of another device).
+    pub fn new(
+        device: &Device,
+        instanced: Arc<CommittedScene>,
+        to_world: Mat4,
+    ) -> Result<Self, EmbreeError> {
+        if !to_world.is_finite() {
+            return Err(EmbreeError::invalid_argument("instance transform is not finite"));
+        }
+        // SAFETY: the device handle is live for the call.
+        let raw = unsafe { sys::rtcNewGeometry(device.raw(), sys::RTC_GEOMETRY_TYPE_INSTANCE) };
+        device.check("rtcNewGeometry(instance)")?;
+        if raw.is_null() {
+            return Err(EmbreeError::invalid_argument("rtcNewGeometry returned null"));
+        }
+        // From here on Drop releases `raw`, also on the error paths below.
+        let geometry = Self { raw, instanced, device: device.clone() };
+        // 3x4 column-major: the first three columns of the linear part, then the
+        // translation (glam's Mat4 is column-major too).
+        let m = to_world.to_cols_array();
+        let xfm: [f32; 12] =
+            [m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10], m[12], m[13], m[14]];
+        // SAFETY: `raw` is a live instance geometry not yet attached; the instanced scene
+        // is committed and alive (held by `geometry`); `xfm` holds the 12 floats
+        // RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR reads and Embree copies them during the call.
+        unsafe {
+            sys::rtcSetGeometryInstancedScene(raw, geometry.instanced.raw());
+            sys::rtcSetGeometryTransform(
+                raw,
+                0,
+                sys::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                xfm.as_ptr().cast(),
+            );
+            sys::rtcCommitGeometry(raw);
+        }
+        device.check("rtcSetGeometryInstancedScene/rtcSetGeometryTransform")?;
+        Ok(geometry)
+    }
+
+    /// Triangles the instance places (those of the instanced scene).
+    pub fn triangle_count(&self) -> usize {
+        self.instanced.triangle_count()
+    }
+
+    pub(crate) fn raw(&self) -> sys::RTCGeometry {
+        self.raw
+    }
+
+    pub(crate) fn device(&self) -> &Device {
+        &self.device
+    }
+}
