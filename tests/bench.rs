@@ -357,8 +357,15 @@ fn bench_quick_command_prints_a_table_and_writes_json() {
     let rows = report["rows"].as_array().unwrap();
     let per_scene: usize = defaults().iter().map(|&b| strategies(b).len() * 2).sum::<usize>()
         + 2 * usize::from(cfg!(feature = "embree"));
-    assert_eq!(rows.len(), 2 * per_scene);
+    // default, terrain, and the instanced field (traced two-level: no raw-C rows).
+    let embree_c = 2 * usize::from(cfg!(feature = "embree"));
+    assert_eq!(rows.len(), 3 * per_scene - embree_c);
     assert!(rows.iter().any(|r| r["triangles"].as_u64().unwrap() > 150_000));
+    let instanced: Vec<_> =
+        rows.iter().filter(|r| r["scene"].as_str().unwrap().starts_with("instanced-")).collect();
+    for b in defaults() {
+        assert!(instanced.iter().any(|r| r["backend"] == b.name()), "{b:?}: no instancing row");
+    }
 }
 
 #[test]

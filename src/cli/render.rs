@@ -87,6 +87,10 @@ pub struct RenderArgs {
     /// copies instead of tracing them as instances of one stored mesh.
     #[arg(long)]
     pub no_instancing: bool,
+    /// Refuse scenes that draw more triangles than this (instanced triangles count once
+    /// per instance; refused before anything is built).
+    #[arg(long, value_name = "N", default_value_t = satrender::scene::load::DEFAULT_MAX_TRIANGLES)]
+    pub max_triangles: u64,
     /// Texture filter.
     #[arg(long, value_enum, ignore_case = true, default_value_t = FilterKind::Sat)]
     pub filter: FilterKind,
@@ -361,6 +365,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         scene: args.scene_name.clone(),
         allow_outside_uris: args.allow_outside_uris,
         instancing: !args.no_instancing,
+        max_triangles: args.max_triangles,
         time: args.time,
         animation: args.animation.clone(),
         ..LoadOptions::default()
