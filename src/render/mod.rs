@@ -489,10 +489,14 @@ fn render_tile(
         let mut samples = Vec::with_capacity(n);
         let mut rays: Vec<Ray> = Vec::with_capacity(n * 5);
         let mut hits: Vec<Option<Hit>> = vec![None; n * 5];
+        // Per-pixel buffers, allocated once per tile.
+        let mut sizes = Vec::with_capacity(n);
+        let mut centres: Vec<Ray> = Vec::with_capacity(n);
+        let mut centre_hits: Vec<Option<Hit>> = Vec::with_capacity(n);
         for y in rect.y0..rect.y1 {
             for x in rect.x0..rect.x1 {
                 rays.clear();
-                let mut sizes = Vec::with_capacity(n);
+                sizes.clear();
                 for i in 0..layout.spp() {
                     let s = layout.sample(x, y, i);
                     rays.extend_from_slice(&camera.sub_bundle(s.center, s.size));
@@ -501,16 +505,18 @@ fn render_tile(
                 if centres_only {
                     // One ray per sample: only the centres are traced (16-wide groups);
                     // the corners keep their rays, unhit, for the tangent-plane footprint.
-                    let centres: Vec<Ray> = rays.iter().step_by(5).copied().collect();
-                    let mut centre_hits = vec![None; centres.len()];
+                    centres.clear();
+                    centres.extend(rays.iter().step_by(5).copied());
+                    centre_hits.clear();
+                    centre_hits.resize(centres.len(), None);
                     ctx.accel.intersect_packets(
                         &centres,
                         &mut centre_hits,
                         crate::accel::MAX_PACKET,
                     );
                     hits.fill(None);
-                    for (i, h) in centre_hits.into_iter().enumerate() {
-                        hits[5 * i] = h;
+                    for (i, h) in centre_hits.iter().enumerate() {
+                        hits[5 * i] = *h;
                     }
                     totals.camera_rays += centres.len() as u64;
                 } else {

@@ -22,7 +22,7 @@
 
 use super::slices::{slice_count, slice_quad_into, Jacobian, Slice, MAX_SLICES};
 use super::{Filter, TexelFootprint};
-use crate::texture::sat::SummedAreaTable;
+use crate::texture::sat::{ResolvedBox, SummedAreaTable};
 use crate::texture::WrapMode;
 use glam::DVec2;
 
@@ -108,6 +108,10 @@ pub struct BoxSet {
     boxes: [TexelBox; MAX_SLICES],
     weights: [f64; MAX_SLICES],
     len: usize,
+    /// The boxes resolved for a table size and wrap modes (the same for every texture
+    /// of that size), and for which.
+    resolved: [ResolvedBox; MAX_SLICES],
+    resolved_for: Option<(u32, u32, WrapMode, WrapMode)>,
     /// Scratch for the slicer.
     slices: [Slice; MAX_SLICES],
 }
@@ -119,6 +123,8 @@ impl Default for BoxSet {
             boxes: [empty; MAX_SLICES],
             weights: [0.0; MAX_SLICES],
             len: 0,
+            resolved: [ResolvedBox::EMPTY; MAX_SLICES],
+            resolved_for: None,
             slices: [Slice::EMPTY; MAX_SLICES],
         }
     }
@@ -142,6 +148,7 @@ impl BoxSet {
 
     /// The boxes of `fp` as [`texel_boxes`] describes them.
     pub fn fill(&mut self, fp: &TexelFootprint, min_side: f64, max_boxes: usize) {
+        self.resolved_for = None;
         if let Some(s) = slicing(fp, min_side, max_boxes) {
             if self.fill_sliced(fp, s, min_side) {
                 return;
@@ -251,16 +258,23 @@ impl SatFilter {
 }
 
 impl SatFilter {
-    /// The weighted average of the table over `set`'s boxes.
-    fn average(&self, set: &BoxSet) -> [f32; 4] {
+    /// The weighted average of the table over `set`'s boxes, resolving them for this
+    /// table's size and modes unless they already are.
+    fn average(&self, set: &mut BoxSet) -> [f32; 4] {
         let (ws, wt) = self.wrap;
-        let query = |b: &TexelBox| self.sat.box_average(b.min.x, b.min.y, b.max.x, b.max.y, ws, wt);
+        let key = Some((self.sat.width(), self.sat.height(), ws, wt));
+        if set.resolved_for != key {
+            for (r, b) in set.resolved.iter_mut().zip(&set.boxes[..set.len]) {
+                *r = self.sat.resolve([b.min.x, b.min.y, b.max.x, b.max.y], ws, wt);
+            }
+            set.resolved_for = key;
+        }
         if set.len == 1 {
-            return query(&set.boxes[0]).map(|x| x as f32);
+            return self.sat.resolved_average(&set.resolved[0]).map(|x| x as f32);
         }
         let mut sum = [0.0f64; 4];
-        for (b, w) in set.iter() {
-            for (s, x) in sum.iter_mut().zip(query(b)) {
+        for (r, &w) in set.resolved[..set.len].iter().zip(&set.weights[..set.len]) {
+            for (s, x) in sum.iter_mut().zip(self.sat.resolved_average(r)) {
                 *s += w * x;
             }
         }
@@ -283,7 +297,7 @@ impl Filter for SatFilter {
         if !set.fill_sliced(fp, s, 1.0) {
             set.single(fp, 1.0);
         }
-        self.average(&set)
+        self.average(&mut set)
     }
 
     fn filter_cached(&self, fp: &TexelFootprint, cache: &mut LookupCache) -> [f32; 4] {
@@ -292,7 +306,7 @@ impl Filter for SatFilter {
             cache.set.fill(fp, 1.0, self.max_boxes);
             cache.key = key;
         }
-        self.average(&cache.set)
+        self.average(&mut cache.set)
     }
 
     fn bytes_per_texel(&self) -> f64 {

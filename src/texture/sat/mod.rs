@@ -67,6 +67,26 @@ enum Table {
     F64(Vec<f64>),
 }
 
+/// A box resolved against a table's size and wrap modes: the fast path's cuts, or the
+/// general path ([`SummedAreaTable::resolve`]). The resolution depends only on the size
+/// and the modes, so one serves every table of that size (a material's textures are
+/// mostly one size): [`SummedAreaTable::resolved_average`] reuses it, and resolves
+/// afresh for a table of another size or other modes.
+#[derive(Clone, Copy, Debug)]
+pub struct ResolvedBox {
+    /// `[x0, y0, x1, y1]`.
+    b: [f64; 4],
+    size: (u32, u32),
+    wrap: (WrapMode, WrapMode),
+    cuts: Option<(Cuts, Cuts)>,
+}
+
+impl ResolvedBox {
+    /// A placeholder for unused slots (resolved for no table).
+    pub const EMPTY: Self =
+        Self { b: [0.0; 4], size: (0, 0), wrap: (WrapMode::Repeat, WrapMode::Repeat), cuts: None };
+}
+
 /// A summed-area table over the used channels of one image (channels interleaved).
 #[derive(Clone, Debug)]
 pub struct SummedAreaTable {
@@ -303,26 +323,42 @@ impl SummedAreaTable {
         wrap_s: WrapMode,
         wrap_t: WrapMode,
     ) -> [f64; 4] {
+        self.average_of(&self.resolve([x0, y0, x1, y1], wrap_s, wrap_t))
+    }
+
+    /// The box `[x0, y0, x1, y1]` resolved against this table's size under the modes.
+    pub fn resolve(&self, b: [f64; 4], wrap_s: WrapMode, wrap_t: WrapMode) -> ResolvedBox {
+        let [x0, y0, x1, y1] = b;
+        let cx = cuts::axis(x0, x1, self.width, self.wf, self.inv_w, wrap_s);
+        let cy = cuts::axis(y0, y1, self.height, self.hf, self.inv_h, wrap_t);
+        ResolvedBox { b, size: (self.width, self.height), wrap: (wrap_s, wrap_t), cuts: cx.zip(cy) }
+    }
+
+    /// [`SummedAreaTable::box_average`] of a resolved box under the modes it was
+    /// resolved with (resolved afresh when it was resolved for another size).
+    pub fn resolved_average(&self, r: &ResolvedBox) -> [f64; 4] {
+        if r.size != (self.width, self.height) {
+            let [x0, y0, x1, y1] = r.b;
+            return self.box_average(x0, y0, x1, y1, r.wrap.0, r.wrap.1);
+        }
+        self.average_of(r)
+    }
+
+    fn average_of(&self, r: &ResolvedBox) -> [f64; 4] {
         match self.channels {
             0 => [0.0; 4],
-            1 => self.average::<1>([x0, y0, x1, y1], wrap_s, wrap_t),
-            2 => self.average::<2>([x0, y0, x1, y1], wrap_s, wrap_t),
-            3 => self.average::<3>([x0, y0, x1, y1], wrap_s, wrap_t),
-            _ => self.average::<4>([x0, y0, x1, y1], wrap_s, wrap_t),
+            1 => self.average::<1>(r),
+            2 => self.average::<2>(r),
+            3 => self.average::<3>(r),
+            _ => self.average::<4>(r),
         }
     }
 
-    fn average<const C: usize>(&self, b: [f64; 4], ws: WrapMode, wt: WrapMode) -> [f64; 4] {
-        let [x0, y0, x1, y1] = b;
-        let fast = cuts::axis(x0, x1, self.width, self.wf, self.inv_w, ws).zip(cuts::axis(
-            y0,
-            y1,
-            self.height,
-            self.hf,
-            self.inv_h,
-            wt,
-        ));
-        let (sum, extent) = match fast {
+    /// The average over a box resolved for this table's size.
+    fn average<const C: usize>(&self, r: &ResolvedBox) -> [f64; 4] {
+        let [x0, y0, x1, y1] = r.b;
+        let (ws, wt) = r.wrap;
+        let (sum, extent) = match r.cuts {
             Some((cx, cy)) => (self.fast::<C>(&cx, &cy), cx.extent * cy.extent),
             None => {
                 let tx = AxisTerms::new(x0, x1, self.width, ws);
