@@ -453,6 +453,47 @@ mod tests {
     }
 
     #[test]
+    fn instanced_hits_name_mesh_and_instance_with_world_normals() {
+        use crate::accel::brute::BruteForce;
+        use glam::Quat;
+        let (low, idx, high) = two_quads();
+        let meshes = [
+            TriangleMesh { positions: &low, indices: &idx },
+            TriangleMesh { positions: &high, indices: &idx },
+        ];
+        let mirror = Mat4::from_scale_rotation_translation(
+            Vec3::new(-1.5, 1.0, 0.5),
+            Quat::from_rotation_y(0.4),
+            Vec3::new(3.0, 0.0, 0.0),
+        );
+        let instances = [
+            MeshInstance { mesh: 1, transform: Mat4::IDENTITY },
+            MeshInstance { mesh: 0, transform: Mat4::from_translation(Vec3::new(-3.0, 0.0, 0.0)) },
+            MeshInstance { mesh: 0, transform: mirror },
+        ];
+        let scene = InstancedScene { meshes: &meshes, instances: &instances };
+        let acc = EmbreeAccel::build_instanced(scene).unwrap();
+        let brute = BruteForce::build_instanced(scene).unwrap();
+        assert!(acc.is_two_level());
+        assert_eq!((acc.stats().triangles, acc.stats().instances), (6, 3));
+        let mut seen = [0; 3];
+        for k in 0..300 {
+            let x = -4.0 + 8.0 * (k as f32 + 0.37) / 300.0;
+            let ray = Ray::new(Vec3::new(x, 0.43, 4.0), Vec3::new(0.05, 0.01, -1.0));
+            let (a, b) = (acc.intersect(&ray), brute.intersect(&ray));
+            assert_eq!(a.map(|h| (h.geom_id, h.inst_id)), b.map(|h| (h.geom_id, h.inst_id)));
+            if let (Some(a), Some(b)) = (a, b) {
+                seen[a.inst_id as usize] += 1;
+                assert!(
+                    (a.t - b.t).abs() < 1e-5 * b.t && (a.ng - b.ng).length() < 1e-4,
+                    "{a:?} {b:?}"
+                );
+            }
+        }
+        assert!(seen.iter().all(|&n| n > 10), "{seen:?}");
+    }
+
+    #[test]
     fn bad_index_is_an_accel_error() {
         let pos = [Vec3::ZERO, Vec3::X, Vec3::Y];
         let err = EmbreeAccel::build(&[TriangleMesh { positions: &pos, indices: &[[0, 1, 9]] }])

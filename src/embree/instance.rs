@@ -103,3 +103,55 @@ impl InstanceGeometry {
         &self.device
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::embree::{Scene, SceneOptions, TriangleGeometry};
+    use crate::ray::Ray;
+    use glam::{Quat, Vec3};
+
+    /// Two instances of one committed triangle: hits report the instance's top-level id
+    /// in `inst_id`, the instanced geometry and primitive, the object-space `t` and
+    /// barycentrics (equal to the world ray's), and `Ng` in object space.
+    #[test]
+    fn hits_through_instances_name_the_instance() {
+        let d = Device::new().unwrap();
+        let mut bottom = Scene::new(&d, SceneOptions::default()).unwrap();
+        let tri = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        bottom.attach(TriangleGeometry::new(&d, &tri, &[[0, 1, 2]]).unwrap()).unwrap();
+        let bottom = Arc::new(bottom.commit().unwrap());
+        let mut top = Scene::new(&d, SceneOptions::default()).unwrap();
+        let shift = Mat4::from_translation(Vec3::new(5.0, 0.0, 0.0));
+        let turn = Mat4::from_scale_rotation_translation(
+            Vec3::new(-2.0, 2.0, 2.0),
+            Quat::from_rotation_z(0.5),
+            Vec3::new(-5.0, 0.0, 0.0),
+        );
+        for m in [shift, turn] {
+            let inst = InstanceGeometry::new(&d, Arc::clone(&bottom), m).unwrap();
+            assert_eq!(inst.triangle_count(), 1);
+            top.attach_instance(inst).unwrap();
+        }
+        let top = top.commit().unwrap();
+        assert_eq!(top.triangle_count(), 2);
+        for (k, m) in [shift, turn].iter().enumerate() {
+            let (u, v) = (0.25, 0.5);
+            let p = m.transform_point3(tri[0] * (1.0 - u - v) + tri[1] * u + tri[2] * v);
+            let ray = Ray::new(p + Vec3::new(0.0, 0.0, 3.0), Vec3::new(0.0, 0.0, -1.5));
+            let hit = top.intersect(&ray, false).expect("instance hit");
+            assert_eq!((hit.inst_id, hit.geom_id, hit.prim_id), (k as u32, 0, 0));
+            assert!((hit.t - 2.0).abs() < 1e-5, "{hit:?}");
+            assert!((hit.u - u).abs() < 1e-5 && (hit.v - v).abs() < 1e-5, "{hit:?}");
+            assert!((hit.ng.normalize() - Vec3::Z).length() < 1e-5, "object-space Ng: {hit:?}");
+        }
+    }
+
+    #[test]
+    fn non_finite_transforms_are_refused() {
+        let d = Device::new().unwrap();
+        let s = Arc::new(Scene::new(&d, SceneOptions::default()).unwrap().commit().unwrap());
+        let bad = Mat4::from_translation(Vec3::new(f32::NAN, 0.0, 0.0));
+        assert!(InstanceGeometry::new(&d, s, bad).is_err());
+    }
+}
