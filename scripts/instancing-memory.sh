@@ -4,7 +4,10 @@
 # mesh placed once plus the N instance transforms (40 bytes of TRS each in the file):
 #   ratio = RSS(N instances) / (RSS(1 instance) + N * 40 B)        (target: <= 1.2)
 # for each backend, and, for contrast, the expansion (`--no-instancing`) at a smaller N.
-# Peak RSS is GNU time's "Maximum resident set size" of the whole process.
+# Peak RSS is GNU time's "Maximum resident set size" of the whole process. Rows with
+# `--aa off` isolate the scene and accelerator (what instancing changes); rows with the
+# default adaptive antialiasing also count its refinement buffers, which grow with the
+# number of edge pixels (a field of N small objects has far more than one big one).
 # Usage: scripts/instancing-memory.sh [path/to/satrender] [N] [RINGS]
 #   default: target/release/satrender, N = 10000, RINGS = 256 (mesh of 2*RINGS*2*RINGS
 #   triangles, minus the poles: 261,120 for 256).
@@ -81,24 +84,29 @@ EOF
 # Peak RSS in KiB of rendering $1 with the remaining flags.
 rss() {
   local scene=$1; shift
-  /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" render "$scene" -o "$tmp/out.exr" --width 160 -q "$@" >/dev/null
+  /usr/bin/time -f "%M" -o "$tmp/rss" "$bin" render "$scene" -o "$tmp/out.exr" --width 160 -q \
+    --max-triangles 1000000000000 "$@" >/dev/null
   cat "$tmp/rss"
 }
 
 gen "$tmp/one.glb" 1
 gen "$tmp/many.glb" "$n"
-small=$(( n / 50 > 1 ? n / 50 : 2 ))
+# The expansion holds every copy: keep it near 2 M triangles (the mesh has ~4 RINGS^2).
+small=$(( 2000000 / (4 * rings * rings) ))
+small=$(( small < 2 ? 2 : (small > n / 10 ? n / 10 : small) ))
 gen "$tmp/small.glb" "$small"
-"$bin" info "$tmp/many.glb" | grep -E "triangles|instances"
+"$bin" info "$tmp/one.glb" | grep -E "^triangles"
 echo "mesh: $rings rings; N = $n instances; renders 160 px wide"
-echo "| backend | RSS 1 instance (KiB) | RSS $n instances (KiB) | ratio to 1 + transforms | RSS $small instanced | RSS $small expanded |"
-echo "| --- | --- | --- | --- | --- | --- |"
+echo "| backend | aa | RSS 1 instance (KiB) | RSS $n instances (KiB) | ratio to 1 + transforms | RSS $small instanced | RSS $small expanded |"
+echo "| --- | --- | --- | --- | --- | --- | --- |"
 for b in embree bvh; do
-  "$bin" render --help | grep -q -- "--backend" || continue
-  one=$(rss "$tmp/one.glb" --backend "$b")
-  many=$(rss "$tmp/many.glb" --backend "$b")
-  si=$(rss "$tmp/small.glb" --backend "$b")
-  se=$(rss "$tmp/small.glb" --backend "$b" --no-instancing)
-  ratio=$(python3 -c "print(f'{$many / ($one + $n * 40 / 1024):.3f}')")
-  echo "| $b | $one | $many | $ratio | $si | $se |"
+  "$bin" render --help | grep -q "embree" || [ "$b" = bvh ] || continue
+  for aa in off adaptive; do
+    one=$(rss "$tmp/one.glb" --backend "$b" --aa "$aa")
+    many=$(rss "$tmp/many.glb" --backend "$b" --aa "$aa")
+    si=$(rss "$tmp/small.glb" --backend "$b" --aa "$aa")
+    se=$(rss "$tmp/small.glb" --backend "$b" --aa "$aa" --no-instancing)
+    ratio=$(python3 -c "print(f'{$many / ($one + $n * 40 / 1024):.3f}')")
+    echo "| $b | $aa | $one | $many | $ratio | $si | $se |"
+  done
 done

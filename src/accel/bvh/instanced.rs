@@ -127,7 +127,8 @@ impl InstancedBvh {
             return;
         }
         let inv = ray.dir.recip();
-        let mut stack: Vec<(u32, f32)> = Vec::with_capacity(32);
+        // The flat traversal's inline stack: no allocation per ray.
+        let mut stack = super::traverse::Stack::new((0u32, 0f32));
         let mut cur = 0u32;
         loop {
             let n = &self.top[cur as usize];

@@ -25,7 +25,7 @@ pub(crate) const SUPPORTED: &[(&str, &str)] = &[
     ),
     (
         "EXT_mesh_gpu_instancing",
-        "every instance's TRANSLATION/ROTATION/SCALE is applied (instances are expanded into copies)",
+        "every instance's TRANSLATION/ROTATION/SCALE is applied (the mesh is stored once and traced through instances)",
     ),
 ];
 
