@@ -454,11 +454,13 @@ fn render_loaded(
     say(
         1,
         &format!(
-            "loaded {} in {:.2} s: {} meshes, {} triangles, {} textures, {} cameras, {} lights",
+            "loaded {} in {:.2} s: {} meshes in {} instances, {} triangles drawn ({} stored), {} textures, {} cameras, {} lights",
             scene.source,
             load_seconds,
             scene.meshes.len(),
+            scene.instance_count(),
             scene.triangle_count(),
+            scene.stored_triangle_count(),
             scene.textures.len(),
             scene.cameras.len(),
             scene.lights.len()
