@@ -73,8 +73,9 @@ echo "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
 for scene in "${scenes[@]}"; do
     s=$(basename "$scene" .glb)
     ref_time=$(render "$s-ref" "$scene" --filter nearest --spp "$ref_spp" --seed 7 --aov Z,N)
-    configs=("default (sat, --aa adaptive):" "sat --aa off:--filter sat --aa off"
-        "sat --aa off --specular-aa:--filter sat --aa off --specular-aa"
+    configs=("default (sat, --aa adaptive, specular AA):" "default --no-specular-aa:--no-specular-aa"
+        "sat --aa off:--filter sat --aa off"
+        "sat --aa off --no-specular-aa:--filter sat --aa off --no-specular-aa"
         "ewa --aa off:--filter ewa --aa off" "trilinear --aa off:--filter trilinear --aa off"
         "bilinear --aa off:--filter bilinear --aa off" "nearest --aa off:--filter nearest --aa off"
         "nearest-4spp:--filter nearest --spp 4" "nearest-16spp:--filter nearest --spp 16"

@@ -20,10 +20,10 @@ use crate::scene::Scene;
 use crate::texture::FilterKind;
 use std::time::Instant;
 
-/// The settings of a default `satrender render` (one bundle per pixel, shadows, the
-/// sky, specular antialiasing on, adaptive refinement off).
+/// The settings of a default `satrender render` (one bundle per pixel with adaptive
+/// edge refinement, shadows, the sky, specular antialiasing).
 pub fn default_render_settings() -> RenderSettings {
-    RenderSettings { specular_aa: true, ..RenderSettings::default() }
+    RenderSettings::default()
 }
 
 /// Name of `filter` in rows (as on the command line).

@@ -135,13 +135,13 @@ pub struct RenderArgs {
     /// Levels of 2x2 subdivision for --aa adaptive (2: up to 4x4 sub-pixels).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(0..=MAX_AA_DEPTH as i64))]
     pub aa_depth: u32,
-    /// Specular antialiasing: GGX roughness widened by the normal variation inside the
-    /// footprint (never applied with --filter nearest). Off by default: against a
-    /// supersampled reference it costs more accuracy than it gains (see
-    /// shading::specular_aa).
+    /// Specular antialiasing (the default): punctual highlights take the lower envelope
+    /// of the GGX lobe and the lobe widened by the normal variation inside the
+    /// footprint, so a sub-pixel highlight cannot light a whole pixel (never applied
+    /// with --filter nearest; see shading::specular_aa).
     #[arg(long, overrides_with = "no_specular_aa")]
     pub specular_aa: bool,
-    /// Turn specular antialiasing off (the default).
+    /// Turn specular antialiasing off (for comparison).
     #[arg(long, overrides_with = "specular_aa")]
     pub no_specular_aa: bool,
     /// What rays that hit nothing see; colour is premultiplied, so sky and black are
@@ -532,7 +532,7 @@ fn render_loaded(
         max_depth: args.max_depth,
         lambertian_dielectrics: args.lambertian_dielectrics,
         env_sampling: !args.no_env_sampling,
-        specular_aa: args.specular_aa && !args.no_specular_aa,
+        specular_aa: !args.no_specular_aa,
         // The film keeps AOVs only when some are written.
         aovs: !aovs.is_empty(),
         tile_size: 16,

@@ -136,7 +136,7 @@ impl Default for RenderSettings {
             aa: AaMode::default(),
             shadows: true,
             background: Background::Sky,
-            specular_aa: false,
+            specular_aa: true,
             integrator: IntegratorKind::Direct,
             max_depth: crate::integrator::DEFAULT_MAX_DEPTH,
             lambertian_dielectrics: false,

@@ -265,15 +265,16 @@ impl ShadeContext<'_> {
             let clock = profile::start(self.profile);
             let fps = self.footprints(&rays, &hits, &sp, spread, material);
             let clock = profile::lap(clock, &mut counters.times.footprint_ns);
-            let mut params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
+            let params = evaluate(material, sp.color, |t| self.lookup(&fps, t));
             let clock = profile::lap(clock, &mut counters.times.filter_ns);
-            if self.specular_aa {
-                params.roughness = self.widened_roughness(&hits, mesh, material, &sp, &params);
-            }
+            let wide = self
+                .specular_aa
+                .then(|| self.widened_roughness(&hits, mesh, material, &sp, &params));
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
                 let (color, normal) = self.radiance(
-                    mesh, material, &sp, &params, &rays[0], hit.t, front, spread, sampler, counters,
+                    mesh, material, &sp, &params, wide, &rays[0], hit.t, front, spread, sampler,
+                    counters,
                 );
                 profile::lap(clock, &mut counters.times.shade_ns);
                 rgb += trans * cover * color;
@@ -380,6 +381,7 @@ impl ShadeContext<'_> {
         material: &Material,
         sp: &SurfacePoint,
         params: &crate::shading::SurfaceParams,
+        wide: Option<f32>,
         ray: &Ray,
         t: f32,
         front: bool,
@@ -389,12 +391,15 @@ impl ShadeContext<'_> {
     ) -> (Vec3, Vec3) {
         let v = (-ray.dir).normalize_or(Vec3::Z);
         let (ng, n) = shading_frame(sp, material, params, v, front);
+        let widened = wide.map(|roughness| crate::shading::SurfaceParams { roughness, ..*params });
         if let Some(tracer) = self.tracer {
+            // Sampled light draws directions from the lobe, so the widened lobe is the
+            // one sampled and evaluated (no envelope: it needs one lobe to sample).
             let x = ShadingPoint {
                 position: sp.position,
                 ng,
                 n,
-                brdf: brdf_for(params, tracer.lambertian),
+                brdf: brdf_for(widened.as_ref().unwrap_or(params), tracer.lambertian),
                 curvature: crate::integrator::surface::hit_curvature(mesh, sp.prim_id),
             };
             let dist = t * ray.dir.length();
@@ -413,6 +418,7 @@ impl ShadeContext<'_> {
             return (params.base_color.truncate(), n);
         }
         let brdf = MetalRoughBrdf::for_surface(params);
+        let brdf_wide = widened.as_ref().map(MetalRoughBrdf::for_surface);
         let mut color = params.emissive
             + self.lighting.ambient * params.occlusion * brdf.ambient_albedo(n.dot(v));
         let eps = offset_scale(sp.position);
@@ -423,7 +429,10 @@ impl ShadeContext<'_> {
             if n_l <= 0.0 || ng.dot(l) <= 0.0 {
                 continue;
             }
-            let f = brdf.eval(n, v, l);
+            // Specular antialiasing: the lower envelope of the lobe and its widened
+            // version (the widening bounds a highlight's peak, but its isotropic tails
+            // overestimate scratched or sloped normals).
+            let f = specular_aa::envelope(&brdf, brdf_wide.as_ref(), n, v, l);
             if f == Vec3::ZERO {
                 continue;
             }

@@ -32,18 +32,27 @@
 //! The supersampled reference (`--filter nearest --spp N`) averages nothing and is
 //! therefore never widened (the renderer switches this off for the nearest filter).
 //!
-//! **Off by default** (`--specular-aa` turns it on), because measured against that
-//! reference it makes images worse: widening `alpha^2` keeps a lobe's energy but gives
-//! GGX's long tails to the whole footprint, whereas the true footprint average of a
-//! narrow lobe keeps the narrow lobe's tails; under a bright point light those tails
-//! show. On DamagedHelmet (600x600, `scripts/specular-aa.sh`) the interior tone-mapped
-//! RMSE against `--filter nearest --spp 256` is 0.0077 without it, 0.013 with the
-//! curvature term and 0.035 with the Toksvig term (the visor's scratch normal maps are
-//! lines in normal space, far from Toksvig's isotropic Gaussian); on the bumpy glossy
-//! sphere (`scenes/glossy_sphere.glb`) it changes nothing measurable (0.0178 vs
-//! 0.0179). What it does do is bound the brightest pixel (fireflies of a sub-pixel
-//! highlight).
+//! **The lower envelope.** Replacing the lobe by the widened one makes images worse
+//! against that reference: widening `alpha^2` keeps a lobe's energy but gives GGX's
+//! long tails to the whole footprint, whereas the true footprint average of a narrow
+//! lobe over normals that are *not* an isotropic Gaussian (the helmet visor's scratches
+//! are lines in normal space; smooth bumps are gradients across the pixel) keeps the
+//! narrow lobe's tails. Under a bright point light those tails show (DamagedHelmet
+//! 600x600, interior tone-mapped RMSE against `--filter nearest --spp 256`: 0.0037
+//! without, 0.035 with the replaced lobe). What the widened lobe does get right is the
+//! peak: where the centre normal catches a highlight narrower than the footprint, the
+//! footprint's average is at most the widened lobe's value. So the renderer evaluates
+//! both and takes the smaller, per punctual light and channel
+//! (`min(f(alpha), f(alpha'))`): away from the peak that is the unwidened lobe, at the
+//! peak the widened one. Measured on the same scene and reference: interior 0.00369
+//! (0.00372 without specular antialiasing), whole frame 0.00433 (0.00430), and the
+//! brightest pixel 3623 where the reference's is 3800 (10412 without: a firefly of a
+//! sub-pixel highlight lighting its whole pixel). A heuristic, not a filter: it can only
+//! remove energy, never add the highlights a bumpy surface spreads out. The path
+//! integrator samples one lobe, so there the widened lobe replaces the original.
+//! **On by default**; `--no-specular-aa` turns it off.
 
+use super::MetalRoughBrdf;
 use glam::Vec3;
 
 /// Variance of the pixel filter in pixel units that turns normal derivatives into a
@@ -99,6 +108,20 @@ pub fn widen_roughness(roughness: f32, dn: (Vec3, Vec3), normal_map_length: Opti
     widen_alpha2(r.powi(4), dn, normal_map_length).sqrt().sqrt()
 }
 
+/// A punctual light's BRDF value with specular antialiasing: the lower envelope
+/// `min(f(alpha), f(alpha'))` of the lobe and its widened version `wide`, per channel
+/// (module docs: the widened lobe bounds the peak, the original keeps the tails).
+pub fn envelope(
+    brdf: &MetalRoughBrdf,
+    wide: Option<&MetalRoughBrdf>,
+    n: Vec3,
+    v: Vec3,
+    l: Vec3,
+) -> Vec3 {
+    let f = brdf.eval(n, v, l);
+    wide.map_or(f, |w| f.min(w.eval(n, v, l)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,5 +160,25 @@ mod tests {
         let w = widen_alpha2(0.01, big, Some(l));
         assert!((w - (0.01 + KAPPA + 2.0 * (0.1 / 0.9))).abs() < 1e-5, "{w}");
         assert_eq!(widen_alpha2(0.9, big, Some(0.0)), 1.0);
+    }
+
+    #[test]
+    fn envelope_lowers_the_peak_and_keeps_the_tails() {
+        let narrow = MetalRoughBrdf::new(Vec3::ONE, 1.0, 0.1);
+        let wide = MetalRoughBrdf::new(Vec3::ONE, 1.0, 0.4);
+        let (n, v) = (Vec3::Z, Vec3::new(0.6, 0.0, 0.8));
+        // Mirror direction: the narrow peak is far above the wide lobe's.
+        let mirror = Vec3::new(-0.6, 0.0, 0.8);
+        let peak = envelope(&narrow, Some(&wide), n, v, mirror);
+        assert_eq!(peak, wide.eval(n, v, mirror));
+        assert!(peak.x < 0.1 * narrow.eval(n, v, mirror).x);
+        // 30 degrees off the mirror direction the narrow lobe has fallen below the
+        // wide one's tail: the envelope keeps the narrow value.
+        let off = Vec3::new(-0.1, 0.0, 0.8).normalize();
+        let tail = envelope(&narrow, Some(&wide), n, v, off);
+        assert!(narrow.eval(n, v, off).x < wide.eval(n, v, off).x);
+        assert_eq!(tail, narrow.eval(n, v, off));
+        // Without widening it is the lobe itself.
+        assert_eq!(envelope(&narrow, None, n, v, off), narrow.eval(n, v, off));
     }
 }
