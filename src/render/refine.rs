@@ -65,7 +65,7 @@ pub const DEPTH_JUMP: f32 = 0.02;
 pub const NORMAL_ANGLE_DEG: f32 = 20.0;
 
 /// `cos(NORMAL_ANGLE_DEG)`.
-const NORMAL_COS: f32 = 0.939_692_6;
+pub(crate) const NORMAL_COS: f32 = 0.939_692_6;
 
 /// Why a cell's rays disagree: the first detection criterion that fired (they
 /// are tested in this order, cheapest first).

@@ -310,15 +310,25 @@ impl ShadeContext<'_> {
         sp: &SurfacePoint,
         params: &crate::shading::SurfaceParams,
     ) -> f32 {
+        // Corners on the centre's smooth surface: the same mesh and no crease between
+        // (the refinement's crease test); the others count as missing.
+        let centre_tri = mesh.indices.get(sp.prim_id as usize);
         let corners: [Option<Vec3>; 4] = std::array::from_fn(|k| {
             let h = hits[k + 1].filter(|h| h.geom_id == sp.geom_id)?;
-            interpolate(mesh, &h).map(|c| c.n)
+            let n = interpolate(mesh, &h)?.n;
+            let tri = mesh.indices.get(h.prim_id as usize);
+            let shared =
+                matches!((centre_tri, tri), (Some(a), Some(b)) if b.iter().any(|v| a.contains(v)));
+            (shared || n.dot(sp.n) >= super::refine::NORMAL_COS).then_some(n)
         });
         let dn = specular_aa::bundle_normal_derivatives(sp.n, corners);
         // Toksvig's length is that of the average of the map's own (unit) normals,
-        // before `normalTexture.scale` stretches x and y.
+        // before `normalTexture.scale` stretches x and y. It is trusted only for a
+        // footprint on one smooth surface (all four corners there): a reduced footprint
+        // at a silhouette, seam or crease averages the map over a stretched or clipped
+        // region, and widening there was measured to raise the edge error.
         let s = material.normal_scale;
-        let length = params.normal_ts.map(|t| {
+        let length = params.normal_ts.filter(|_| corners.iter().all(Option::is_some)).map(|t| {
             let unscaled = if s != 0.0 { t * Vec3::new(1.0 / s, 1.0 / s, 1.0) } else { t };
             unscaled.length()
         });
