@@ -292,3 +292,31 @@ fn no_camera_ray_is_traced_twice() {
     // Base grid: (W+1)(H+1) corners and W H centres.
     assert_eq!(stats.camera_rays, ((W + 1) * (H + 1) + W * H) as u64 + stats.refine_rays);
 }
+
+#[test]
+fn refined_pixels_of_sampled_light_follow_the_seed() {
+    // Under the path integrator every leaf draws from a sample sequence; it must come
+    // from `--seed` like the unrefined pixels' (and stay a function of position only,
+    // which the crop test above checks).
+    // A uniform sky, sampled and shadowed: noisy wherever the card occludes it.
+    let s = busy();
+    let acc = BruteForce::build(&s.triangle_meshes()).unwrap();
+    let path = satrender::integrator::IntegratorKind::Path;
+    let mut r = Renderer::new(&s, &acc, FilterKind::Sat);
+    r.set_environment(Some(satrender::environment::Environment::uniform(Vec3::ONE)), path);
+    let run = |seed| {
+        let settings = RenderSettings { seed, integrator: path, ..settings(AaMode::default()) };
+        r.render(&camera(), &settings, &|_| {}).unwrap()
+    };
+    let (a, stats) = run(1);
+    let (b, _) = run(2);
+    let (a2, _) = run(1);
+    assert!(stats.refined_pixels > 10, "{}", stats.refined_pixels);
+    let refined: Vec<(u32, u32)> = (0..H)
+        .flat_map(|y| (0..W).map(move |x| (x, y)))
+        .filter(|&(x, y)| a.get(x, y).unwrap().samples > 1.0)
+        .collect();
+    let differ = refined.iter().filter(|&&(x, y)| a.get(x, y) != b.get(x, y)).count();
+    assert!(differ * 2 > refined.len(), "{differ} of {} refined pixels differ", refined.len());
+    assert!(refined.iter().all(|&(x, y)| a.get(x, y) == a2.get(x, y)), "not deterministic");
+}

@@ -450,7 +450,8 @@ fn render_tile(
             AaMode::Adaptive { depth } => depth,
             AaMode::Off => 0,
         };
-        let mut refiner = (depth > 0).then(|| Refiner::new(ctx, camera, rect, depth));
+        let mut refiner =
+            (depth > 0).then(|| Refiner::new(ctx, camera, rect, depth, settings.seed));
         let mut edges = Vec::new();
         for y in rect.y0..rect.y1 {
             for x in rect.x0..rect.x1 {

@@ -205,6 +205,8 @@ pub struct Refiner<'c, 'a> {
     shades: u64,
     /// Shadow rays of the shadow-edge test (not of shading).
     probes: ShadeCounters,
+    /// The render's `--seed`, mixed into every leaf's sample sequence.
+    seed: u64,
 }
 
 /// A refined pixel's samples `(value, weight)`, weights summing to 1, and the number
@@ -213,8 +215,14 @@ pub type Leaves = (Vec<(SampleValue, f32)>, u32);
 
 impl<'c, 'a> Refiner<'c, 'a> {
     /// A refiner for tile `rect`, refining to `depth` levels (clamped to
-    /// [`MAX_AA_DEPTH`]).
-    pub fn new(ctx: &'c ShadeContext<'a>, camera: &'c Camera, rect: PixelRect, depth: u32) -> Self {
+    /// [`MAX_AA_DEPTH`]); `seed` is the render's sample seed.
+    pub fn new(
+        ctx: &'c ShadeContext<'a>,
+        camera: &'c Camera,
+        rect: PixelRect,
+        depth: u32,
+        seed: u64,
+    ) -> Self {
         let scale = 2u32 << depth.min(MAX_AA_DEPTH);
         let stride = rect.width() * scale + 1;
         let rows = rect.height() * scale + 1;
@@ -229,6 +237,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             rays_traced: 0,
             shades: 0,
             probes: ShadeCounters::default(),
+            seed,
         }
     }
 
@@ -445,17 +454,18 @@ impl<'c, 'a> Refiner<'c, 'a> {
         }
     }
 
-    /// Raster position of tile-local lattice point `(x, y)` (exact: the lattice step is
-    /// a power of two).
-    /// The sample sequence of a leaf, keyed by its centre ray's direction.
+    /// The sample sequence of a leaf, keyed by the render's seed and its centre ray's
+    /// direction (a pure function of the leaf's raster position, so tiles agree).
     fn leaf_sampler(&self, dir: glam::Vec3) -> crate::sampling::PixelSampler {
         crate::sampling::PixelSampler::new(
-            u64::from(dir.z.to_bits()),
+            self.seed ^ (u64::from(dir.z.to_bits()) << 32),
             dir.x.to_bits(),
             dir.y.to_bits(),
         )
     }
 
+    /// Raster position of tile-local lattice point `(x, y)` (exact: the lattice step is
+    /// a power of two).
     fn raster(&self, x: u32, y: u32) -> Vec2 {
         let s = self.scale as f32;
         Vec2::new(self.rect.x0 as f32 + x as f32 / s, self.rect.y0 as f32 + y as f32 / s)
