@@ -19,6 +19,14 @@ use crate::ray::Hit;
 /// vertex ties); more is reported as an error.
 pub const EDGE_TIE_TOLERANCE: f64 = 1e-4;
 
+/// [`EDGE_TIE_TOLERANCE`] for scenes traced through instances: each backend maps rays
+/// into object space with its own rounding (Embree inverts the instance matrix itself),
+/// which moves a far instance's hit by ~1e-4 of a triangle, so rays near an edge pick the
+/// neighbouring triangle of the same instance more often. Measured on the bench's
+/// 10,000-instance field: 64 of 230,400 centre rays (2.8e-4), all on the same instance
+/// one triangle over, `t` equal to 1e-6 relative.
+pub const INSTANCED_TIE_TOLERANCE: f64 = 1e-3;
+
 /// Key of a miss.
 pub const MISS: u64 = u64::MAX;
 

@@ -3,7 +3,7 @@
 //! Every configuration (backend x strategy x thread count) is first traced once
 //! untimed; that pass warms caches and yields the per-pixel results whose checksum
 //! must match the backend's first configuration exactly, and (within
-//! [`EDGE_TIE_TOLERANCE`]) the reference backend's. Then the timed runs go round-robin
+//! [`EDGE_TIE_TOLERANCE`], or [`INSTANCED_TIE_TOLERANCE`] through instances) the reference backend's. Then the timed runs go round-robin
 //! over all configurations, `runs` times (each run tracing the frame often enough to
 //! last [`BenchConfig::min_run_seconds`]): on a shared, noisy machine a slow spell
 //! then hits every configuration alike instead of one, so ratios measured in one run
@@ -12,7 +12,7 @@
 //! backend).
 
 use super::backend::{self, Backend, BuiltAccel};
-use super::checksum::{BundleResults, EDGE_TIE_TOLERANCE};
+use super::checksum::{BundleResults, EDGE_TIE_TOLERANCE, INSTANCED_TIE_TOLERANCE};
 use super::layout::{FrameRays, RayOrder, TileRays};
 use super::render::RenderBench;
 use super::report::{BuildRow, CrossCheck, Row, SceneReport};
@@ -227,7 +227,10 @@ pub fn bench_built(
                 if reference.len() == bi {
                     if let Some((_, first)) = reference.first() {
                         let d = first.disagreement(&results);
-                        let allowed = (EDGE_TIE_TOLERANCE * d.total as f64).floor() as usize;
+                        let two_level = b.stats.instances > 0 || built[0].stats.instances > 0;
+                        let tolerance =
+                            if two_level { INSTANCED_TIE_TOLERANCE } else { EDGE_TIE_TOLERANCE };
+                        let allowed = (tolerance * d.total as f64).floor() as usize;
                         cross_checks.push(CrossCheck {
                             backend: b.name,
                             reference: built[0].name,
