@@ -7,7 +7,7 @@ use glam::{Mat4, Quat, Vec3};
 use satrender::accel::brute::BruteForce;
 use satrender::accel::bvh::InstancedBvh;
 use satrender::accel::{Accel, InstancedScene, MeshInstance, TriangleMesh};
-use satrender::film::Film;
+use satrender::film::{Film, BACKGROUND_DEPTH};
 use satrender::ray::Ray;
 use satrender::render::{build_accel, AaMode, Backend, RenderSettings, Renderer};
 use satrender::scene::{load, LoadOptions, Scene};
@@ -135,10 +135,12 @@ fn simple_instancing_covers_the_frame_as_its_expansion_does() {
     assert_eq!((flat.meshes.len(), flat.triangle_count()), (125, 1500));
     let a = render(&inst, Backend::Bvh, 96, 72);
     let b = render(&flat, Backend::Bvh, 96, 72);
-    let covered = |f: &Film| f.pixels().filter(|p| p.rgba.w > 0.0).count();
+    // Pixels whose surface is geometry, not the (opaque) sky.
+    let covered = |f: &Film| f.pixels().filter(|p| p.surface.depth < BACKGROUND_DEPTH).count();
     let share = covered(&a) as f64 / a.pixels().len() as f64;
     eprintln!("SimpleInstancing covers {:.1}% of the default view", 100.0 * share);
-    assert!(share > 0.3, "{share}");
+    // One box alone (the bug of issue 13) covers a few percent at most; the 125 cover ~25%.
+    assert!(share > 0.15, "{share}");
     assert_eq!(covered(&a), covered(&b));
     assert_close(&a, &b, 2e-3);
 }
@@ -196,7 +198,7 @@ fn a_mirrored_instance_shades_like_its_expanded_copy() {
     for backend in backends {
         let a = render(&inst, backend, 80, 60);
         let b = render(&flat, backend, 80, 60);
-        let covered = a.pixels().filter(|p| p.rgba.w > 0.0).count();
+        let covered = a.pixels().filter(|p| p.surface.depth < BACKGROUND_DEPTH).count();
         assert!(covered > 800, "{backend:?}: both quads in view ({covered} px)");
         assert_close(&a, &b, 2e-3);
     }
