@@ -136,7 +136,7 @@ impl Default for RenderSettings {
             aa: AaMode::default(),
             shadows: true,
             background: Background::Sky,
-            specular_aa: false,
+            specular_aa: true,
             integrator: IntegratorKind::Direct,
             max_depth: crate::integrator::DEFAULT_MAX_DEPTH,
             lambertian_dielectrics: false,
@@ -450,7 +450,8 @@ fn render_tile(
             AaMode::Adaptive { depth } => depth,
             AaMode::Off => 0,
         };
-        let mut refiner = (depth > 0).then(|| Refiner::new(ctx, camera, rect, depth));
+        let mut refiner =
+            (depth > 0).then(|| Refiner::new(ctx, camera, rect, depth, settings.seed));
         let mut edges = Vec::new();
         for y in rect.y0..rect.y1 {
             for x in rect.x0..rect.x1 {

@@ -268,15 +268,15 @@ impl ShadeContext<'_> {
             let fps = self.footprints(&rays, &hits, &sp, spread, material);
             let clock = profile::lap(clock, &mut counters.times.footprint_ns);
             let mut cache = LookupCache::default();
-            let mut params = evaluate(material, sp.color, |t| self.lookup(&fps, t, &mut cache));
+            let params = evaluate(material, sp.color, |t| self.lookup(&fps, t, &mut cache));
             let clock = profile::lap(clock, &mut counters.times.filter_ns);
-            if self.specular_aa {
-                params.roughness = self.widened_roughness(&hits, &mesh, material, &sp, &params);
-            }
+            let wide = self
+                .specular_aa
+                .then(|| self.widened_roughness(&hits, &mesh, material, &sp, &params));
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
                 let (color, normal) = self.radiance(
-                    &mesh, material, &sp, &params, &rays[0], hit.t, front, spread, sampler,
+                    &mesh, material, &sp, &params, wide, &rays[0], hit.t, front, spread, sampler,
                     counters,
                 );
                 profile::lap(clock, &mut counters.times.shade_ns);
@@ -313,15 +313,25 @@ impl ShadeContext<'_> {
         sp: &SurfacePoint,
         params: &crate::shading::SurfaceParams,
     ) -> f32 {
+        // Corners on the centre's smooth surface: the same mesh and no crease between
+        // (the refinement's crease test); the others count as missing.
+        let centre_tri = mesh.indices.get(sp.prim_id as usize);
         let corners: [Option<Vec3>; 4] = std::array::from_fn(|k| {
             let h = hits[k + 1].filter(|h| h.inst_id == sp.inst_id)?;
-            interpolate(mesh, &h).map(|c| c.n)
+            let n = interpolate(mesh, &h)?.n;
+            let tri = mesh.indices.get(h.prim_id as usize);
+            let shared =
+                matches!((centre_tri, tri), (Some(a), Some(b)) if b.iter().any(|v| a.contains(v)));
+            (shared || n.dot(sp.n) >= super::refine::NORMAL_COS).then_some(n)
         });
         let dn = specular_aa::bundle_normal_derivatives(sp.n, corners);
         // Toksvig's length is that of the average of the map's own (unit) normals,
-        // before `normalTexture.scale` stretches x and y.
+        // before `normalTexture.scale` stretches x and y. It is trusted only for a
+        // footprint on one smooth surface (all four corners there): a reduced footprint
+        // at a silhouette, seam or crease averages the map over a stretched or clipped
+        // region, and widening there was measured to raise the edge error.
         let s = material.normal_scale;
-        let length = params.normal_ts.map(|t| {
+        let length = params.normal_ts.filter(|_| corners.iter().all(Option::is_some)).map(|t| {
             let unscaled = if s != 0.0 { t * Vec3::new(1.0 / s, 1.0 / s, 1.0) } else { t };
             unscaled.length()
         });
@@ -384,6 +394,7 @@ impl ShadeContext<'_> {
         material: &Material,
         sp: &SurfacePoint,
         params: &crate::shading::SurfaceParams,
+        wide: Option<f32>,
         ray: &Ray,
         t: f32,
         front: bool,
@@ -393,12 +404,15 @@ impl ShadeContext<'_> {
     ) -> (Vec3, Vec3) {
         let v = (-ray.dir).normalize_or(Vec3::Z);
         let (ng, n) = shading_frame(sp, material, params, v, front);
+        let widened = wide.map(|roughness| crate::shading::SurfaceParams { roughness, ..*params });
         if let Some(tracer) = self.tracer {
+            // Sampled light draws directions from the lobe, so the widened lobe is the
+            // one sampled and evaluated (no envelope: it needs one lobe to sample).
             let x = ShadingPoint {
                 position: sp.position,
                 ng,
                 n,
-                brdf: brdf_for(params, tracer.lambertian),
+                brdf: brdf_for(widened.as_ref().unwrap_or(params), tracer.lambertian),
                 curvature: crate::integrator::surface::hit_curvature(mesh, sp.prim_id),
             };
             let dist = t * ray.dir.length();
@@ -417,6 +431,7 @@ impl ShadeContext<'_> {
             return (params.base_color.truncate(), n);
         }
         let brdf = MetalRoughBrdf::for_surface(params);
+        let brdf_wide = widened.as_ref().map(MetalRoughBrdf::for_surface);
         let mut color = params.emissive
             + self.lighting.ambient * params.occlusion * brdf.ambient_albedo(n.dot(v));
         let eps = offset_scale(sp.position);
@@ -427,7 +442,10 @@ impl ShadeContext<'_> {
             if n_l <= 0.0 || ng.dot(l) <= 0.0 {
                 continue;
             }
-            let f = brdf.eval(n, v, l);
+            // Specular antialiasing: the lower envelope of the lobe and its widened
+            // version (the widening bounds a highlight's peak, but its isotropic tails
+            // overestimate scratched or sloped normals).
+            let f = specular_aa::envelope(&brdf, brdf_wide.as_ref(), n, v, l);
             if f == Vec3::ZERO {
                 continue;
             }
