@@ -13,8 +13,10 @@ use satrender::bench::report::Report;
 use satrender::bench::stats::Timing;
 use satrender::bench::terrain::terrain_scene;
 use satrender::bench::{bench_scene, Backend, BenchConfig, BenchError, Strategy};
+use satrender::integrator::IntegratorKind;
 use satrender::ray::{Hit, Ray};
 use satrender::scene::Scene;
+use satrender::texture::FilterKind;
 
 const ORDERS: [RayOrder; 3] =
     [RayOrder::Bundles, RayOrder::CornersThenCentres, RayOrder::SharedGrid];
@@ -29,6 +31,7 @@ fn config(width: u32, height: u32) -> BenchConfig {
         backends: vec![Backend::Brute],
         min_run_seconds: 0.0,
         render_filters: Vec::new(),
+        render_integrators: vec![IntegratorKind::Direct],
     }
 }
 
@@ -383,6 +386,7 @@ fn render_rows_measure_each_filter_with_a_stage_breakdown() {
     let rows = &report.render_rows;
     assert_eq!(rows.len(), 2, "{rows:#?}");
     assert_eq!((rows[0].filter, rows[1].filter), ("nearest", "sat"));
+    assert!(rows.iter().all(|r| r.integrator == "direct"), "{rows:#?}");
     for r in rows {
         assert_eq!((r.backend, r.strategy, r.threads), ("bvh", "render", 1));
         assert!(r.mbundles_per_s > 0.0 && r.profiled_mbundles_per_s > 0.0, "{r:?}");
@@ -397,4 +401,29 @@ fn render_rows_measure_each_filter_with_a_stage_breakdown() {
     }
     let table = Report::new("m".into(), "c".into(), vec![report]).table();
     assert!(table.contains("render (default settings"), "{table}");
+}
+
+#[test]
+fn path_render_rows_measure_paths_with_their_bounces() {
+    // The terrain has no lights: the default rig's sky lights it, which the path
+    // integrator samples as an environment (shadow rays) and bounces through.
+    let scene = terrain_scene(6);
+    let c = BenchConfig {
+        backends: vec![Backend::Bvh],
+        threads: vec![1],
+        render_filters: vec![FilterKind::Nearest, FilterKind::Sat],
+        render_integrators: vec![IntegratorKind::Direct, IntegratorKind::Path],
+        ..config(24, 16)
+    };
+    let report = bench_scene("small", &scene, &c, &mut |_| {}).unwrap();
+    let rows = &report.render_rows;
+    let names: Vec<_> = rows.iter().map(|r| (r.filter, r.integrator)).collect();
+    // Path rows only for the default filter, after its direct row.
+    assert_eq!(names, [("nearest", "direct"), ("sat", "direct"), ("sat", "path")], "{rows:#?}");
+    let (direct, path) = (&rows[1], &rows[2]);
+    assert!(path.mbundles_per_s > 0.0 && path.mrays_per_s > 0.0, "{path:?}");
+    // Sky samples and bounces: more rays per pixel than the direct shader's.
+    assert!(path.rays_per_bundle > direct.rays_per_bundle + 0.5, "{direct:?} {path:?}");
+    let table = Report::new("m".into(), "c".into(), vec![report]).table();
+    assert!(table.contains(" path "), "{table}");
 }

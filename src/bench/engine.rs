@@ -19,6 +19,7 @@ use super::report::{BuildRow, CrossCheck, Row, SceneReport};
 use super::stats::Timing;
 use super::{BenchError, Strategy};
 use crate::camera::Camera;
+use crate::integrator::IntegratorKind;
 use crate::ray::{Hit, HitBlock, BLOCK_LANES};
 use crate::scene::Scene;
 use crate::texture::FilterKind;
@@ -46,6 +47,9 @@ pub struct BenchConfig {
     pub min_run_seconds: f64,
     /// Texture filters of the render rows ([`super::render`]); empty: no render rows.
     pub render_filters: Vec<FilterKind>,
+    /// Integrators of the render rows: direct rows for every filter, path rows for the
+    /// default filter only ([`super::render::path_filter`]).
+    pub render_integrators: Vec<IntegratorKind>,
 }
 
 impl BenchConfig {
@@ -363,7 +367,7 @@ pub fn bench_built(
         min_run_seconds: config.min_run_seconds,
         tracing: &rows,
     }
-    .run(&config.render_filters, log)?;
+    .run(&config.render_filters, &config.render_integrators, log)?;
     Ok(SceneReport {
         scene: name.to_string(),
         triangles,

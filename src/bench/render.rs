@@ -9,12 +9,19 @@
 //! profiled render ([`crate::render::profile`]). One filter's textures are prepared
 //! at a time (mip chains and tables of every filter at once would not fit in memory),
 //! and its configurations are timed round-robin, as the tracing rows are.
+//!
+//! Rows carry their integrator. Path-integrator rows (`--integrator path` at one sample
+//! per pixel, default depth, the default rig's sky becoming a sampled environment) are
+//! rendered with the default filter only ([`path_filter`]): there a "bundle" is one
+//! pixel's camera path, so `mbundles_per_s` is M paths/s and `mrays_per_s` counts
+//! camera, bounce and shadow rays.
 
 use super::backend::{BuiltAccel, EMBREE_C};
 use super::report::{Breakdown, RenderRow, Row};
 use super::stats::Timing;
 use super::BenchError;
 use crate::camera::Camera;
+use crate::integrator::IntegratorKind;
 use crate::render::{RenderSettings, RenderStats, Renderer};
 use crate::scene::Scene;
 use crate::texture::FilterKind;
@@ -24,6 +31,21 @@ use std::time::Instant;
 /// edge refinement, shadows, the sky, specular antialiasing).
 pub fn default_render_settings() -> RenderSettings {
     RenderSettings::default()
+}
+
+/// The filter path-integrator rows use: the default one when it is among `filters`,
+/// else the first (`None` without filters).
+pub fn path_filter(filters: &[FilterKind]) -> Option<FilterKind> {
+    let default = FilterKind::default();
+    filters.contains(&default).then_some(default).or_else(|| filters.first().copied())
+}
+
+/// Name of `integrator` in rows (as on the command line).
+pub fn integrator_name(integrator: IntegratorKind) -> &'static str {
+    match integrator {
+        IntegratorKind::Direct => "direct",
+        IntegratorKind::Path => "path",
+    }
 }
 
 /// Name of `filter` in rows (as on the command line).
@@ -60,17 +82,33 @@ pub struct RenderBench<'a> {
 }
 
 impl RenderBench<'_> {
-    /// Measures every backend x `filters` x thread count.
+    /// Measures every backend x thread count for each filter under the direct
+    /// integrator (when `integrators` has it) and for [`path_filter`] under the path
+    /// integrator (when it has that).
     pub fn run(
         &self,
         filters: &[FilterKind],
+        integrators: &[IntegratorKind],
         log: &mut dyn FnMut(&str),
     ) -> Result<Vec<RenderRow>, BenchError> {
-        let settings = default_render_settings();
         let renderable: Vec<&BuiltAccel> =
             self.built.iter().filter(|b| b.name != EMBREE_C).collect();
         let mut rows = Vec::new();
+        let path_with =
+            path_filter(filters).filter(|_| integrators.contains(&IntegratorKind::Path));
         for &filter in filters {
+            // Direct first: switching a renderer to the path integrator turns the default
+            // rig's flat sky into an environment, for good.
+            let mut kinds = Vec::new();
+            if integrators.contains(&IntegratorKind::Direct) {
+                kinds.push(IntegratorKind::Direct);
+            }
+            if path_with == Some(filter) {
+                kinds.push(IntegratorKind::Path);
+            }
+            if kinds.is_empty() {
+                continue;
+            }
             log(&format!(
                 "{}: preparing textures for render rows ({})",
                 self.name,
@@ -83,40 +121,60 @@ impl RenderBench<'_> {
                     .map(|b| Renderer::new(self.scene, b.accel.as_ref(), filter))
                     .collect()
             });
+            for integrator in kinds {
+                let settings = RenderSettings { integrator, ..default_render_settings() };
+                for r in &mut renderers {
+                    r.set_profiling(false);
+                    if integrator == IntegratorKind::Path {
+                        r.set_environment(None, integrator);
+                    }
+                }
+                rows.extend(self.measure(&mut renderers, &renderable, filter, &settings, log)?);
+            }
+        }
+        Ok(rows)
+    }
+
+    /// The rows of one filter and integrator: every renderer x thread count.
+    fn measure(
+        &self,
+        renderers: &mut [Renderer<'_>],
+        renderable: &[&BuiltAccel],
+        filter: FilterKind,
+        settings: &RenderSettings,
+        log: &mut dyn FnMut(&str),
+    ) -> Result<Vec<RenderRow>, BenchError> {
+        let label = format!("{}, {}", filter_name(filter), integrator_name(settings.integrator));
+        let mut rows = Vec::new();
+        {
             // (renderer, pool, renders per run, seconds per render, stats)
             let mut configs = Vec::new();
             for (ri, renderer) in renderers.iter().enumerate() {
                 for (pi, pool) in self.pools.iter().enumerate() {
                     let start = Instant::now();
-                    let stats = self.render_once(renderer, &settings, pool)?;
+                    let stats = self.render_once(renderer, settings, pool)?;
                     let once = start.elapsed().as_secs_f64().max(1e-6);
                     let per_run = (self.min_run_seconds / once).ceil().clamp(1.0, 1000.0) as usize;
                     configs.push((ri, pi, per_run, Vec::with_capacity(self.runs), stats));
                 }
             }
             for run in 0..self.runs {
-                log(&format!(
-                    "{}: render run {} of {} ({})",
-                    self.name,
-                    run + 1,
-                    self.runs,
-                    filter_name(filter)
-                ));
+                log(&format!("{}: render run {} of {} ({label})", self.name, run + 1, self.runs));
                 for (ri, pi, per_run, seconds, _) in &mut configs {
                     let pool = &self.pools[*pi];
                     let mut total = 0.0;
                     for _ in 0..*per_run {
-                        total += self.render_once(&renderers[*ri], &settings, pool)?.seconds;
+                        total += self.render_once(&renderers[*ri], settings, pool)?.seconds;
                     }
                     seconds.push(total / *per_run as f64);
                 }
             }
-            for r in &mut renderers {
+            for r in renderers.iter_mut() {
                 r.set_profiling(true);
             }
             for (ri, pi, _, seconds, stats) in &configs {
                 let (threads, pool) = (&self.threads[*pi], &self.pools[*pi]);
-                let profiled = self.render_once(&renderers[*ri], &settings, pool)?;
+                let profiled = self.render_once(&renderers[*ri], settings, pool)?;
                 let Some(t) = Timing::from_runs(seconds) else { continue };
                 let backend = renderable[*ri].name;
                 let secs = t.median.max(f64::MIN_POSITIVE);
@@ -134,6 +192,7 @@ impl RenderBench<'_> {
                     backend,
                     strategy: "render",
                     filter: filter_name(filter),
+                    integrator: integrator_name(settings.integrator),
                     threads: *threads,
                     scene: self.name.to_string(),
                     mbundles_per_s: mbundles,

@@ -54,15 +54,18 @@ pub struct RenderRow {
     pub strategy: &'static str,
     /// Texture filter.
     pub filter: &'static str,
+    /// Integrator (`direct`, or `path`: then a bundle is one pixel's camera path and
+    /// the rays include bounces).
+    pub integrator: &'static str,
     /// Threads in the rayon pool.
     pub threads: usize,
     /// Scene name.
     pub scene: String,
     /// Million bundles (pixels at one sample) rendered per second, median run.
     pub mbundles_per_s: f64,
-    /// Million rays (camera + shadow) per second.
+    /// Million rays (camera incl. refinement and bounces, + shadow) per second.
     pub mrays_per_s: f64,
-    /// Rays traced per bundle (camera + shadow).
+    /// Rays traced per bundle (camera incl. refinement and bounces, + shadow).
     pub rays_per_bundle: f64,
     /// Timed runs.
     pub runs: usize,
@@ -248,8 +251,8 @@ impl Report {
             if !s.render_rows.is_empty() {
                 let _ = writeln!(
                     out,
-                    "  render (default settings; shares of thread time from one profiled render)\n  {:<8} {:<9} {:>3} {:>10} {:>7} {:>10} {:>7} {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
-                    "backend", "filter", "thr", "Mbundle/s", "ray/px", "median ms", "spread", "vs trace",
+                    "  render (default settings; path: Mbundle/s = M paths/s; shares of thread time from one profiled render)\n  {:<8} {:<9} {:<6} {:>3} {:>10} {:>7} {:>8} {:>10} {:>7} {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
+                    "backend", "filter", "integr", "thr", "Mbundle/s", "ray/px", "Mray/s", "median ms", "spread", "vs trace",
                     "trace", "footprint", "filter", "shade", "film", "other"
                 );
                 for r in &s.render_rows {
@@ -258,12 +261,14 @@ impl Report {
                     let pct = |v: f64| format!("{:.1}%", 100.0 * v);
                     let _ = writeln!(
                         out,
-                        "  {:<8} {:<9} {:>3} {:>10.3} {:>7.2} {:>10.2} {:>6.1}% {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
+                        "  {:<8} {:<9} {:<6} {:>3} {:>10.3} {:>7.2} {:>8.3} {:>10.2} {:>6.1}% {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
                         r.backend,
                         r.filter,
+                        r.integrator,
                         r.threads,
                         r.mbundles_per_s,
                         r.rays_per_bundle,
+                        r.mrays_per_s,
                         1e3 * r.median_s,
                         100.0 * r.spread,
                         ratio,

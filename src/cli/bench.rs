@@ -9,6 +9,7 @@ use satrender::bench::instanced::{instanced_scene, FIELD_SIDE};
 use satrender::bench::report::{machine_description, Report};
 use satrender::bench::terrain::{terrain_scene, LARGE_QUADS};
 use satrender::bench::{bench_scene, Backend, BenchConfig};
+use satrender::integrator::IntegratorKind;
 use satrender::scene::{load, load_from_slice, LoadOptions, Scene};
 use satrender::texture::FilterKind;
 use std::path::PathBuf;
@@ -51,6 +52,11 @@ pub struct BenchArgs {
     /// Skip the full-render rows.
     #[arg(long, conflicts_with = "render")]
     pub no_render: bool,
+    /// Integrators of the full-render rows, comma-separated (default direct,path; quick:
+    /// direct). Direct rows are measured for every filter, path rows (M paths/s, rays
+    /// incl. bounces) for the default filter only.
+    #[arg(long, value_delimiter = ',', value_enum, value_name = "INTEGRATORS")]
+    pub render_integrators: Vec<IntegratorKind>,
 }
 
 /// Runs `satrender bench`.
@@ -85,6 +91,13 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             vec![FilterKind::Sat]
         } else {
             FilterKind::value_variants().to_vec()
+        },
+        render_integrators: if !args.render_integrators.is_empty() {
+            args.render_integrators.clone()
+        } else if args.quick {
+            vec![IntegratorKind::Direct]
+        } else {
+            vec![IntegratorKind::Direct, IntegratorKind::Path]
         },
     };
 
