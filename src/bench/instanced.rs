@@ -6,7 +6,7 @@
 //! sine harmonics, so the scene is a pure function of its parameters and the same on
 //! every machine; the placements come from a fixed integer hash.
 
-use crate::scene::{Aabb, Instance, Material, Mesh, Projection, Scene, SceneCamera};
+use crate::scene::{Aabb, Instance, Material, Mesh, Scene};
 use glam::{Mat4, Quat, Vec3};
 
 /// Instances per side of the default instanced scene (100 x 100 = 10,000).
@@ -89,16 +89,7 @@ pub fn instanced_scene(side: u32) -> Scene {
     };
     let eye = Vec3::new(-0.2 * half, 0.35 * half, -1.15 * half);
     let target = Vec3::new(0.1 * half, 0.0, 0.2 * half);
-    let camera = SceneCamera {
-        name: "flyover".into(),
-        projection: Projection::Perspective {
-            yfov: 50f32.to_radians(),
-            aspect_ratio: None,
-            znear: 0.1,
-            zfar: None,
-        },
-        camera_to_world: glam::camera::rh::view::look_at_mat4(eye, target, Vec3::Y).inverse(),
-    };
+    let camera = super::terrain::flyover_camera(eye, target);
     Scene {
         source: format!("<generated boulder field {side}x{side}>"),
         meshes: vec![mesh],

@@ -81,16 +81,7 @@ pub fn terrain_scene(quads: u32) -> Scene {
     }
     let eye = Vec3::new(0.0, 28.0, 62.0);
     let target = Vec3::new(0.0, 0.0, -5.0);
-    let camera = SceneCamera {
-        name: "flyover".into(),
-        projection: Projection::Perspective {
-            yfov: 50f32.to_radians(),
-            aspect_ratio: None,
-            znear: 0.1,
-            zfar: None,
-        },
-        camera_to_world: glam::camera::rh::view::look_at_mat4(eye, target, Vec3::Y).inverse(),
-    };
+    let camera = flyover_camera(eye, target);
     let material = Material {
         name: "terrain".into(),
         base_color_factor: glam::Vec4::new(0.35, 0.42, 0.25, 1.0),
@@ -143,6 +134,21 @@ fn lattice(x: i32, y: i32, seed: u32) -> f32 {
     h = h.wrapping_mul(0xc2b2_ae35);
     h ^= h >> 16;
     (h >> 8) as f32 / (1u32 << 24) as f32
+}
+
+/// The generated scenes' camera: a 50-degree perspective at `eye` looking at `target`,
+/// +Y up.
+pub(crate) fn flyover_camera(eye: Vec3, target: Vec3) -> SceneCamera {
+    SceneCamera {
+        name: "flyover".into(),
+        projection: Projection::Perspective {
+            yfov: 50f32.to_radians(),
+            aspect_ratio: None,
+            znear: 0.1,
+            zfar: None,
+        },
+        camera_to_world: glam::camera::rh::view::look_at_mat4(eye, target, Vec3::Y).inverse(),
+    }
 }
 
 #[cfg(test)]

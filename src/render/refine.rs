@@ -65,7 +65,15 @@ pub const DEPTH_JUMP: f32 = 0.02;
 pub const NORMAL_ANGLE_DEG: f32 = 20.0;
 
 /// `cos(NORMAL_ANGLE_DEG)`.
-pub(crate) const NORMAL_COS: f32 = 0.939_692_6;
+const NORMAL_COS: f32 = 0.939_692_6;
+
+/// Whether two points of one mesh, with interpolated normals `n0`, `n1` on triangles of
+/// vertex indices `t0`, `t1`, lie across a crease: the normals turn by more than
+/// [`NORMAL_ANGLE_DEG`] and the triangles share no vertex (split vertices are how
+/// meshes model hard edges; shared vertices share their normal).
+pub(crate) fn is_crease(n0: glam::Vec3, t0: &[u32; 3], n1: glam::Vec3, t1: &[u32; 3]) -> bool {
+    n0.dot(n1) < NORMAL_COS && !t1.iter().any(|v| t0.contains(v))
+}
 
 /// Why a cell's rays disagree: the first detection criterion that fired (they
 /// are tested in this order, cheapest first).
@@ -513,7 +521,7 @@ fn pair_disagrees(c: &Point, p: &Point) -> Option<EdgeReason> {
     // Triangles that share a vertex share its normal, so the shading normal is
     // continuous between them however fast it turns (smooth curvature); split
     // vertices are how meshes model hard edges.
-    if c_sp.n.dot(sp.n) < NORMAL_COS && !p.triangle.iter().any(|v| c.triangle.contains(v)) {
+    if is_crease(c_sp.n, &c.triangle, sp.n, &p.triangle) {
         return Some(EdgeReason::Crease);
     }
     if let (Some(cs), Some(uv)) = (c_sp.center_surface(0), sp.uv[0]) {

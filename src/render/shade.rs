@@ -319,10 +319,9 @@ impl ShadeContext<'_> {
         let corners: [Option<Vec3>; 4] = std::array::from_fn(|k| {
             let h = hits[k + 1].filter(|h| h.inst_id == sp.inst_id)?;
             let n = interpolate(mesh, &h)?.n;
-            let tri = mesh.indices.get(h.prim_id as usize);
-            let shared =
-                matches!((centre_tri, tri), (Some(a), Some(b)) if b.iter().any(|v| a.contains(v)));
-            (shared || n.dot(sp.n) >= super::refine::NORMAL_COS).then_some(n)
+            let tri = mesh.indices.get(h.prim_id as usize)?;
+            let crease = centre_tri.is_some_and(|c| super::refine::is_crease(sp.n, c, n, tri));
+            (!crease).then_some(n)
         });
         let dn = specular_aa::bundle_normal_derivatives(sp.n, corners);
         // Toksvig's length is that of the average of the map's own (unit) normals,
