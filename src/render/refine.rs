@@ -313,17 +313,19 @@ impl<'c, 'a> Refiner<'c, 'a> {
 
     fn cell_disagrees(&mut self, cell: &Cell) -> Option<EdgeReason> {
         let idx = cell.points().map(|p| self.index[self.point_index(p)] as usize);
-        let pts = idx.map(|i| self.points[i]);
-        if let Some(reason) = disagree(&pts) {
+        if let Some(reason) = disagree(idx.map(|i| &self.points[i])) {
             return Some(reason);
         }
         // Shadow edges: only when every corner saw the same lit surface.
-        if pts[0].hit.is_none() || self.ctx.lighting.lights.is_empty() || !self.ctx.shadows {
+        if self.points[idx[0]].hit.is_none()
+            || self.ctx.lighting.lights.is_empty()
+            || !self.ctx.shadows
+        {
             return None;
         }
         let mut first = None;
         for &i in &idx[1..] {
-            let p = self.points[i];
+            let p = &self.points[i];
             let Some(hit) = p.hit else { continue };
             let mask = match p.lights {
                 Some(m) => m,
@@ -426,17 +428,16 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let mut sampler = self.leaf_sampler(rays[0].dir);
         let centre = self.ctx.shade(&rays, &hits, spread, &mut sampler, counters);
         self.shades += 1;
-        if c.size > 2 || disagree(&idx.map(|i| self.points[i])).is_none() {
+        if c.size > 2 || disagree(idx.map(|i| &self.points[i])).is_none() {
             out.push((centre, area));
             return;
         }
         out.push((centre, 0.5 * area));
-        let centre_point = self.points[idx[0]];
         for (k, &i) in idx.iter().enumerate().skip(1) {
             // A corner on the centre's own smooth surface would shade to almost the
             // centre's value at 1/16 of a pixel away: reuse it. Only corners across
             // the edge (background, another surface) are shaded on their own.
-            if pair_disagrees(&centre_point, &self.points[i]).is_none() {
+            if pair_disagrees(&self.points[idx[0]], &self.points[i]).is_none() {
                 out.push((centre, 0.125 * area));
                 continue;
             }
@@ -483,8 +484,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
 /// Whether a cell's five points (centre first) disagree geometrically: hit against
 /// miss, different meshes or materials, a depth jump off the centre's tangent plane,
 /// turned normals, or another UV chart.
-fn disagree(pts: &[Point; 5]) -> Option<EdgeReason> {
-    let c = &pts[0];
+fn disagree(pts: [&Point; 5]) -> Option<EdgeReason> {
+    let c = pts[0];
     if pts[1..].iter().any(|p| p.hit.is_some() != c.hit.is_some()) {
         return Some(EdgeReason::Silhouette);
     }

@@ -21,7 +21,7 @@
 
 use super::background::Background;
 use super::profile::{self, StageTimes};
-use super::surface::{corner_sample, interpolate, SurfacePoint};
+use super::surface::{corner_sample, interpolate, shading_normal, SurfacePoint};
 use crate::accel::Accel;
 use crate::camera::RayBundle;
 use crate::environment::Environment;
@@ -35,6 +35,7 @@ use crate::scene::{AlphaMode, Material, Object, Scene};
 use crate::shading::{evaluate, incident, specular_aa, Lighting, MetalRoughBrdf};
 use crate::texture::{LookupCache, PreparedTexture};
 use glam::{Vec2, Vec3, Vec4};
+use std::cell::RefCell;
 
 /// Most surfaces a camera or shadow ray passes (cut-outs, blends, culled back faces).
 pub const MAX_LAYERS: usize = 16;
@@ -104,6 +105,23 @@ fn uses_uv_set(material: &Material, set: usize) -> bool {
     material.textures().any(|t| t.tex_coord == set)
 }
 
+thread_local! {
+    /// Each render worker's texture lookup cache, kept from one shading point to the
+    /// next: a fresh one clears several kilobytes of box slots per point (measured at
+    /// 8% of a DamagedHelmet render's instructions), and keeping it is exact because
+    /// the cache is keyed by the footprint its boxes were made for.
+    static LOOKUP_CACHE: RefCell<LookupCache> = RefCell::new(LookupCache::default());
+}
+
+/// Runs `f` with this thread's lookup cache (a fresh one if it is in use further up
+/// the stack, which shading never does today but a nested lookup must not panic on).
+fn with_lookup_cache<R>(f: impl FnOnce(&mut LookupCache) -> R) -> R {
+    LOOKUP_CACHE.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut cache) => f(&mut cache),
+        Err(_) => f(&mut LookupCache::default()),
+    })
+}
+
 /// Offset scale for shadow-ray origins: a few float ulps at the point's magnitude.
 fn offset_scale(p: Vec3) -> f32 {
     2e-5 * (1.0 + p.abs().max_element())
@@ -132,7 +150,7 @@ impl ShadeContext<'_> {
     fn alpha(&self, material: &Material, color: Vec4, fps: &[Option<UvFootprint>; 2]) -> f32 {
         let mut a = material.base_color_factor.w * color.w;
         if let Some(t) = &material.base_color_texture {
-            if let Some(v) = self.lookup(fps, t, &mut LookupCache::default()) {
+            if let Some(v) = with_lookup_cache(|cache| self.lookup(fps, t, cache)) {
                 a *= v.w;
             }
         }
@@ -267,8 +285,9 @@ impl ShadeContext<'_> {
             let clock = profile::start(self.profile);
             let fps = self.footprints(&rays, &hits, &sp, spread, material);
             let clock = profile::lap(clock, &mut counters.times.footprint_ns);
-            let mut cache = LookupCache::default();
-            let params = evaluate(material, sp.color, |t| self.lookup(&fps, t, &mut cache));
+            let params = with_lookup_cache(|cache| {
+                evaluate(material, sp.color, |t| self.lookup(&fps, t, cache))
+            });
             let clock = profile::lap(clock, &mut counters.times.filter_ns);
             let wide = self
                 .specular_aa
@@ -318,7 +337,7 @@ impl ShadeContext<'_> {
         let centre_tri = mesh.indices.get(sp.prim_id as usize);
         let corners: [Option<Vec3>; 4] = std::array::from_fn(|k| {
             let h = hits[k + 1].filter(|h| h.inst_id == sp.inst_id)?;
-            let n = interpolate(mesh, &h)?.n;
+            let n = shading_normal(mesh, &h)?;
             let tri = mesh.indices.get(h.prim_id as usize)?;
             let crease = centre_tri.is_some_and(|c| super::refine::is_crease(sp.n, c, n, tri));
             (!crease).then_some(n)

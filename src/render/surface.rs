@@ -59,13 +59,8 @@ pub fn interpolate(obj: &Object<'_>, hit: &Hit) -> Option<SurfacePoint> {
     let w = weights(hit);
     let p = obj.positions(t);
     let position = lerp3(p, w);
-    let ng = obj.face_normal(p).normalize_or_zero();
-    let ng = if ng == Vec3::ZERO { hit.ng.normalize_or(Vec3::Z) } else { ng };
-    let n = obj
-        .normals(t)
-        .map(|n| lerp3(n, w).normalize_or_zero())
-        .filter(|n| *n != Vec3::ZERO && n.is_finite())
-        .unwrap_or(ng);
+    let ng = geometric_normal(obj, hit, p);
+    let n = vertex_normal(obj, t, w).unwrap_or(ng);
     let tangent = obj.tangents(t).map(|ts| {
         let v = lerp3([ts[0].truncate(), ts[1].truncate(), ts[2].truncate()], w);
         v.extend(if ts[0].w < 0.0 { -1.0 } else { 1.0 })
@@ -91,6 +86,34 @@ pub fn interpolate(obj: &Object<'_>, hit: &Hit) -> Option<SurfacePoint> {
         dpduv,
         color,
     })
+}
+
+/// Unit front-face normal of the triangle with world vertices `p` (the hit's own
+/// normal where the triangle degenerates).
+fn geometric_normal(obj: &Object<'_>, hit: &Hit, p: [Vec3; 3]) -> Vec3 {
+    let ng = obj.face_normal(p).normalize_or_zero();
+    if ng == Vec3::ZERO {
+        hit.ng.normalize_or(Vec3::Z)
+    } else {
+        ng
+    }
+}
+
+/// Unit interpolated vertex normal of triangle `t` at weights `w` (`None` without
+/// normals or where they cancel).
+fn vertex_normal(obj: &Object<'_>, t: [usize; 3], w: [f32; 3]) -> Option<Vec3> {
+    obj.normals(t)
+        .map(|n| lerp3(n, w).normalize_or_zero())
+        .filter(|n| *n != Vec3::ZERO && n.is_finite())
+}
+
+/// The shading normal [`interpolate`] gives at `hit` (bit for bit), without the
+/// rest of the surface: for the corners of a bundle, whose normals are all that
+/// specular antialiasing reads.
+pub fn shading_normal(obj: &Object<'_>, hit: &Hit) -> Option<Vec3> {
+    let t = obj.indices(hit.prim_id)?;
+    vertex_normal(obj, t, weights(hit))
+        .or_else(|| Some(geometric_normal(obj, hit, obj.positions(t))))
 }
 
 /// The footprint view of a corner ray's hit for UV set `set`: `None` when the triangle
@@ -188,8 +211,15 @@ mod tests {
         let c = corner_sample(&m, &hit, 0).unwrap();
         assert_eq!((c.position, c.uv), (s.position, Vec2::new(0.75, 0.5)));
         assert!(corner_sample(&m, &hit, 1).is_none());
+        assert_eq!(shading_normal(&m, &hit), Some(s.n));
         let bad = Hit { prim_id: 7, ..hit };
         assert!(interpolate(&m, &bad).is_none());
+        assert!(shading_normal(&m, &bad).is_none());
+        // Without vertex normals: the face normal, as `interpolate` has it.
+        let flat = Mesh { normals: Vec::new(), ..quad() };
+        let f = Object { mesh: &flat, placement: &Placement::IDENTITY };
+        assert_eq!(shading_normal(&f, &hit), Some(Vec3::Z));
+        assert_eq!(interpolate(&f, &hit).map(|s| s.n), Some(Vec3::Z));
     }
 
     #[test]
