@@ -8,6 +8,7 @@ use satrender::render::{AaMode, Background, RenderSettings, Renderer};
 use satrender::scene::{self, ExtensionSupport, LoadOptions, Scene};
 use satrender::shading::{evaluate, MetalRoughBrdf};
 use satrender::texture::FilterKind;
+use std::f32::consts::PI;
 use std::path::PathBuf;
 
 mod common;
@@ -122,4 +123,175 @@ fn specular_factor_scales_the_dielectric_fresnel_as_the_spec_says() {
     let one = s.materials.iter().find(|m| m.name == "M1.5_specFac").unwrap();
     let b1 = MetalRoughBrdf::for_surface(&evaluate(one, Vec4::ONE, |_| None));
     assert!(b1.eval(Vec3::Z, Vec3::new(-0.6, 0.0, 0.8), l).x > 0.0);
+}
+
+/// Renders `s` with `cam` at 1 sample per pixel: no edge refinement, no specular
+/// antialiasing, no shadows (so neighbouring test objects cannot shadow each other),
+/// AOVs kept (the normal of each pixel).
+fn render_plain(s: &Scene, cam: &satrender::camera::Camera) -> satrender::film::Film {
+    let acc = Bvh::build(&s.triangle_meshes()).unwrap();
+    let r = Renderer::new(s, &acc, FilterKind::Sat);
+    let settings = RenderSettings {
+        aa: AaMode::Off,
+        specular_aa: false,
+        shadows: false,
+        aovs: true,
+        ..RenderSettings::default()
+    };
+    r.render(cam, &settings, &|_| {}).unwrap().0
+}
+
+#[test]
+fn clearcoat_column_is_the_base_under_the_coat_fresnel_plus_a_grey_coat() {
+    use satrender::camera::{Camera, CameraModel};
+    let rel = "ClearCoatTest/glTF-Binary/ClearCoatTest.glb";
+    let mut s = load(rel);
+    assert!(s.extensions.iter().all(|e| e.support == ExtensionSupport::Supported));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // Every KHR_materials_clearcoat of the JSON is loaded with its factors and textures.
+    let j = json(rel);
+    let mut coated = 0;
+    for m in j["materials"].as_array().unwrap() {
+        let material = s.materials.iter().find(|x| Some(x.name.as_str()) == m["name"].as_str());
+        let material = material.unwrap();
+        let Some(ext) = m["extensions"].get("KHR_materials_clearcoat") else {
+            assert!(material.clearcoat.is_none());
+            continue;
+        };
+        let c = material.clearcoat.as_ref().unwrap();
+        let num = |k: &str| ext.get(k).map_or(0.0, |v| v.as_f64().unwrap() as f32);
+        assert_eq!(
+            (c.factor, c.roughness_factor),
+            (num("clearcoatFactor"), num("clearcoatRoughnessFactor"))
+        );
+        assert_eq!(c.texture.is_some(), ext.get("clearcoatTexture").is_some());
+        assert_eq!(c.roughness_texture.is_some(), ext.get("clearcoatRoughnessTexture").is_some());
+        assert_eq!(c.normal_texture.is_some(), ext.get("clearcoatNormalTexture").is_some());
+        coated += 1;
+    }
+    assert_eq!(coated, 6);
+    // One white directional light from the upper left front (a file with lights gets
+    // no ambient sky, whose colour would tint the coat's reflection).
+    let dir = glam::Vec3::new(0.4, -0.5, -0.75).normalize();
+    s.lights.push(satrender::scene::Light {
+        name: "white".into(),
+        kind: satrender::scene::LightKind::Directional,
+        color: Vec3::ONE,
+        intensity: 3.0,
+        range: None,
+        position: Vec3::ZERO,
+        direction: dir,
+    });
+    // Row "Simple coating" (y = 5.25): the base (x = -2.1) and the coated copy (x = 0)
+    // share geometry and base material. An orthographic view along -Z with 0.05-unit
+    // pixels puts the two 42 pixels apart. The extension: coated = base (1 - Fc) + coat,
+    // Fc = 0.04 + 0.96 (1 - |V.Nc|)^5 (clearcoat 1), and the coat term has no colour,
+    // so under white light `coated - (1 - Fc) base` is grey everywhere. A wrong
+    // attenuation leaves the red of the base in it.
+    let to_world = glam::Mat4::from_translation(glam::Vec3::new(-1.05, 5.25, 20.0));
+    let cam = Camera::new(CameraModel::Orthographic { ymag: 1.05 }, to_world, 84, 42, 0.0, 100.0);
+    let film = render_plain(&s, &cam);
+    let v = Vec3::Z;
+    let (mut pairs, mut strong, mut max_coat) = (0, 0, 0.0f32);
+    for y in 0..42 {
+        for x in 0..42 {
+            let (b, c) = (film.get(x, y).unwrap(), film.get(x + 42, y).unwrap());
+            let (nb, nc) = (b.surface.normal, c.surface.normal);
+            // Away from the terminator: the two copies are separate meshes, whose
+            // geometric normals (which also decide what is lit) may differ there.
+            if nb == Vec3::ZERO || (nb - nc).length() > 1e-3 || nc.dot(-dir) < 0.2 {
+                continue;
+            }
+            let fc = 0.04 + 0.96 * (1.0 - nc.z.abs()).powi(5);
+            let base = b.rgba.truncate();
+            let rest = c.rgba.truncate() - base * (1.0 - fc);
+            let tol = 1e-4 + 1e-3 * c.rgba.truncate().max_element();
+            assert!(
+                rest.max_element() - rest.min_element() < tol && rest.min_element() > -tol,
+                "pixel ({x}, {y}) N {nc}: coated {} base {base} Fc {fc}: rest {rest}",
+                c.rgba
+            );
+            // And the grey is the coat's lobe (glTF appendix B specular with F = 1,
+            // alpha = 0.03^2) x Fc x N.L x the light's 3 lux.
+            let l = -dir;
+            let h = (v + l).normalize();
+            let a2 = (0.03f32 * 0.03).powi(2);
+            let (n_l, n_v, n_h) = (nc.dot(l), nc.dot(v), nc.dot(h));
+            let d = a2 / (PI * (n_h * n_h * (a2 - 1.0) + 1.0).powi(2));
+            let vis = 1.0
+                / ((n_l + (a2 + (1.0 - a2) * n_l * n_l).sqrt())
+                    * (n_v + (a2 + (1.0 - a2) * n_v * n_v).sqrt()));
+            let want = fc * d * vis * n_l * 3.0;
+            assert!(
+                (rest.y - want).abs() < tol + 1e-3 * want,
+                "pixel ({x}, {y}): coat {} vs {want}",
+                rest.y
+            );
+            pairs += 1;
+            // Where the base is clearly red the check could catch a wrong Fc.
+            strong += usize::from(base.x - base.y > 0.02);
+            max_coat = max_coat.max(want);
+        }
+    }
+    assert!(pairs > 600 && strong > 300, "{pairs} pairs, {strong} red");
+    eprintln!("clearcoat: {pairs} pixel pairs, {strong} clearly red, largest coat term {max_coat}");
+}
+
+#[test]
+fn sheen_cloth_gains_light_at_grazing_and_loses_at_most_the_albedo_scaling() {
+    use satrender::shading::sheen;
+    use satrender::texture::ColorSpace;
+    let rel = "SheenCloth/glTF/SheenCloth.gltf";
+    let s = load(rel);
+    assert!(s.extensions.iter().all(|e| e.support == ExtensionSupport::Supported));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // sheenColorFactor [1, 1, 1], roughness 1, both read from the same image: colour as
+    // sRGB RGB, roughness as linear A.
+    let sh = s.materials[0].sheen.as_ref().unwrap();
+    assert_eq!((sh.color_factor, sh.roughness_factor), (Vec3::ONE, 1.0));
+    let (ct, rt) = (sh.color_texture.as_ref().unwrap(), sh.roughness_texture.as_ref().unwrap());
+    assert_eq!(s.textures[ct.texture].source_color_space, ColorSpace::Srgb);
+    assert_eq!(s.textures[rt.texture].source_color_space, ColorSpace::Linear);
+    use satrender::texture::ChannelMask;
+    assert!(s.textures[ct.texture].channels_used.contains(ChannelMask::RGB));
+    assert!(s.textures[rt.texture].channels_used.contains(ChannelMask::A));
+    // The same view with and without the layer.
+    let mut bare = s.clone();
+    bare.materials[0].sheen = None;
+    let request = CameraRequest { width: Some(96), height: Some(54), ..CameraRequest::default() };
+    let cam = choose_camera(&s, &request).unwrap().camera;
+    let (with, without) = (render_plain(&s, &cam), render_plain(&bare, &cam));
+    // Spec: f = f_sheen + f_base min(1 - max3(c) E(N.V), 1 - max3(c) E(N.L)), f_sheen >= 0,
+    // max3(c) <= 1: no pixel falls below (1 - max E) of its bare value.
+    let e_max = (0..=20).map(|i| sheen::albedo(i as f32 / 20.0, 1.0)).fold(0.0f32, f32::max);
+    let e_max =
+        e_max.max((0..=20).map(|i| sheen::albedo(1.0, i as f32 / 20.0)).fold(0.0, f32::max));
+    let (mut grazing, mut facing) = ((0.0f64, 0u32), (0.0f64, 0u32));
+    for y in 0..cam.height {
+        for x in 0..cam.width {
+            let (a, b) = (with.get(x, y).unwrap(), without.get(x, y).unwrap());
+            let n = a.surface.normal;
+            if n == Vec3::ZERO || b.rgba.truncate().max_element() < 1e-3 {
+                continue;
+            }
+            let (ra, rb) = (a.rgba.truncate(), b.rgba.truncate());
+            assert!(
+                (ra - rb * (1.0 - e_max)).min_element() > -1e-4,
+                "pixel ({x}, {y}): {ra} below {rb} x (1 - {e_max})"
+            );
+            let v = -cam.ray(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5)).dir.normalize();
+            let gain = f64::from(ra.dot(Vec3::ONE) / rb.dot(Vec3::ONE));
+            let nv = n.dot(v);
+            if nv < 0.35 {
+                grazing = (grazing.0 + gain, grazing.1 + 1);
+            } else if nv > 0.8 {
+                facing = (facing.0 + gain, facing.1 + 1);
+            }
+        }
+    }
+    // The Charlie lobe lies at grazing angles: the layer brightens silhouettes relative
+    // to faces seen head-on.
+    let (g, f) = (grazing.0 / f64::from(grazing.1), facing.0 / f64::from(facing.1));
+    assert!(grazing.1 > 20 && facing.1 > 20, "{grazing:?} {facing:?}");
+    assert!(g > f && g > 1.0, "mean gain grazing {g}, facing {f}");
 }

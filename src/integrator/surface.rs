@@ -35,11 +35,37 @@ pub fn shading_frame(
     v: Vec3,
     front: bool,
 ) -> (Vec3, Vec3) {
+    let map = material.normal_texture.as_ref();
+    let n = mapped_normal(sp, params.normal_ts, map, v, front);
+    (if front { sp.ng } else { -sp.ng }, n)
+}
+
+/// The `KHR_materials_clearcoat` normal `Nc` of a hit, oriented like [`shading_frame`]'s
+/// `n`: the interpolated normal perturbed by `clearcoatNormalTexture` only (the
+/// extension: without its own map the coat is not normal-mapped, even when the base
+/// is). The interpolated normal for a material without a coat.
+pub fn coat_normal(
+    sp: &SurfacePoint,
+    material: &Material,
+    params: &SurfaceParams,
+    v: Vec3,
+    front: bool,
+) -> Vec3 {
+    let map = material.clearcoat.as_ref().and_then(|c| c.normal_texture.as_ref());
+    mapped_normal(sp, params.clearcoat_normal_ts, map, v, front)
+}
+
+/// `sp.n` perturbed by the tangent-space normal `ts` of texture `map` (when both
+/// exist), turned to the viewer's side and kept just above the horizon.
+fn mapped_normal(
+    sp: &SurfacePoint,
+    ts: Option<Vec3>,
+    map: Option<&crate::scene::TextureRef>,
+    v: Vec3,
+    front: bool,
+) -> Vec3 {
     let mut n = sp.n;
-    if let (Some(ts), Some(t)) = (
-        params.normal_ts,
-        material.normal_texture.as_ref().and_then(|t| sp.tangent_for(t.tex_coord)),
-    ) {
+    if let (Some(ts), Some(t)) = (ts, map.and_then(|t| sp.tangent_for(t.tex_coord))) {
         n = normal_map::perturb(n, t, ts);
     }
     let (ng, mut n) = if front { (sp.ng, n) } else { (-sp.ng, -n) };
@@ -47,18 +73,21 @@ pub fn shading_frame(
     if nv < 1e-3 {
         n = (n + v * (1e-3 - nv)).normalize_or(ng);
     }
-    (ng, n)
+    n
 }
 
-/// The BRDF of material inputs `p`; with `lambertian_dielectrics`, a non-metal
-/// (`metallic` 0) is a pure Lambertian reflector of its base colour instead (the
-/// white-furnace and Mitsuba cross-check reference; metals keep their GGX lobe).
-pub fn brdf_for(p: &SurfaceParams, lambertian_dielectrics: bool) -> MetalRoughBrdf {
+/// The BRDF of material inputs `p` with its layers (`coat`: the clear-coat normal,
+/// [`coat_normal`]); with `lambertian_dielectrics`, a non-metal (`metallic` 0) is a
+/// pure Lambertian reflector of its base colour instead (the white-furnace and Mitsuba
+/// cross-check reference, no layers; metals keep their GGX lobe).
+pub fn brdf_for(p: &SurfaceParams, lambertian_dielectrics: bool, coat: Vec3) -> MetalRoughBrdf {
     let base = p.base_color.truncate();
     if lambertian_dielectrics && p.metallic <= 0.0 {
         MetalRoughBrdf::lambertian(base)
-    } else {
+    } else if lambertian_dielectrics {
         MetalRoughBrdf::new(base, p.metallic, p.roughness)
+    } else {
+        MetalRoughBrdf::for_point(p, coat)
     }
 }
 
@@ -128,11 +157,12 @@ impl EvaluatedHit<'_> {
         let v = -dir;
         let (ng, n) = shading_frame(&self.sp, self.material, &self.params, v, self.front);
         let p = &self.params;
+        let coat = coat_normal(&self.sp, self.material, p, v, self.front);
         ShadingPoint {
             position: self.sp.position,
             ng,
             n,
-            brdf: brdf_for(p, lambertian),
+            brdf: brdf_for(p, lambertian, coat),
             curvature: hit_curvature(&self.mesh, self.sp.prim_id),
         }
     }

@@ -27,7 +27,7 @@ use crate::camera::RayBundle;
 use crate::environment::Environment;
 use crate::film::VisibleSurface;
 use crate::footprint::{from_bundle, CameraSpread, SurfaceSample, UvFootprint};
-use crate::integrator::surface::{brdf_for, shading_frame};
+use crate::integrator::surface::{brdf_for, coat_normal, shading_frame};
 use crate::integrator::{PathCounters, RayCone, ShadingPoint, Tracer};
 use crate::ray::{Hit, Ray};
 use crate::sampling::PixelSampler;
@@ -403,6 +403,7 @@ impl ShadeContext<'_> {
     ) -> (Vec3, Vec3) {
         let v = (-ray.dir).normalize_or(Vec3::Z);
         let (ng, n) = shading_frame(sp, material, params, v, front);
+        let coat = coat_normal(sp, material, params, v, front);
         let widened = wide.map(|roughness| crate::shading::SurfaceParams { roughness, ..*params });
         if let Some(tracer) = self.tracer {
             // Sampled light draws directions from the lobe, so the widened lobe is the
@@ -411,7 +412,7 @@ impl ShadeContext<'_> {
                 position: sp.position,
                 ng,
                 n,
-                brdf: brdf_for(widened.as_ref().unwrap_or(params), tracer.lambertian),
+                brdf: brdf_for(widened.as_ref().unwrap_or(params), tracer.lambertian, coat),
                 curvature: crate::integrator::surface::hit_curvature(mesh, sp.prim_id),
             };
             let dist = t * ray.dir.length();
@@ -429,10 +430,10 @@ impl ShadeContext<'_> {
             // KHR_materials_unlit: the base colour is the radiance.
             return (params.base_color.truncate(), n);
         }
-        let brdf = MetalRoughBrdf::for_surface(params);
-        let brdf_wide = widened.as_ref().map(MetalRoughBrdf::for_surface);
-        let mut color = params.emissive
-            + self.lighting.ambient * params.occlusion * brdf.ambient_albedo(n.dot(v));
+        let brdf = MetalRoughBrdf::for_point(params, coat);
+        let brdf_wide = widened.as_ref().map(|p| MetalRoughBrdf::for_point(p, coat));
+        let mut color =
+            params.emissive + self.lighting.ambient * params.occlusion * brdf.ambient(n, v);
         let eps = offset_scale(sp.position);
         for light in &self.lighting.lights {
             let Some(inc) = incident(light, sp.position) else { continue };

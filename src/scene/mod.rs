@@ -172,6 +172,12 @@ pub struct Material {
     /// `KHR_materials_pbrSpecularGlossiness`, converted to metallic-roughness per point
     /// at shading time; its diffuse texture is in [`Material::base_color_texture`].
     pub specular_glossiness: Option<SpecularGlossiness>,
+    /// `KHR_materials_clearcoat`, `None` when absent or `clearcoatFactor` is 0 (the
+    /// extension: a zero factor disables the layer).
+    pub clearcoat: Option<Clearcoat>,
+    /// `KHR_materials_sheen`, `None` when absent or `sheenColorFactor` is black (the
+    /// extension: a zero colour disables the layer).
+    pub sheen: Option<Sheen>,
 }
 
 impl Material {
@@ -188,7 +194,37 @@ impl Material {
         ]
         .into_iter()
         .chain(self.specular_glossiness.as_ref().map(|sg| &sg.texture))
+        .chain(
+            self.clearcoat
+                .iter()
+                .flat_map(|c| [&c.texture, &c.roughness_texture, &c.normal_texture]),
+        )
+        .chain(self.sheen.iter().flat_map(|s| [&s.color_texture, &s.roughness_texture]))
         .flatten()
+    }
+
+    /// Every texture slot, mutable (the loader points draft references at scene
+    /// textures through it).
+    pub fn texture_slots_mut(&mut self) -> impl Iterator<Item = &mut Option<TextureRef>> {
+        let sg = self.specular_glossiness.as_mut().map(|sg| &mut sg.texture);
+        let cc = self
+            .clearcoat
+            .as_mut()
+            .map(|c| [&mut c.texture, &mut c.roughness_texture, &mut c.normal_texture]);
+        let sh = self.sheen.as_mut().map(|s| [&mut s.color_texture, &mut s.roughness_texture]);
+        [
+            &mut self.base_color_texture,
+            &mut self.metallic_roughness_texture,
+            &mut self.normal_texture,
+            &mut self.occlusion_texture,
+            &mut self.emissive_texture,
+            &mut self.specular.texture,
+            &mut self.specular.color_texture,
+        ]
+        .into_iter()
+        .chain(sg)
+        .chain(cc.into_iter().flatten())
+        .chain(sh.into_iter().flatten())
     }
 }
 
@@ -209,6 +245,37 @@ impl Default for Specular {
     fn default() -> Self {
         Self { factor: 1.0, texture: None, color_factor: Vec3::ONE, color_texture: None }
     }
+}
+
+/// `KHR_materials_clearcoat`: a specular GGX layer (F0 0.04) over the material.
+#[derive(Clone, Debug)]
+pub struct Clearcoat {
+    /// `clearcoatFactor`.
+    pub factor: f32,
+    /// `clearcoatTexture` (linear; R channel used).
+    pub texture: Option<TextureRef>,
+    /// `clearcoatRoughnessFactor` (perceptual roughness of the coat).
+    pub roughness_factor: f32,
+    /// `clearcoatRoughnessTexture` (linear; G channel used).
+    pub roughness_texture: Option<TextureRef>,
+    /// `clearcoatNormalTexture` (linear RGB); without it the coat is not normal-mapped,
+    /// even when the base is.
+    pub normal_texture: Option<TextureRef>,
+    /// `clearcoatNormalTexture.scale`.
+    pub normal_scale: f32,
+}
+
+/// `KHR_materials_sheen`: a Charlie sheen layer (Estevez & Kulla 2017) over the material.
+#[derive(Clone, Debug)]
+pub struct Sheen {
+    /// `sheenColorFactor` (linear RGB).
+    pub color_factor: Vec3,
+    /// `sheenColorTexture` (sRGB-encoded, decoded to linear; RGB used).
+    pub color_texture: Option<TextureRef>,
+    /// `sheenRoughnessFactor`.
+    pub roughness_factor: f32,
+    /// `sheenRoughnessTexture` (linear; A channel used).
+    pub roughness_texture: Option<TextureRef>,
 }
 
 /// `KHR_materials_pbrSpecularGlossiness` factors and its specular-glossiness texture.
@@ -248,6 +315,8 @@ impl Default for Material {
             ior: 1.5,
             specular: Specular::default(),
             specular_glossiness: None,
+            clearcoat: None,
+            sheen: None,
         }
     }
 }

@@ -11,7 +11,12 @@
 //!   joint visibility `V = 1 / ((|N.L| + sqrt(alpha^2 + (1 - alpha^2)(N.L)^2))
 //!   (|N.V| + sqrt(alpha^2 + (1 - alpha^2)(N.V)^2)))` (B.3.2), which already contains
 //!   the `1 / (4 |N.L| |N.V|)` of the microfacet model.
+//!
+//! The sheen and clear-coat layers of `KHR_materials_sheen` / `_clearcoat` ride on the
+//! same value ([`super::layers`] composes them); without them it is exactly this BRDF.
 
+use super::clearcoat::ClearcoatLobe;
+use super::sheen::SheenLobe;
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -35,6 +40,10 @@ pub struct MetalRoughBrdf {
     pub alpha: f32,
     /// Whether the specular lobe exists: false only for [`MetalRoughBrdf::lambertian`].
     pub specular: bool,
+    /// `KHR_materials_sheen` layer over the base, if any.
+    pub sheen: Option<SheenLobe>,
+    /// `KHR_materials_clearcoat` layer over everything, if any.
+    pub clearcoat: Option<ClearcoatLobe>,
 }
 
 impl MetalRoughBrdf {
@@ -50,6 +59,8 @@ impl MetalRoughBrdf {
             roughness,
             alpha: (roughness * roughness).max(MIN_ALPHA),
             specular: true,
+            sheen: None,
+            clearcoat: None,
         }
     }
 
@@ -63,12 +74,15 @@ impl MetalRoughBrdf {
             roughness: 1.0,
             alpha: 1.0,
             specular: false,
+            sheen: None,
+            clearcoat: None,
         }
     }
 
-    /// `f(l, v)` for unit normal `n`, unit direction to the viewer `v` and to the
-    /// light `l` (zero when either is below the surface).
-    pub fn eval(&self, n: Vec3, v: Vec3, l: Vec3) -> Vec3 {
+    /// The base layer's `f(l, v)` (appendix B) for unit normal `n`, unit direction to
+    /// the viewer `v` and to the light `l` (zero when either is below the surface);
+    /// [`MetalRoughBrdf::eval`] adds the layers.
+    pub fn eval_base(&self, n: Vec3, v: Vec3, l: Vec3) -> Vec3 {
         let n_l = n.dot(l);
         let n_v = n.dot(v);
         if n_l <= 0.0 || n_v <= 0.0 {
@@ -84,28 +98,41 @@ impl MetalRoughBrdf {
         let n_h = n.dot(h).max(0.0);
         let v_h = v.dot(h).abs();
         let f = self.f0 + (self.f90 - self.f0) * (1.0 - v_h).powi(5);
-        let a2 = self.alpha * self.alpha;
-        let d_den = n_h * n_h * (a2 - 1.0) + 1.0;
-        let d = a2 / (PI * d_den * d_den);
-        let vis = 1.0
-            / ((n_l + (a2 + (1.0 - a2) * n_l * n_l).sqrt())
-                * (n_v + (a2 + (1.0 - a2) * n_v * n_v).sqrt()));
-        (Vec3::ONE - f) * self.c_diff / PI + f * (d * vis)
+        (Vec3::ONE - f) * self.c_diff / PI + f * ggx_dv(self.alpha, n_h, n_l, n_v)
     }
 
     /// Directional albedo under uniform white light: `c_diff` plus the specular
     /// lobe's split-sum environment term, from Karis's analytic fit
     /// ("Physically Based Shading on Mobile", Unreal Engine blog, 2014,
-    /// `EnvBRDFApprox`). Used for the constant-sky ambient term.
+    /// `EnvBRDFApprox`). The base layer only; [`MetalRoughBrdf::ambient`] adds the
+    /// layers for the constant-sky ambient term.
     pub fn ambient_albedo(&self, n_dot_v: f32) -> Vec3 {
-        let n_v = clamp01(n_dot_v);
-        let r = self.roughness;
-        let (c0, c1) = ([-1.0, -0.0275, -0.572, 0.022], [1.0, 0.0425, 1.04, -0.04]);
-        let rr: [f32; 4] = std::array::from_fn(|i| r * c0[i] + c1[i]);
-        let a004 = (rr[0] * rr[0]).min((-9.28 * n_v).exp2()) * rr[0] + rr[1];
-        let (a, b) = (-1.04 * a004 + rr[2], 1.04 * a004 + rr[3]);
+        let (a, b) = env_brdf_approx(self.roughness, n_dot_v);
         self.c_diff + self.f0 * a + self.f90 * b
     }
+}
+
+/// `D V` of the specification's specular lobe (B.3.2): the GGX distribution times the
+/// height-correlated Smith visibility, for `alpha` and the cosines `N.H`, `N.L`, `N.V`.
+pub(crate) fn ggx_dv(alpha: f32, n_h: f32, n_l: f32, n_v: f32) -> f32 {
+    let a2 = alpha * alpha;
+    let d_den = n_h * n_h * (a2 - 1.0) + 1.0;
+    let d = a2 / (PI * d_den * d_den);
+    let vis = 1.0
+        / ((n_l + (a2 + (1.0 - a2) * n_l * n_l).sqrt())
+            * (n_v + (a2 + (1.0 - a2) * n_v * n_v).sqrt()));
+    d * vis
+}
+
+/// Karis's `EnvBRDFApprox` scale and bias `(a, b)`: the split-sum specular albedo of a
+/// GGX lobe of perceptual `roughness` is `F0 a + F90 b`.
+pub(crate) fn env_brdf_approx(roughness: f32, n_dot_v: f32) -> (f32, f32) {
+    let n_v = clamp01(n_dot_v);
+    let r = roughness;
+    let (c0, c1) = ([-1.0, -0.0275, -0.572, 0.022], [1.0, 0.0425, 1.04, -0.04]);
+    let rr: [f32; 4] = std::array::from_fn(|i| r * c0[i] + c1[i]);
+    let a004 = (rr[0] * rr[0]).min((-9.28 * n_v).exp2()) * rr[0] + rr[1];
+    (-1.04 * a004 + rr[2], 1.04 * a004 + rr[3])
 }
 
 fn clamp01(x: f32) -> f32 {

@@ -15,6 +15,14 @@
 //! `G1(v) = 2 n.v / (n.v + sqrt(alpha^2 + (1 - alpha^2) (n.v)^2))` is Smith's masking for
 //! GGX, the separable factor that matches the specification's height-correlated
 //! visibility.
+//!
+//! Layers ([`super::layers`]): a `KHR_materials_clearcoat` coat is a third lobe, drawn
+//! by the same visible-normal sampling about its own normal `Nc` with probability
+//! `p_coat = w / (w + (1 - w) (Y(F) + Y(c_diff (1 - F))))`, `w = clearcoat *
+//! clearcoat_fresnel(V.Nc)` (clamped to `[0.1, 0.9]`); the base lobes share the rest as
+//! before. A `KHR_materials_sheen` layer is broad (its lobe spans the hemisphere), so it
+//! is drawn by the cosine lobe, whose expected weight gains the sheen's albedo. Without
+//! layers the mixture is exactly the base's.
 
 use super::brdf::MetalRoughBrdf;
 use glam::{Vec2, Vec3};
@@ -75,15 +83,33 @@ fn sample_vndf(v: Vec3, alpha: f32, r: Vec2) -> Vec3 {
     Vec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(0.0)).normalize_or(Vec3::Z)
 }
 
+/// `pdf` of drawing `l` from the GGX visible-normal lobe of `alpha` about unit `n`.
+fn ggx_pdf(alpha: f32, n: Vec3, v: Vec3, l: Vec3) -> f32 {
+    let n_v = n.dot(v);
+    let h = (v + l).normalize_or_zero();
+    if n_v <= 0.0 || n.dot(l) <= 0.0 || h == Vec3::ZERO {
+        return 0.0;
+    }
+    g1(alpha, n_v) * ggx_d(alpha, n.dot(h).max(0.0)) / (4.0 * n_v)
+}
+
+/// A reflection of `v` about a visible normal of the GGX lobe of `alpha` about `n`.
+fn sample_ggx(alpha: f32, n: Vec3, v: Vec3, r: Vec2) -> Vec3 {
+    let (t, b) = basis(n);
+    let vl = Vec3::new(v.dot(t), v.dot(b), v.dot(n));
+    let h = sample_vndf(vl, alpha, r);
+    let hw = t * h.x + b * h.y + n * h.z;
+    (2.0 * v.dot(hw) * hw - v).normalize_or_zero()
+}
+
 impl MetalRoughBrdf {
-    /// Probability of choosing the specular lobe for view cosine `n_v`.
+    /// Probability of choosing the base's specular lobe (given the base) for view
+    /// cosine `n_v`.
     fn specular_probability(&self, n_v: f32) -> f32 {
         if !self.specular {
             return 0.0;
         }
-        let f = self.f0 + (Vec3::ONE - self.f0) * (1.0 - n_v.clamp(0.0, 1.0)).powi(5);
-        let s = f.dot(Y);
-        let d = ((Vec3::ONE - f) * self.c_diff).dot(Y);
+        let (s, d) = self.base_weights(n_v);
         if d <= 0.0 {
             return 1.0;
         }
@@ -93,6 +119,36 @@ impl MetalRoughBrdf {
         (s / (s + d)).clamp(0.1, 0.9)
     }
 
+    /// Expected luminance weights of the base's specular and broad (diffuse + sheen)
+    /// lobes at view cosine `n_v`.
+    fn base_weights(&self, n_v: f32) -> (f32, f32) {
+        let f = self.f0 + (self.f90 - self.f0) * (1.0 - n_v.clamp(0.0, 1.0)).powi(5);
+        let (mut s, mut d) = (f.dot(Y), ((Vec3::ONE - f) * self.c_diff).dot(Y));
+        if !self.specular {
+            s = 0.0;
+        }
+        if let Some(sh) = &self.sheen {
+            let k = sh.view_scaling(n_v);
+            (s, d) = (s * k, d * k + sh.albedo(n_v).dot(Y));
+        }
+        (s, d)
+    }
+
+    /// Probability of choosing the clear coat's lobe for view `v`.
+    fn coat_probability(&self, v: Vec3) -> f32 {
+        let Some(c) = &self.clearcoat else { return 0.0 };
+        if c.normal.dot(v) <= 0.0 {
+            return 0.0;
+        }
+        let w = c.blend(v);
+        let (s, d) = self.base_weights(c.normal.dot(v));
+        let base = (1.0 - w) * (s + d);
+        if base <= 0.0 {
+            return 1.0;
+        }
+        (w / (w + base)).clamp(0.1, 0.9)
+    }
+
     /// The mixture density of drawing `l` at normal `n`, view `v`.
     pub fn pdf(&self, n: Vec3, v: Vec3, l: Vec3) -> f32 {
         let (n_v, n_l) = (n.dot(v), n.dot(l));
@@ -100,13 +156,14 @@ impl MetalRoughBrdf {
             return 0.0;
         }
         let ps = self.specular_probability(n_v);
-        let h = (v + l).normalize_or_zero();
-        let spec = if h == Vec3::ZERO {
-            0.0
-        } else {
-            g1(self.alpha, n_v) * ggx_d(self.alpha, n.dot(h).max(0.0)) / (4.0 * n_v)
-        };
-        ps * spec + (1.0 - ps) * n_l / PI
+        let base = ps * ggx_pdf(self.alpha, n, v, l) + (1.0 - ps) * n_l / PI;
+        match &self.clearcoat {
+            None => base,
+            Some(c) => {
+                let pc = self.coat_probability(v);
+                pc * ggx_pdf(c.alpha, c.normal, v, l) + (1.0 - pc) * base
+            }
+        }
     }
 
     /// Draws an incoming direction for unit normal `n` and view `v` from three uniform
@@ -117,18 +174,23 @@ impl MetalRoughBrdf {
         if n_v <= 0.0 {
             return None;
         }
-        let (t, b) = basis(n);
-        let l = if lobe < self.specular_probability(n_v) {
-            let vl = Vec3::new(v.dot(t), v.dot(b), n_v);
-            let h = sample_vndf(vl, self.alpha, r);
-            let hw = t * h.x + b * h.y + n * h.z;
-            (2.0 * v.dot(hw) * hw - v).normalize_or_zero()
-        } else {
-            // Cosine-weighted (Malley's method: uniform disk projected up).
-            let rad = r.x.sqrt();
-            let phi = 2.0 * PI * r.y;
-            let (x, y) = (rad * phi.cos(), rad * phi.sin());
-            t * x + b * y + n * (1.0 - r.x).max(0.0).sqrt()
+        let pc = self.coat_probability(v);
+        let l = match &self.clearcoat {
+            Some(c) if lobe < pc => sample_ggx(c.alpha, c.normal, v, r),
+            _ => {
+                // The base's lobes, with `lobe` rescaled to [0, 1) past the coat's share.
+                let lobe = if pc > 0.0 { (lobe - pc) / (1.0 - pc) } else { lobe };
+                if lobe < self.specular_probability(n_v) {
+                    sample_ggx(self.alpha, n, v, r)
+                } else {
+                    // Cosine-weighted (Malley's method: uniform disk projected up).
+                    let (t, b) = basis(n);
+                    let rad = r.x.sqrt();
+                    let phi = 2.0 * PI * r.y;
+                    let (x, y) = (rad * phi.cos(), rad * phi.sin());
+                    t * x + b * y + n * (1.0 - r.x).max(0.0).sqrt()
+                }
+            }
         };
         let n_l = n.dot(l);
         if n_l <= 0.0 {
@@ -149,6 +211,21 @@ mod tests {
 
     fn stratified(k: u32, n: u32) -> Vec2 {
         Vec2::new((k as f32 + 0.5) / n as f32, k.reverse_bits() as f32 / 2f32.powi(32))
+    }
+
+    /// Mean sample weight over 2^16 stratified draws (each draw's pdf checked against
+    /// [`MetalRoughBrdf::pdf`]): estimates the directional albedo.
+    fn sample_mean(brdf: &MetalRoughBrdf, n: Vec3, v: Vec3) -> Vec3 {
+        let k = 1 << 16;
+        let mut est = Vec3::ZERO;
+        for s in 0..k {
+            let lobe = ((s as u64 * 2_654_435_761) % k as u64) as f32 / k as f32;
+            if let Some(b) = brdf.sample(n, v, lobe, stratified(s, k)) {
+                assert!((b.pdf - brdf.pdf(n, v, b.l)).abs() <= 1e-3 * b.pdf);
+                est += b.weight;
+            }
+        }
+        est / k as f32
     }
 
     #[test]
@@ -217,17 +294,50 @@ mod tests {
                 }
             }
             quad *= 2.0 * PI / (m * m) as f32;
-            let k = 1 << 16;
-            let mut est = Vec3::ZERO;
-            for s in 0..k {
-                let lobe = ((s as u64 * 2_654_435_761) % k as u64) as f32 / k as f32;
-                if let Some(b) = brdf.sample(n, v, lobe, stratified(s, k)) {
-                    assert!((b.pdf - brdf.pdf(n, v, b.l)).abs() <= 1e-3 * b.pdf);
-                    est += b.weight;
+            let est = sample_mean(&brdf, n, v);
+            assert!((est - quad).abs().max_element() < 0.01, "rough {rough}: {est} vs {quad}");
+        }
+    }
+
+    #[test]
+    fn layered_samples_match_quadrature_and_their_pdf() {
+        // Coat (own, tilted normal), sheen, both, and a coated metal: E[weight] = the
+        // integral of f (N.L) by quadrature, the returned pdf is pdf(l), and the
+        // mixture density integrates to at most 1.
+        use crate::shading::clearcoat::ClearcoatLobe;
+        use crate::shading::sheen::SheenLobe;
+        let n = Vec3::Z;
+        let v = Vec3::new(0.5, 0.0, 0.866).normalize();
+        let tilted = Vec3::new(0.15, -0.1, 1.0).normalize();
+        let base = MetalRoughBrdf::new(Vec3::new(0.5, 0.02, 0.01), 0.0, 0.44);
+        let mut coated = base;
+        coated.clearcoat = ClearcoatLobe::new(1.0, 0.1, tilted);
+        let mut sheen = base;
+        sheen.sheen = SheenLobe::new(Vec3::new(1.0, 0.3, 0.5), 0.6);
+        let mut both = sheen;
+        both.clearcoat = ClearcoatLobe::new(0.7, 0.3, n);
+        let mut metal = MetalRoughBrdf::new(Vec3::new(0.9, 0.6, 0.3), 1.0, 0.6);
+        metal.clearcoat = ClearcoatLobe::new(1.0, 0.05, tilted);
+        for (name, brdf) in [("coat", coated), ("sheen", sheen), ("both", both), ("metal", metal)] {
+            let m = 1024;
+            let (mut quad, mut mass) = (Vec3::ZERO, 0.0f64);
+            for i in 0..m {
+                // In theta: resolves the sharp coat lobe near the pole.
+                let th = (i as f32 + 0.5) / m as f32 * 0.5 * PI;
+                let (st, ct) = th.sin_cos();
+                for j in 0..m {
+                    let phi = (j as f32 + 0.5) / m as f32 * 2.0 * PI;
+                    let l = Vec3::new(st * phi.cos(), st * phi.sin(), ct);
+                    quad += brdf.eval(n, v, l) * (ct * st);
+                    mass += f64::from(brdf.pdf(n, v, l) * st);
                 }
             }
-            est /= k as f32;
-            assert!((est - quad).abs().max_element() < 0.01, "rough {rough}: {est} vs {quad}");
+            let dw = PI * PI / (m * m) as f32;
+            quad *= dw;
+            let mass = mass * f64::from(dw);
+            assert!(mass > 0.75 && mass < 1.0 + 2e-3, "{name}: pdf mass {mass}");
+            let est = sample_mean(&brdf, n, v);
+            assert!((est - quad).abs().max_element() < 0.01, "{name}: {est} vs {quad}");
         }
     }
 

@@ -51,6 +51,11 @@ mod tests {
             unlit: false,
             dielectric_f0: (color * f0_from_ior(ior)).min(Vec3::ONE),
             specular_weight: weight,
+            clearcoat: 0.0,
+            clearcoat_roughness: 0.0,
+            clearcoat_normal_ts: None,
+            sheen_color: Vec3::ZERO,
+            sheen_roughness: 0.0,
         }
     }
 

@@ -29,6 +29,17 @@ pub struct SurfaceParams {
     pub dielectric_f0: Vec3,
     /// `KHR_materials_specular` strength (factor x texture A; 1 by default).
     pub specular_weight: f32,
+    /// `KHR_materials_clearcoat` strength: factor x texture R (0 without a coat).
+    pub clearcoat: f32,
+    /// Coat perceptual roughness: factor x texture G.
+    pub clearcoat_roughness: f32,
+    /// Tangent-space coat normal from `clearcoatNormalTexture`, scaled like
+    /// `normal_ts`; `None` without one (the coat then keeps the unmapped normal).
+    pub clearcoat_normal_ts: Option<Vec3>,
+    /// `KHR_materials_sheen` colour: factor x texture RGB (black without sheen).
+    pub sheen_color: Vec3,
+    /// Sheen roughness: factor x texture A.
+    pub sheen_roughness: f32,
 }
 
 /// Evaluates `material` with vertex colour `vertex_color`; `sample` returns a texture's
@@ -86,6 +97,22 @@ pub fn evaluate(
         metallic = m;
         roughness = r;
     }
+    let (mut clearcoat, mut clearcoat_roughness, mut clearcoat_normal_ts) = (0.0, 0.0, None);
+    if let Some(c) = &material.clearcoat {
+        // KHR_materials_clearcoat: clearcoat = factor x R, roughness = factor x G.
+        clearcoat = c.factor * look(&c.texture).map_or(1.0, |t| t.x);
+        clearcoat_roughness = c.roughness_factor * look(&c.roughness_texture).map_or(1.0, |t| t.y);
+        clearcoat_normal_ts = look(&c.normal_texture).map(|t| {
+            let s = c.normal_scale;
+            (t.truncate() * 2.0 - Vec3::ONE) * Vec3::new(s, s, 1.0)
+        });
+    }
+    let (mut sheen_color, mut sheen_roughness) = (Vec3::ZERO, 0.0);
+    if let Some(sh) = &material.sheen {
+        // KHR_materials_sheen: colour = factor x RGB, roughness = factor x A.
+        sheen_color = sh.color_factor * look(&sh.color_texture).map_or(Vec3::ONE, |t| t.truncate());
+        sheen_roughness = sh.roughness_factor * look(&sh.roughness_texture).map_or(1.0, |t| t.w);
+    }
     SurfaceParams {
         base_color,
         metallic,
@@ -96,6 +123,11 @@ pub fn evaluate(
         unlit: material.unlit,
         dielectric_f0,
         specular_weight,
+        clearcoat,
+        clearcoat_roughness,
+        clearcoat_normal_ts,
+        sheen_color,
+        sheen_roughness,
     }
 }
 

@@ -6,14 +6,19 @@
 //! `KHR_lights_punctual` lights (or the default rig). The renderer combines them with
 //! shadow rays. Material extensions: [`dielectric`] (`KHR_materials_ior`,
 //! `KHR_materials_specular`), [`spec_gloss`] (`KHR_materials_pbrSpecularGlossiness`
-//! converted to metallic-roughness); `KHR_materials_unlit` skips the BRDF.
+//! converted to metallic-roughness), [`sheen`] (`KHR_materials_sheen`), [`clearcoat`]
+//! (`KHR_materials_clearcoat`), composed over the base by [`layers`];
+//! `KHR_materials_unlit` skips the BRDF.
 
 pub mod brdf;
 pub mod bsdf_sample;
+pub mod clearcoat;
 pub mod dielectric;
+pub mod layers;
 pub mod lights;
 pub mod material;
 pub mod normal_map;
+pub mod sheen;
 pub mod spec_gloss;
 pub mod specular_aa;
 

@@ -20,6 +20,14 @@ pub(crate) const SUPPORTED: &[(&str, &str)] = &[
         "specular strength and colour scale the dielectric Fresnel term (F0 and F90)",
     ),
     (
+        "KHR_materials_clearcoat",
+        "a GGX coat (F0 0.04) with its own factor, roughness and normal map is layered over the material",
+    ),
+    (
+        "KHR_materials_sheen",
+        "a Charlie sheen layer (Estevez & Kulla 2017) with albedo scaling is layered over the base",
+    ),
+    (
         "KHR_materials_pbrSpecularGlossiness",
         "converted to metallic-roughness per shading point (Khronos convert-between-workflows)",
     ),
@@ -36,11 +44,7 @@ fn ignored_note(name: &str) -> &'static str {
             "surfaces are rendered opaque (no light passes through them)"
         }
         "KHR_materials_volume" => "no refraction or Beer-Lambert attenuation inside volumes",
-        "KHR_materials_clearcoat"
-        | "KHR_materials_sheen"
-        | "KHR_materials_iridescence"
-        | "KHR_materials_anisotropy"
-        | "KHR_materials_dispersion" => {
+        "KHR_materials_iridescence" | "KHR_materials_anisotropy" | "KHR_materials_dispersion" => {
             "the base metallic-roughness material is shaded without this layer"
         }
         "KHR_materials_variants" => {
@@ -110,9 +114,9 @@ mod tests {
     fn every_entry_is_classified_and_ignored_ones_warn_once() {
         let root = root_with(&[
             "KHR_texture_transform",
-            "KHR_materials_sheen",
+            "KHR_materials_iridescence",
             "VENDOR_something",
-            "KHR_materials_sheen",
+            "KHR_materials_iridescence",
         ]);
         let mut diag = Diag::new("t.gltf", false);
         let ext = classify(&root, &mut diag).unwrap();
@@ -122,18 +126,18 @@ mod tests {
             got,
             vec![
                 ("KHR_texture_transform", ExtensionSupport::Supported),
-                ("KHR_materials_sheen", ExtensionSupport::Ignored),
+                ("KHR_materials_iridescence", ExtensionSupport::Ignored),
                 ("VENDOR_something", ExtensionSupport::Ignored),
             ]
         );
         assert_eq!(diag.warnings.len(), 2);
-        assert!(diag.warnings[0].contains("KHR_materials_sheen"), "{:?}", diag.warnings);
+        assert!(diag.warnings[0].contains("KHR_materials_iridescence"), "{:?}", diag.warnings);
         assert!(diag.warnings[1].contains("unknown"), "{:?}", diag.warnings);
     }
 
     #[test]
     fn strict_loading_refuses_an_ignored_extension() {
-        let root = root_with(&["KHR_materials_clearcoat"]);
+        let root = root_with(&["KHR_materials_transmission"]);
         let mut diag = Diag::new("t.gltf", true);
         assert!(classify(&root, &mut diag).is_err());
     }

@@ -242,6 +242,23 @@ fn channels_read(materials: &[Material], keys: usize) -> Vec<ChannelMask> {
         mark(&m.normal_texture, ChannelMask::RGB);
         mark(&m.occlusion_texture, ChannelMask::R);
         mark(&m.emissive_texture, ChannelMask::RGB);
+        // Extensions: KHR_materials_specular strength A, colour RGB; the
+        // specular-glossiness texture RGB + A; clearcoat R, its roughness G, its
+        // normal map RGB; sheen colour RGB, sheen roughness A.
+        mark(&m.specular.texture, ChannelMask::A);
+        mark(&m.specular.color_texture, ChannelMask::RGB);
+        if let Some(sg) = &m.specular_glossiness {
+            mark(&sg.texture, ChannelMask::ALL);
+        }
+        if let Some(c) = &m.clearcoat {
+            mark(&c.texture, ChannelMask::R);
+            mark(&c.roughness_texture, ChannelMask::G);
+            mark(&c.normal_texture, ChannelMask::RGB);
+        }
+        if let Some(s) = &m.sheen {
+            mark(&s.color_texture, ChannelMask::RGB);
+            mark(&s.roughness_texture, ChannelMask::A);
+        }
     }
     used
 }

@@ -2,11 +2,12 @@
 //! `KHR_materials_unlit`, `KHR_materials_ior`, `KHR_materials_specular` and
 //! `KHR_materials_pbrSpecularGlossiness` (whose diffuse texture takes the base colour
 //! slot; the conversion to metallic-roughness happens per point in
-//! `shading::spec_gloss`).
+//! `shading::spec_gloss`), `KHR_materials_clearcoat` and `KHR_materials_sheen` (their
+//! layers are evaluated in `shading::clearcoat` and `shading::sheen`).
 
 use super::error::{Diag, SceneError};
 use super::materials::{number, numbers, Slot};
-use crate::scene::{Material, SpecularGlossiness, TextureRef};
+use crate::scene::{Clearcoat, Material, Sheen, SpecularGlossiness, TextureRef};
 use glam::{Vec3, Vec4};
 use serde_json::{Map, Value};
 
@@ -87,6 +88,37 @@ pub(super) fn apply(
         });
         // The metallic-roughness inputs are derived; the file's are not used.
         material.metallic_roughness_texture = None;
+    }
+    if let Some(v) = ext.get("KHR_materials_clearcoat") {
+        let p = format!("{path}.extensions.KHR_materials_clearcoat");
+        let factor = number(v, "clearcoatFactor", 0.0, &p, diag)?;
+        let normal_scale = match v.get("clearcoatNormalTexture") {
+            Some(info) => number(info, "scale", 1.0, &format!("{p}.clearcoatNormalTexture"), diag)?,
+            None => 1.0,
+        };
+        let coat = Clearcoat {
+            factor,
+            texture: texture(v, "clearcoatTexture", false, &p, slot_ref, diag)?,
+            roughness_factor: number(v, "clearcoatRoughnessFactor", 0.0, &p, diag)?,
+            roughness_texture: texture(v, "clearcoatRoughnessTexture", false, &p, slot_ref, diag)?,
+            normal_texture: texture(v, "clearcoatNormalTexture", false, &p, slot_ref, diag)?,
+            normal_scale,
+        };
+        // Spec: "If clearcoatFactor is zero, the whole clearcoat layer is disabled."
+        material.clearcoat = (factor > 0.0).then_some(coat);
+    }
+    if let Some(v) = ext.get("KHR_materials_sheen") {
+        let p = format!("{path}.extensions.KHR_materials_sheen");
+        let color_factor = Vec3::from_array(numbers(v, "sheenColorFactor", [0.0; 3], &p, diag)?);
+        let sheen = Sheen {
+            color_factor,
+            // The sheen colour texture is sRGB-encoded, its roughness (A) linear.
+            color_texture: texture(v, "sheenColorTexture", true, &p, slot_ref, diag)?,
+            roughness_factor: number(v, "sheenRoughnessFactor", 0.0, &p, diag)?,
+            roughness_texture: texture(v, "sheenRoughnessTexture", false, &p, slot_ref, diag)?,
+        };
+        // Spec: "If sheenColorFactor is zero, the whole sheen layer is disabled."
+        material.sheen = (color_factor.max_element() > 0.0).then_some(sheen);
     }
     Ok(())
 }

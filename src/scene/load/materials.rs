@@ -320,15 +320,6 @@ pub(crate) fn resolve(materials: &mut [Material], resolved: &[Option<usize>]) {
         }
     };
     for m in materials {
-        fix(&mut m.specular.texture);
-        fix(&mut m.specular.color_texture);
-        if let Some(sg) = &mut m.specular_glossiness {
-            fix(&mut sg.texture);
-        }
-        fix(&mut m.base_color_texture);
-        fix(&mut m.metallic_roughness_texture);
-        fix(&mut m.normal_texture);
-        fix(&mut m.occlusion_texture);
-        fix(&mut m.emissive_texture);
+        m.texture_slots_mut().for_each(&fix);
     }
 }

@@ -372,7 +372,10 @@ fn build_posed(
                 node.name.as_deref().unwrap_or(&format!("nodes[{}]", p.node)),
                 gltf_mesh.name.as_deref().unwrap_or(&format!("meshes[{m}]")),
             );
-            let normal_map_set = materials[material].normal_texture.as_ref().map(|t| t.tex_coord);
+            // Tangents for the base normal map, else for the clearcoat's.
+            let mat = &materials[material];
+            let coat_map = mat.clearcoat.as_ref().and_then(|c| c.normal_texture.as_ref());
+            let normal_map_set = mat.normal_texture.as_ref().or(coat_map).map(|t| t.tex_coord);
             // An instanced mesh is built once with the identity (object space), a mesh
             // drawn once straight in world space (the flat case).
             let draws: Vec<Mat4> = if instanced { vec![Mat4::IDENTITY] } else { worlds.clone() };
