@@ -11,6 +11,7 @@
 #        REF_SPP     samples of each renderer's reference (default 1024)
 #        CYCLES_SPP  Cycles sample counts (default 1,2,4,8,16,32)
 #        VENV        the virtual environment (default: target/bpy-venv)
+#        REUSE_REFS=1  keep references rendered earlier with the same size and samples
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
