@@ -23,7 +23,7 @@
 
 use super::cone::RayCone;
 use super::emitters::Emitters;
-use super::surface::{evaluate_hit, material_of, ShadingPoint};
+use super::surface::{coat_normal, evaluate_hit, material_of, ShadingPoint};
 use super::IntegratorKind;
 use crate::accel::Accel;
 use crate::environment::Environment;
@@ -32,6 +32,7 @@ use crate::ray::{Hit, Ray};
 use crate::render::surface::interpolate;
 use crate::sampling::{power_heuristic, PixelSampler};
 use crate::scene::{AlphaMode, Light, Material, Scene};
+use crate::shading::layers::coated_emission;
 use crate::shading::{evaluate, incident};
 use crate::texture::PreparedTexture;
 use glam::Vec3;
@@ -195,7 +196,7 @@ impl Tracer<'_> {
                 let cos_l = -e.normal.dot(l);
                 let n_l = x.n.dot(l);
                 if dist > 0.0 && n_l > 0.0 && x.ng.dot(l) > 0.0 && cos_l.abs() > 1e-6 {
-                    let le = self.emitted_at(e.inst_id, e.prim_id, e.bary, cos_l > 0.0);
+                    let le = self.emitted_at(e.inst_id, e.prim_id, e.bary, cos_l > 0.0, -l);
                     if le != Vec3::ZERO {
                         let pdf = e.pdf_area * dist2 / cos_l.abs();
                         let f = x.brdf.eval(x.n, v, l);
@@ -210,8 +211,16 @@ impl Tracer<'_> {
     }
 
     /// Emitted radiance of triangle `prim` of instance `inst` at barycentrics `bary`
-    /// towards its front (`front`) or back side (textures point-sampled).
-    fn emitted_at(&self, inst: u32, prim: u32, bary: glam::Vec2, front: bool) -> Vec3 {
+    /// towards its front (`front`) or back side, along unit `toward` (textures
+    /// point-sampled; under the clear coat if any, as a BSDF sample hitting it sees it).
+    fn emitted_at(
+        &self,
+        inst: u32,
+        prim: u32,
+        bary: glam::Vec2,
+        front: bool,
+        toward: Vec3,
+    ) -> Vec3 {
         let Some((mesh, m)) = material_of(self.scene, self.default_material, inst) else {
             return Vec3::ZERO;
         };
@@ -223,11 +232,11 @@ impl Tracer<'_> {
         let hit = Hit { t: 0.0, geom_id, inst_id: inst, prim_id: prim, u, v, ng: Vec3::Z };
         let Some(sp) = interpolate(&mesh, &hit) else { return Vec3::ZERO };
         let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
-        evaluate(m, sp.color, |t| {
+        let params = evaluate(m, sp.color, |t| {
             let fp = fps.get(t.tex_coord).copied().flatten()?;
             Some(self.textures.get(t.texture)?.sample(&fp.transformed(&t.transform)))
-        })
-        .emissive
+        });
+        coated_emission(&params, coat_normal(&sp, m, &params, toward, front), toward)
     }
 
     /// Light reflected towards unit `v` by the surface point `x` (its own emission
@@ -298,7 +307,7 @@ impl Tracer<'_> {
                 }
                 break;
             };
-            let le = eh.emission();
+            let le = eh.emission(bs.l);
             if le != Vec3::ZERO {
                 let cos_l = eh.sp.ng.dot(-bs.l).abs();
                 let p_area = self.emitters.pdf_area(hit.inst_id, hit.prim_id);
@@ -373,13 +382,21 @@ pub(crate) mod tests {
 
     /// Mean radiance seen on a white sphere in a uniform radiance-1 environment.
     fn furnace(metallic: f32, roughness: f32, lambertian: bool) -> (f32, f32) {
-        let mut scene = Scene::default();
-        scene.materials.push(Material {
+        let material = Material {
             base_color_factor: Vec4::ONE,
             metallic_factor: metallic,
             roughness_factor: roughness,
             ..Material::default()
-        });
+        };
+        furnace_with(material, lambertian)
+    }
+
+    /// Mean and largest pixel of a sphere of `material` in a uniform radiance-1
+    /// environment.
+    fn furnace_with(material: Material, lambertian: bool) -> (f32, f32) {
+        let mut scene = Scene::default();
+        let (metallic, roughness) = (material.metallic_factor, material.roughness_factor);
+        scene.materials.push(material);
         scene.meshes.push(uv_sphere(Vec3::ZERO, 1.0, 24, 48, 0));
         let accel = Bvh::build(&scene.triangle_meshes()).unwrap();
         let env = Environment::uniform(Vec3::ONE);
@@ -435,6 +452,36 @@ pub(crate) mod tests {
     fn lambertian_white_furnace_is_one() {
         let (mean, max) = furnace(0.0, 1.0, true);
         assert!((mean - 1.0).abs() < 0.005, "{mean}");
+        assert!(max < 1.08, "{max}");
+    }
+
+    #[test]
+    fn layered_white_furnace_never_gains() {
+        // A white rough dielectric under a white sheen and a full clear coat
+        // (KHR_materials_sheen / _clearcoat): the layers are albedo-scaled and mixed,
+        // so the sphere reflects no more than the bare base does (at most 1.02 above).
+        let material = Material {
+            base_color_factor: Vec4::ONE,
+            metallic_factor: 0.0,
+            roughness_factor: 0.5,
+            clearcoat: Some(crate::scene::Clearcoat {
+                factor: 1.0,
+                texture: None,
+                roughness_factor: 0.2,
+                roughness_texture: None,
+                normal_texture: None,
+                normal_scale: 1.0,
+            }),
+            sheen: Some(crate::scene::Sheen {
+                color_factor: Vec3::ONE,
+                color_texture: None,
+                roughness_factor: 0.5,
+                roughness_texture: None,
+            }),
+            ..Material::default()
+        };
+        let (mean, max) = furnace_with(material, false);
+        assert!((0.85..=1.02).contains(&mean), "layered {mean}");
         assert!(max < 1.08, "{max}");
     }
 

@@ -6,6 +6,7 @@ use crate::footprint::UvFootprint;
 use crate::ray::Hit;
 use crate::render::surface::{interpolate, SurfacePoint};
 use crate::scene::{Material, Object, Scene};
+use crate::shading::layers::coated_emission;
 use crate::shading::{evaluate, normal_map, MetalRoughBrdf, SurfaceParams};
 use crate::texture::PreparedTexture;
 use glam::Vec3;
@@ -167,11 +168,16 @@ impl EvaluatedHit<'_> {
         }
     }
 
-    /// Emitted radiance towards the viewer (front faces, and back faces of
-    /// double-sided materials).
-    pub fn emission(&self) -> Vec3 {
+    /// Emitted radiance towards the viewer of a ray along unit `dir` (front faces, and
+    /// back faces of double-sided materials), under the clear coat if any.
+    pub fn emission(&self, dir: Vec3) -> Vec3 {
         if self.front || self.material.double_sided {
-            self.params.emissive
+            let v = -dir;
+            coated_emission(
+                &self.params,
+                coat_normal(&self.sp, self.material, &self.params, v, self.front),
+                v,
+            )
         } else {
             Vec3::ZERO
         }

@@ -32,6 +32,7 @@ use crate::integrator::{PathCounters, RayCone, ShadingPoint, Tracer};
 use crate::ray::{Hit, Ray};
 use crate::sampling::PixelSampler;
 use crate::scene::{AlphaMode, Material, Object, Scene};
+use crate::shading::layers::coated_emission;
 use crate::shading::{evaluate, incident, specular_aa, Lighting, MetalRoughBrdf};
 use crate::texture::{LookupCache, PreparedTexture};
 use glam::{Vec2, Vec3, Vec4};
@@ -421,7 +422,8 @@ impl ShadeContext<'_> {
                 spread: spread.pixel_angle,
             };
             let mut pc = PathCounters::default();
-            let color = params.emissive + tracer.reflected(&x, v, cone, sampler, &mut pc);
+            let color =
+                coated_emission(params, coat, v) + tracer.reflected(&x, v, cone, sampler, &mut pc);
             counters.shadow_rays += pc.shadow_rays;
             counters.extra_rays += pc.bounce_rays;
             return (color, n);
@@ -432,8 +434,8 @@ impl ShadeContext<'_> {
         }
         let brdf = MetalRoughBrdf::for_point(params, coat);
         let brdf_wide = widened.as_ref().map(|p| MetalRoughBrdf::for_point(p, coat));
-        let mut color =
-            params.emissive + self.lighting.ambient * params.occlusion * brdf.ambient(n, v);
+        let mut color = coated_emission(params, coat, v)
+            + self.lighting.ambient * params.occlusion * brdf.ambient(n, v);
         let eps = offset_scale(sp.position);
         for light in &self.lighting.lights {
             let Some(inc) = incident(light, sp.position) else { continue };

@@ -73,6 +73,16 @@ impl MetalRoughBrdf {
     }
 }
 
+/// `coated_emission = emission (1 - clearcoat * clearcoat_fresnel)`
+/// (KHR_materials_clearcoat, "Emission": the coat lies above the emission): the emitted
+/// radiance of `p` seen from unit direction `v`, with `coat_normal` its coat's normal.
+pub fn coated_emission(p: &SurfaceParams, coat_normal: Vec3, v: Vec3) -> Vec3 {
+    match ClearcoatLobe::new(p.clearcoat, p.clearcoat_roughness, coat_normal) {
+        Some(c) => p.emissive * (1.0 - c.blend(v)),
+        None => p.emissive,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -96,6 +106,20 @@ mod tests {
             sheen_color: Vec3::ZERO,
             sheen_roughness: 0.0,
         }
+    }
+
+    #[test]
+    fn the_coat_darkens_emission_by_its_fresnel() {
+        let p = SurfaceParams { emissive: Vec3::new(2.0, 1.0, 0.0), clearcoat: 0.5, ..params() };
+        // Head-on: 1 - 0.5 x 0.04; at grazing: 1 - 0.5 x 1.
+        let head_on = coated_emission(&p, Vec3::Z, Vec3::Z);
+        assert!((head_on - p.emissive * 0.98).abs().max_element() < 1e-6, "{head_on}");
+        let grazing = coated_emission(&p, Vec3::Z, Vec3::X);
+        assert!((grazing - p.emissive * 0.5).abs().max_element() < 1e-6, "{grazing}");
+        assert_eq!(
+            coated_emission(&SurfaceParams { emissive: p.emissive, ..params() }, Vec3::Z, Vec3::X),
+            p.emissive
+        );
     }
 
     #[test]
