@@ -73,6 +73,9 @@ def write_gltf(path, spheres, camera=None):
         "scenes": [{"nodes": list(range(len(nodes)))}],
         "scene": 0,
     }
+    used = sorted({name for m in materials for name in m.get("extensions", {})})
+    if used:
+        doc["extensionsUsed"] = used
     if camera is not None:
         eye, yfov, yaw_deg = camera
         # glTF cameras look down local -Z; rotate about +Y by yaw (90: looking along -X... see below).
@@ -113,6 +116,15 @@ if __name__ == "__main__":
     what, out = sys.argv[1], sys.argv[2]
     if what == "furnace-sphere":
         write_gltf(out, [((0, 0, 0), 1.0, material((1, 1, 1), 0.0, 0.5))])
+    elif what == "furnace-sphere-layered":
+        # The furnace sphere under a white sheen and a full clear coat (KHR_materials_sheen,
+        # KHR_materials_clearcoat): the layers may only remove energy.
+        m = material((1, 1, 1), 0.0, 0.5)
+        m["extensions"] = {
+            "KHR_materials_sheen": {"sheenColorFactor": [1.0, 1.0, 1.0], "sheenRoughnessFactor": 0.5},
+            "KHR_materials_clearcoat": {"clearcoatFactor": 1.0, "clearcoatRoughnessFactor": 0.2},
+        }
+        write_gltf(out, [((0, 0, 0), 1.0, m)])
     elif what == "constant-env":
         write_hdr(out, 64, 32, lambda u, v: (1.0, 1.0, 1.0))
     elif what == "patch-env":
