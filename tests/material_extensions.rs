@@ -123,6 +123,21 @@ fn specular_factor_scales_the_dielectric_fresnel_as_the_spec_says() {
     let one = s.materials.iter().find(|m| m.name == "M1.5_specFac").unwrap();
     let b1 = MetalRoughBrdf::for_surface(&evaluate(one, Vec4::ONE, |_| None));
     assert!(b1.eval(Vec3::Z, Vec3::new(-0.6, 0.0, 0.8), l).x > 0.0);
+    // Textured specular materials: their tables store the channels the spec reads
+    // (strength in A, colour in RGB), so the lookups return data.
+    use satrender::texture::ChannelMask;
+    let (mut strength, mut colour) = (0, 0);
+    for m in &s.materials {
+        if let Some(t) = &m.specular.texture {
+            assert!(s.textures[t.texture].channels_used.contains(ChannelMask::A), "{}", m.name);
+            strength += 1;
+        }
+        if let Some(t) = &m.specular.color_texture {
+            assert!(s.textures[t.texture].channels_used.contains(ChannelMask::RGB), "{}", m.name);
+            colour += 1;
+        }
+    }
+    assert!(strength > 0 && colour > 0, "{strength} {colour}");
 }
 
 /// Renders `s` with `cam` at 1 sample per pixel: no edge refinement, no specular
