@@ -161,18 +161,9 @@ mod tests {
         // Integrate f cos over the hemisphere for a rough white metal: <= 1.
         let b = MetalRoughBrdf::new(Vec3::ONE, 1.0, 0.5);
         let v = Vec3::new(0.5, 0.0, 0.866).normalize();
-        let n = 256;
-        let mut sum = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                let ct = (i as f32 + 0.5) / n as f32;
-                let phi = (j as f32 + 0.5) / n as f32 * 2.0 * PI;
-                let st = (1.0 - ct * ct).sqrt();
-                let l = Vec3::new(st * phi.cos(), st * phi.sin(), ct);
-                sum += b.eval(Vec3::Z, v, l).x * ct;
-            }
-        }
-        let e = sum * 2.0 * PI / (n * n) as f32;
+        let e =
+            crate::shading::hemisphere_integral(256, |l| f64::from(b.eval(Vec3::Z, v, l).x * l.z))
+                as f32;
         assert!(e > 0.8 && e <= 1.0, "{e}");
         // Karis's fit is coarse (it was fitted to UE4's IBL LUT, which uses a
         // different Smith term): it underestimates this case by about 0.18.

@@ -75,7 +75,6 @@ impl ClearcoatLobe {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f32::consts::PI;
 
     #[test]
     fn coat_fresnel_is_four_percent_head_on_and_one_at_grazing() {
@@ -93,18 +92,7 @@ mod tests {
         // GGX loss (about a tenth at alpha 0.25 seen at 37 degrees).
         let c = ClearcoatLobe::new(1.0, 0.5, Vec3::Z).unwrap();
         let v = Vec3::new(0.6, 0.0, 0.8);
-        let m = 256;
-        let mut e = 0.0f64;
-        for i in 0..m {
-            for j in 0..m {
-                let ct = (i as f32 + 0.5) / m as f32;
-                let ph = (j as f32 + 0.5) / m as f32 * 2.0 * PI;
-                let st = (1.0 - ct * ct).sqrt();
-                let l = Vec3::new(st * ph.cos(), st * ph.sin(), ct);
-                e += f64::from(c.eval(v, l) * ct);
-            }
-        }
-        let e = e * f64::from(2.0 * PI) / f64::from(m * m);
+        let e = crate::shading::hemisphere_integral(256, |l| f64::from(c.eval(v, l) * l.z));
         assert!(e > 0.85 && e <= 1.0 + 1e-3, "{e}");
     }
 }

@@ -87,7 +87,6 @@ pub fn coated_emission(p: &SurfaceParams, coat_normal: Vec3, v: Vec3) -> Vec3 {
 mod tests {
     use super::*;
     use glam::Vec4;
-    use std::f32::consts::PI;
 
     fn params() -> SurfaceParams {
         SurfaceParams {
@@ -156,18 +155,7 @@ mod tests {
     /// `integral of f (N.L)` over the hemisphere for view cosine `n_v` (midpoint rule).
     fn albedo(b: &MetalRoughBrdf, n_v: f32) -> f64 {
         let v = Vec3::new((1.0 - n_v * n_v).sqrt(), 0.0, n_v);
-        let m = 160;
-        let mut e = 0.0f64;
-        for i in 0..m {
-            let th = (i as f32 + 0.5) / m as f32 * 0.5 * PI;
-            let (st, ct) = th.sin_cos();
-            for j in 0..2 * m {
-                let ph = (j as f32 + 0.5) / (2 * m) as f32 * 2.0 * PI;
-                let l = Vec3::new(st * ph.cos(), st * ph.sin(), ct);
-                e += f64::from(b.eval(Vec3::Z, v, l).x * ct * st);
-            }
-        }
-        e * f64::from((0.5 * PI / m as f32) * (PI / m as f32))
+        crate::shading::hemisphere_integral(160, |l| f64::from(b.eval(Vec3::Z, v, l).x * l.z))
     }
 
     #[test]

@@ -25,3 +25,20 @@ pub mod specular_aa;
 pub use brdf::MetalRoughBrdf;
 pub use lights::{incident, Incident, Lighting};
 pub use material::{evaluate, SurfaceParams};
+
+/// Test quadrature: the integral of `f(l)` over the upper hemisphere (`l.z > 0`, unit
+/// `l`) by the midpoint rule, `m` steps in theta and `2m` in phi.
+#[cfg(test)]
+pub(crate) fn hemisphere_integral(m: usize, mut f: impl FnMut(glam::Vec3) -> f64) -> f64 {
+    use std::f32::consts::PI;
+    let (dt, dp) = (0.5 * PI / m as f32, PI / m as f32);
+    let mut sum = 0.0;
+    for i in 0..m {
+        let (st, ct) = ((i as f32 + 0.5) * dt).sin_cos();
+        for j in 0..2 * m {
+            let (sp, cp) = ((j as f32 + 0.5) * dp).sin_cos();
+            sum += f(glam::Vec3::new(st * cp, st * sp, ct)) * f64::from(st);
+        }
+    }
+    sum * f64::from(dt * dp)
+}

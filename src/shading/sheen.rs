@@ -210,23 +210,12 @@ mod tests {
             let s = SheenLobe::new(Vec3::ONE, r).unwrap();
             for n_v in [0.2f32, 0.6, 1.0] {
                 let v = Vec3::new((1.0 - n_v * n_v).sqrt(), 0.0, n_v);
-                let m = 128;
-                let mut e = 0.0f64;
-                let mut base_only = 0.0f64;
-                for i in 0..m {
-                    let th = (i as f32 + 0.5) / m as f32 * 0.5 * PI;
-                    let (st, ct) = th.sin_cos();
-                    for j in 0..2 * m {
-                        let ph = (j as f32 + 0.5) / (2 * m) as f32 * 2.0 * PI;
-                        let l = Vec3::new(st * ph.cos(), st * ph.sin(), ct);
-                        let h = (v + l).normalize();
-                        let f = s.eval(n_v, ct, h.z).x + s.base_scaling(n_v, ct) / PI;
-                        e += f64::from(f * ct * st);
-                        base_only += f64::from(s.base_scaling(n_v, ct) / PI * ct * st);
-                    }
-                }
-                let w = f64::from((0.5 * PI / m as f32) * (PI / m as f32));
-                let (e, b) = (e * w, base_only * w);
+                let base = |l: Vec3| s.base_scaling(n_v, l.z) / PI * l.z;
+                let e = crate::shading::hemisphere_integral(128, |l| {
+                    let h = (v + l).normalize();
+                    f64::from(s.eval(n_v, l.z, h.z).x * l.z + base(l))
+                });
+                let b = crate::shading::hemisphere_integral(128, |l| f64::from(base(l)));
                 assert!(e <= 1.0 + 5e-3 && e > b, "r {r} n.v {n_v}: {e} (base {b})");
             }
         }
