@@ -170,15 +170,14 @@ impl Accel for Bvh {
     }
 
     fn intersect_blocks(&self, rays: &[RayBlock], hits: &mut [HitBlock]) {
-        let mut lanes = [Ray::INACTIVE; BLOCK_LANES];
-        let mut best = [Best::new(0.0); MAX_PACKET];
+        let mut best = [Best::new(0.0); BLOCK_LANES];
         for (block, out) in rays.iter().zip(hits.iter_mut()) {
-            for (l, r) in lanes.iter_mut().enumerate() {
-                *r = block.get(l);
-            }
-            simd::packet_closest(self.isa, self.tree(), &lanes, &mut best);
+            simd::packet_closest_block(self.isa, self.tree(), block, &mut best);
             for (l, b) in best.iter().enumerate() {
-                out.set(l, self.hit(b));
+                match self.hit(b) {
+                    Some(h) => out.set(l, Some(h)),
+                    None => out.geom_id[l] = HitBlock::MISS,
+                }
             }
         }
     }

@@ -23,19 +23,22 @@ use super::node::{is_leaf, leaf_parts, ChildRef, WIDTH};
 use super::traverse::{Stack, Tree};
 use super::triangle::{intersect_lane, Best, LaneHit, RayPre};
 use crate::accel::MAX_PACKET;
-use crate::ray::Ray;
+use crate::ray::{Ray, RayBlock, BLOCK_LANES};
 
 /// Largest current `tfar` among the lanes of `mask`.
 #[inline(always)]
-fn max_tfar(p: &Packet, mask: Mask) -> f32 {
-    let mut t = f32::NEG_INFINITY;
-    let mut m = mask;
-    while m != 0 {
-        let l = m.trailing_zeros() as usize;
-        m &= m - 1;
-        t = t.max(p.tfar[l]);
-    }
-    t
+fn max_tfar<K: Kernels>(k: K, p: &Packet, mask: Mask) -> f32 {
+    k.lane_range(&p.tfar, mask).1
+}
+
+/// The group's interval bounds ([`Frustum::new`]'s values) with the kernels'
+/// reductions.
+#[inline(always)]
+fn frustum<K: Kernels>(k: K, p: &Packet, active: Mask) -> Frustum {
+    let r = |x: &[f32; MAX_PACKET]| k.lane_range(x, active);
+    let o = [r(&p.o[0]), r(&p.o[1]), r(&p.o[2])];
+    let inv = [r(&p.inv[0]), r(&p.inv[1]), r(&p.inv[2])];
+    Frustum::from_ranges(o, inv, r(&p.tnear).0)
 }
 
 /// A pending subtree: its reference, the rays whose own box test hit it, and the
@@ -62,9 +65,9 @@ fn walk<K: Kernels>(
     mut active: Mask,
     mut leaf: impl FnMut(&mut Packet, usize, usize, Mask) -> Mask,
 ) {
-    let f = Frustum::new(p, active);
+    let f = frustum(k, p, active);
     // Largest tfar of the active rays: the frustum's far bound, refreshed after leaves.
-    let mut tfar = max_tfar(p, active);
+    let mut tfar = max_tfar(k, p, active);
     let mut stack = Stack::new(NO_ENTRY);
     let mut cur = Entry { r: 0, lanes: active, dist: 0.0 };
     loop {
@@ -105,7 +108,7 @@ fn walk<K: Kernels>(
             if active == 0 {
                 return;
             }
-            tfar = max_tfar(p, active);
+            tfar = max_tfar(k, p, active);
         }
         loop {
             let Some(e) = stack.pop() else {
@@ -127,7 +130,38 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
     for (b, r) in best.iter_mut().zip(&rays[..n]) {
         *b = Best::new(r.tfar);
     }
-    let (mut p, active) = Packet::new(&rays[..n]);
+    let (p, active) = Packet::new(&rays[..n]);
+    closest_packet(k, tree, p, active, |l| rays[l], best);
+}
+
+/// Closest hits of the 16 rays of a structure-of-arrays block (the renderer's
+/// shared-corner grid): the packet is filled by whole-array copies, and a lane's
+/// [`Ray`] is assembled only where a leaf needs the single-ray test.
+#[inline(always)]
+pub fn closest_block<K: Kernels>(
+    k: K,
+    tree: Tree<'_>,
+    block: &RayBlock,
+    best: &mut [Best; BLOCK_LANES],
+) {
+    for (b, &t) in best.iter_mut().zip(&block.tfar) {
+        *b = Best::new(t);
+    }
+    let (p, active) = Packet::from_block(block);
+    closest_packet(k, tree, p, active, |l| block.get(l), best);
+}
+
+/// The closest-hit walk of packet `p` (lanes `active`); `ray(l)` is lane `l`'s ray
+/// for the single-ray fallbacks; `best` was initialised from the rays' `tfar`.
+#[inline(always)]
+fn closest_packet<K: Kernels>(
+    k: K,
+    tree: Tree<'_>,
+    mut p: Packet,
+    active: Mask,
+    ray: impl Fn(usize) -> Ray,
+    best: &mut [Best],
+) {
     if tree.nodes.is_empty() || active == 0 {
         return;
     }
@@ -153,7 +187,7 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
                     while m != 0 {
                         let l = m.trailing_zeros() as usize;
                         m &= m - 1;
-                        let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
+                        let r = pre[l].get_or_insert_with(|| RayPre::new(&ray(l)));
                         if let Some(h) = intersect_lane(blk, tri, r, best[l].t) {
                             offer(&mut best[l], p, l, b, h, id);
                         }
@@ -165,7 +199,7 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
                 while m != 0 {
                     let l = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    let r = pre[l].get_or_insert_with(|| RayPre::new(&rays[l]));
+                    let r = pre[l].get_or_insert_with(|| RayPre::new(&ray(l)));
                     let before = best[l].id;
                     k.block(blk, count, r, &mut best[l]);
                     if best[l].id != before {

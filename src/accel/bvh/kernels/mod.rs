@@ -11,6 +11,7 @@ pub mod scalar;
 use super::lanes::{Frustum, Mask, Packet, TriLanes};
 use super::node::{Node8, WIDTH};
 use super::triangle::{Best, RayPre, Tri4};
+use crate::accel::MAX_PACKET;
 
 pub use scalar::Scalar;
 
@@ -43,6 +44,9 @@ pub trait Kernels: Copy {
         lanes: Mask,
         out: &mut TriLanes,
     ) -> (Mask, Mask);
+    /// Smallest and largest of `x` over the lanes of `mask`, NaN lanes skipped;
+    /// `(+inf, -inf)` for none (see [`super::lanes::lane_range_scalar`]).
+    fn lane_range(self, x: &[f32; MAX_PACKET], mask: Mask) -> (f32, f32);
     /// Fewest active rays for which testing the `count` triangles of a leaf across
     /// rays (one [`Kernels::packet_tri`] per triangle) is cheaper than one
     /// [`Kernels::block`] per ray.

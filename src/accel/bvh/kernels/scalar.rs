@@ -2,7 +2,7 @@
 //! kernels must reproduce exactly these IEEE operations (tests compare them).
 
 use super::{Kernels, ROBUST_EXIT};
-use crate::accel::bvh::lanes::{Frustum, Mask, Packet, TriLanes};
+use crate::accel::bvh::lanes::{lane_range_scalar, Frustum, Mask, Packet, TriLanes};
 use crate::accel::bvh::node::{Node8, WIDTH};
 use crate::accel::bvh::triangle::{finish, intersect_lane, Best, RayPre, Tri4};
 use crate::accel::MAX_PACKET;
@@ -57,6 +57,11 @@ impl Kernels for Scalar {
         out: &mut TriLanes,
     ) -> (Mask, Mask) {
         packet_tri_scalar(b, tri, p, perm, lanes, out)
+    }
+
+    #[inline(always)]
+    fn lane_range(self, x: &[f32; MAX_PACKET], mask: Mask) -> (f32, f32) {
+        lane_range_scalar(x, mask)
     }
 
     /// Same work either way in scalar code: always across rays, so the scalar

@@ -10,7 +10,8 @@ use crate::accel::bvh::node::{Node8, WIDTH};
 use crate::accel::bvh::packet;
 use crate::accel::bvh::traverse::{self, Tree};
 use crate::accel::bvh::triangle::{intersect_lane, Best, LaneHit, RayPre, Tri4};
-use crate::ray::Ray;
+use crate::accel::MAX_PACKET;
+use crate::ray::{Ray, RayBlock, BLOCK_LANES};
 use std::arch::x86_64::*;
 
 /// The AVX2 kernel set: a value exists only if the running CPU has AVX2.
@@ -78,6 +79,11 @@ impl Kernels for Avx2 {
             }
         }
         (hit & lanes, edge & lanes)
+    }
+    #[inline(always)]
+    fn lane_range(self, x: &[f32; MAX_PACKET], mask: Mask) -> (f32, f32) {
+        // SAFETY: the token proves AVX2 is available.
+        unsafe { lane_range_avx2(x, mask) }
     }
     /// One 8-ray pass per triangle and occupied half against one 4-wide test per
     /// ray.
@@ -389,4 +395,42 @@ unsafe fn open_lanes_avx2(p: &Packet, d: f32, lanes: Mask) -> Mask {
         a | (b << 8)
     };
     keep as Mask & lanes
+}
+
+/// Smallest and largest of `x` over the lanes of `mask`, NaN lanes skipped: both
+/// halves blended with `+inf` / `-inf` where a lane does not count, then a horizontal
+/// `min` / `max` ([`lane_range_scalar`](crate::accel::bvh::lanes::lane_range_scalar)'s
+/// values: min and max of the same set are exact in any order).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn lane_range_avx2(x: &[f32; MAX_PACKET], mask: Mask) -> (f32, f32) {
+    // SAFETY: AVX2 is available (caller contract); the loads read elements 0..8 and
+    // 8..16 of the 16-element `x`.
+    unsafe {
+        let m = _mm256_set1_epi32(mask as i32);
+        // Lanes that count: mask bit set and not NaN.
+        let on = |bits: __m256i, v: __m256| {
+            let lane = _mm256_castsi256_ps(_mm256_cmpeq_epi32(_mm256_and_si256(m, bits), bits));
+            _mm256_and_ps(lane, _mm256_cmp_ps::<_CMP_ORD_Q>(v, v))
+        };
+        let a = _mm256_loadu_ps(x.as_ptr());
+        let b = _mm256_loadu_ps(x.as_ptr().add(8));
+        let ona = on(_mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128), a);
+        let onb = on(_mm256_setr_epi32(256, 512, 1024, 2048, 4096, 8192, 16384, 32768), b);
+        let inf = _mm256_set1_ps(f32::INFINITY);
+        let ninf = _mm256_set1_ps(f32::NEG_INFINITY);
+        let lo = _mm256_min_ps(_mm256_blendv_ps(inf, a, ona), _mm256_blendv_ps(inf, b, onb));
+        let hi = _mm256_max_ps(_mm256_blendv_ps(ninf, a, ona), _mm256_blendv_ps(ninf, b, onb));
+        // 8 -> 4 -> 2 -> 1 lanes.
+        let lo = _mm_min_ps(_mm256_castps256_ps128(lo), _mm256_extractf128_ps::<1>(lo));
+        let hi = _mm_max_ps(_mm256_castps256_ps128(hi), _mm256_extractf128_ps::<1>(hi));
+        let lo = _mm_min_ps(lo, _mm_movehl_ps(lo, lo));
+        let hi = _mm_max_ps(hi, _mm_movehl_ps(hi, hi));
+        let lo = _mm_min_ss(lo, _mm_shuffle_ps::<1>(lo, lo));
+        let hi = _mm_max_ss(hi, _mm_shuffle_ps::<1>(hi, hi));
+        (_mm_cvtss_f32(lo), _mm_cvtss_f32(hi))
+    }
 }

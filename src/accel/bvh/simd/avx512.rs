@@ -10,7 +10,8 @@ use crate::accel::bvh::node::{Node8, WIDTH};
 use crate::accel::bvh::packet;
 use crate::accel::bvh::traverse::{self, Tree};
 use crate::accel::bvh::triangle::{Best, RayPre, Tri4};
-use crate::ray::Ray;
+use crate::accel::MAX_PACKET;
+use crate::ray::{Ray, RayBlock, BLOCK_LANES};
 use std::arch::x86_64::*;
 
 /// The AVX-512 kernel set: a value exists only if the running CPU has AVX-512F and AVX2.
@@ -65,6 +66,10 @@ impl Kernels for Avx512 {
     ) -> (Mask, Mask) {
         // SAFETY: as in `packet_box`.
         unsafe { packet_tri_avx512(b, tri, p, perm, lanes, out) }
+    }
+    #[inline(always)]
+    fn lane_range(self, x: &[f32; MAX_PACKET], mask: Mask) -> (f32, f32) {
+        self.0.lane_range(x, mask)
     }
     /// One 16-ray pass per triangle against one 4-wide test per ray.
     #[inline(always)]

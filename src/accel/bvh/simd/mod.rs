@@ -58,6 +58,26 @@ macro_rules! entry_points {
                 unsafe { run(self, tree, rays, best) }
             }
 
+            /// [`packet::closest_block`] with these kernels.
+            pub fn packet_closest_block(
+                self,
+                tree: Tree<'_>,
+                block: &RayBlock,
+                best: &mut [Best; BLOCK_LANES],
+            ) {
+                #[target_feature(enable = $features)]
+                unsafe fn run(
+                    k: $set,
+                    tree: Tree<'_>,
+                    block: &RayBlock,
+                    best: &mut [Best; BLOCK_LANES],
+                ) {
+                    packet::closest_block(k, tree, block, best)
+                }
+                // SAFETY: as in `closest`.
+                unsafe { run(self, tree, block, best) }
+            }
+
             /// [`packet::any_hit`] with these kernels.
             pub fn packet_any_hit(self, tree: Tree<'_>, rays: &[Ray], out: &mut [bool]) {
                 #[target_feature(enable = $features)]
@@ -84,7 +104,7 @@ use super::lanes::{Frustum, Mask, Packet, TriLanes};
 use super::node::{Node8, WIDTH};
 use super::triangle::{Best, RayPre, Tri4};
 use super::{packet, traverse, traverse::Tree};
-use crate::ray::Ray;
+use crate::ray::{Ray, RayBlock, BLOCK_LANES};
 
 /// Which kernel set this CPU runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -179,6 +199,20 @@ pub fn packet_closest(isa: Isa, tree: Tree<'_>, rays: &[Ray], best: &mut [Best])
         isa,
         |k| k.packet_closest(tree, rays, best),
         packet::closest(Scalar, tree, rays, best)
+    )
+}
+
+/// Closest hits of the 16 rays of a structure-of-arrays block with kernel set `isa`.
+pub fn packet_closest_block(
+    isa: Isa,
+    tree: Tree<'_>,
+    block: &RayBlock,
+    best: &mut [Best; BLOCK_LANES],
+) {
+    dispatch!(
+        isa,
+        |k| k.packet_closest_block(tree, block, best),
+        packet::closest_block(Scalar, tree, block, best)
     )
 }
 
