@@ -79,17 +79,24 @@ impl Packet {
         tfar: [f32; MAX_PACKET],
     ) -> (Self, Mask) {
         const TINY: f32 = 1e-18;
-        let mut inv = [[0.0; MAX_PACKET]; 3];
+        // Built in place (the arrays are large; temporaries would be copied in).
+        let mut p = Packet {
+            o,
+            inv: [[0.0; MAX_PACKET]; 3],
+            tnear,
+            tfar,
+            shear: [[0.0; MAX_PACKET]; 3],
+            perm: None,
+        };
         for a in 0..3 {
             for l in 0..MAX_PACKET {
                 let x = d[a][l];
                 let r = 1.0 / x;
-                inv[a][l] = if x.abs() < TINY { (1.0 / TINY).copysign(x) } else { r };
+                p.inv[a][l] = if x.abs() < TINY { (1.0 / TINY).copysign(x) } else { r };
             }
         }
         // The watertight permutation per lane (as `WatertightRay::new`), as a key
         // `kz | (dir[kz] < 0) << 2`, and the shear constants.
-        let mut shear = [[0.0; MAX_PACKET]; 3];
         let mut key = [0u32; MAX_PACKET];
         let mut live = [0u32; MAX_PACKET];
         for l in 0..MAX_PACKET {
@@ -104,18 +111,17 @@ impl Packet {
             let d2 = if zx { z } else if zy { x } else { y };
             let neg = dz < 0.0;
             let (dx, dy) = if neg { (d2, d1) } else { (d1, d2) };
-            shear[0][l] = dx / dz;
-            shear[1][l] = dy / dz;
-            shear[2][l] = 1.0 / dz;
+            p.shear[0][l] = dx / dz;
+            p.shear[1][l] = dy / dz;
+            p.shear[2][l] = 1.0 / dz;
             let kz = if zx { 0 } else if zy { 1 } else { 2 };
             key[l] = kz | (neg as u32) << 2;
-            live[l] = (tnear[l] <= tfar[l]) as u32;
+            live[l] = (p.tnear[l] <= p.tfar[l]) as u32;
         }
         let mut active: Mask = 0;
         for l in 0..MAX_PACKET {
             active |= (live[l] as Mask) << l;
         }
-        let mut perm = None;
         if active != 0 {
             let k0 = key[active.trailing_zeros() as usize];
             let mut differ = 0u32;
@@ -125,10 +131,10 @@ impl Packet {
             if differ == 0 {
                 let kz = (k0 & 3) as usize;
                 let (kx, ky) = ((kz + 1) % 3, (kz + 2) % 3);
-                perm = Some(if k0 & 4 != 0 { [ky, kx, kz] } else { [kx, ky, kz] });
+                p.perm = Some(if k0 & 4 != 0 { [ky, kx, kz] } else { [kx, ky, kz] });
             }
         }
-        (Packet { o, inv, tnear, tfar, shear, perm }, active)
+        (p, active)
     }
 }
 

@@ -130,8 +130,8 @@ pub fn closest<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], best: &mut [Best]
     for (b, r) in best.iter_mut().zip(&rays[..n]) {
         *b = Best::new(r.tfar);
     }
-    let (p, active) = Packet::new(&rays[..n]);
-    closest_packet(k, tree, p, active, |l| rays[l], best);
+    let (mut p, active) = Packet::new(&rays[..n]);
+    closest_packet(k, tree, &mut p, active, |l| rays[l], best);
 }
 
 /// Closest hits of the 16 rays of a structure-of-arrays block (the renderer's
@@ -147,8 +147,8 @@ pub fn closest_block<K: Kernels>(
     for (b, &t) in best.iter_mut().zip(&block.tfar) {
         *b = Best::new(t);
     }
-    let (p, active) = Packet::from_block(block);
-    closest_packet(k, tree, p, active, |l| block.get(l), best);
+    let (mut p, active) = Packet::from_block(block);
+    closest_packet(k, tree, &mut p, active, |l| block.get(l), best);
 }
 
 /// The closest-hit walk of packet `p` (lanes `active`); `ray(l)` is lane `l`'s ray
@@ -157,7 +157,7 @@ pub fn closest_block<K: Kernels>(
 fn closest_packet<K: Kernels>(
     k: K,
     tree: Tree<'_>,
-    mut p: Packet,
+    p: &mut Packet,
     active: Mask,
     ray: impl Fn(usize) -> Ray,
     best: &mut [Best],
@@ -168,7 +168,7 @@ fn closest_packet<K: Kernels>(
     let mut pre = [None; MAX_PACKET];
     let mut out = TriLanes::new();
     let perm = p.perm;
-    walk(k, tree, &mut p, active, |p, b, count, lanes| {
+    walk(k, tree, p, active, |p, b, count, lanes| {
         let blk = &tree.blocks[b];
         match perm {
             // Enough rays for the lane-parallel test to beat one 4-triangle test per ray.
@@ -253,3 +253,4 @@ pub fn any_hit<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], out: &mut [bool])
         still
     });
 }
+
