@@ -10,10 +10,12 @@ use super::node::{leaf_ref, ChildRef, Node8, MAX_BLOCKS, MAX_LEAF, WIDTH};
 use super::triangle::Tri4;
 use crate::accel::{AccelError, TriangleMesh};
 
-/// Centroid bins per axis.
+/// Centroid bins per axis (most; small ranges use fewer, see [`bin_count`]).
 const BINS: usize = 32;
 /// Below this many primitives a subtree is built on the current thread.
 const PARALLEL_THRESHOLD: usize = 4096;
+/// Above this many primitives a node's binning pass runs in parallel chunks.
+const PARALLEL_BINNING: usize = 1 << 16;
 /// Past this binary depth, splits fall back to the object median, bounding the depth
 /// (and so the traversal stack) however unbalanced SAH splits get.
 const MAX_SAH_DEPTH: u32 = 48;
@@ -33,19 +35,21 @@ impl Aabb {
     /// The empty box (`lo = +inf`, `hi = -inf`).
     pub const EMPTY: Aabb = Aabb { lo: [f32::INFINITY; 3], hi: [f32::NEG_INFINITY; 3] };
 
+    // Compare-selects rather than `f32::min`/`max`: the vertices are validated finite
+    // (`validate_meshes`), so NaN handling would only cost (the selects are `minps`).
     #[inline]
     fn grow(&mut self, o: &Aabb) {
         for (a, (lo, hi)) in self.lo.iter_mut().zip(&mut self.hi).enumerate() {
-            *lo = lo.min(o.lo[a]);
-            *hi = hi.max(o.hi[a]);
+            *lo = if o.lo[a] < *lo { o.lo[a] } else { *lo };
+            *hi = if o.hi[a] > *hi { o.hi[a] } else { *hi };
         }
     }
 
     #[inline]
     fn grow_point(&mut self, p: [f32; 3]) {
         for (a, (lo, hi)) in self.lo.iter_mut().zip(&mut self.hi).enumerate() {
-            *lo = lo.min(p[a]);
-            *hi = hi.max(p[a]);
+            *lo = if p[a] < *lo { p[a] } else { *lo };
+            *hi = if p[a] > *hi { p[a] } else { *hi };
         }
     }
 
@@ -132,7 +136,8 @@ pub fn build(meshes: &[TriangleMesh<'_>]) -> Result<Built, AccelError> {
     if prims.is_empty() {
         return Ok(Built { nodes: Vec::new(), blocks: Vec::new(), sah_cost: 0.0 });
     }
-    let root = build_rec(&mut prims, 0, 0);
+    let (b, cb) = bounds_of(&prims);
+    let root = build_rec(&mut prims, 0, 0, Bounds { b, cb });
 
     // Global id -> (mesh, triangle) to fetch vertices while filling blocks.
     let locate = |id: u32| -> (usize, usize) {
@@ -174,86 +179,151 @@ fn bounds_of(prims: &[PrimRef]) -> (Aabb, Aabb) {
     (b, cb)
 }
 
-/// Recursive binned SAH build over `prims`, whose first element sits at `start`
-/// in the whole array.
-fn build_rec(prims: &mut [PrimRef], start: usize, depth: u32) -> Node2 {
+/// Bounds of a range of primitives (`b`) and of their centroids (`cb`).
+#[derive(Clone, Copy, Debug)]
+struct Bounds {
+    b: Aabb,
+    cb: Aabb,
+}
+
+/// Recursive binned SAH build over `prims` (with bounds `bounds`), whose first element
+/// sits at `start` in the whole array. Children's bounds come out of the partition
+/// pass, so each level reads its primitives twice (bin, partition).
+fn build_rec(prims: &mut [PrimRef], start: usize, depth: u32, bounds: Bounds) -> Node2 {
     let n = prims.len();
-    let (b, cb) = bounds_of(prims);
+    let Bounds { b, cb } = bounds;
     if n == 1 {
         return Node2::Leaf { b, start, count: n };
     }
     let leaf_cost = n as f32 * b.half_area();
-    let mut mid = None;
+    let mut split = None;
     // Largest centroid extent; degenerate (all centroids equal) means no bin split.
     let ext = [cb.hi[0] - cb.lo[0], cb.hi[1] - cb.lo[1], cb.hi[2] - cb.lo[2]];
     if depth < MAX_SAH_DEPTH && ext.iter().any(|&e| e > 0.0) {
-        if let Some((axis, split, cost)) = best_split(prims, &cb, &ext) {
+        if let Some((axis, bin, cost)) = best_split(prims, &cb, &ext) {
             let split_cost = C_TRAV * b.half_area() + cost;
             if n > MAX_LEAF || split_cost < leaf_cost {
-                let scale = BINS as f32 * (1.0 - 1e-6) / ext[axis];
+                let nb = bin_count(n);
+                let scale = nb as f32 * (1.0 - 1e-6) / ext[axis];
                 let lo = cb.lo[axis];
-                let m = partition(prims, |p| bin_of(p.centroid(axis), lo, scale) < split);
+                let (m, halves) =
+                    partition(prims, |p| bin_of(p.centroid(axis), lo, scale, nb) < bin);
                 if m > 0 && m < n {
-                    mid = Some(m);
+                    split = Some((m, halves));
                 }
             } else {
                 return Node2::Leaf { b, start, count: n };
             }
         }
     }
-    let m = match mid {
-        Some(m) => m,
+    let (m, [lb, rb]) = match split {
+        Some(s) => s,
         None if n <= MAX_LEAF => return Node2::Leaf { b, start, count: n },
         None => {
             // Object median on the widest centroid axis: always splits, halves the depth.
             let axis = (0..3).max_by(|&i, &j| ext[i].total_cmp(&ext[j])).unwrap_or(0);
             let m = n / 2;
             prims.select_nth_unstable_by(m, |p, q| p.centroid(axis).total_cmp(&q.centroid(axis)));
-            m
+            let side = |p: &[PrimRef]| {
+                let (b, cb) = bounds_of(p);
+                Bounds { b, cb }
+            };
+            (m, [side(&prims[..m]), side(&prims[m..])])
         }
     };
     let (l, r) = prims.split_at_mut(m);
     let (ln, rn) = if n > PARALLEL_THRESHOLD {
-        rayon::join(|| build_rec(l, start, depth + 1), || build_rec(r, start + m, depth + 1))
+        rayon::join(
+            || build_rec(l, start, depth + 1, lb),
+            || build_rec(r, start + m, depth + 1, rb),
+        )
     } else {
-        (build_rec(l, start, depth + 1), build_rec(r, start + m, depth + 1))
+        (build_rec(l, start, depth + 1, lb), build_rec(r, start + m, depth + 1, rb))
     };
     Node2::Inner { b, kids: Box::new([ln, rn]) }
 }
 
+/// Bins for `n` primitives: 32, or `n` (at least 8) for small ranges, whose sweep
+/// over 32 mostly empty bins would cost more than the binning itself.
 #[inline]
-fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
-    (((c - lo) * scale) as usize).min(BINS - 1)
+fn bin_count(n: usize) -> usize {
+    n.clamp(8, BINS)
+}
+
+#[inline]
+fn bin_of(c: f32, lo: f32, scale: f32, nb: usize) -> usize {
+    (((c - lo) * scale) as usize).min(nb - 1)
+}
+
+/// Per-axis bins: the box and count of the primitives whose centroid falls in each.
+#[derive(Clone)]
+struct Bins {
+    b: [[Aabb; BINS]; 3],
+    n: [[u32; BINS]; 3],
+}
+
+impl Bins {
+    fn new() -> Self {
+        Bins { b: [[Aabb::EMPTY; BINS]; 3], n: [[0; BINS]; 3] }
+    }
+
+    /// Bins `prims` on all three axes in one pass into `nb` bins (`scale[a] == 0`
+    /// for a flat axis).
+    fn fill(mut self, prims: &[PrimRef], lo: &[f32; 3], scale: &[f32; 3], nb: usize) -> Self {
+        for p in prims {
+            for a in 0..3 {
+                let k = bin_of(p.centroid(a), lo[a], scale[a], nb);
+                self.b[a][k].grow(&p.b);
+                self.n[a][k] += 1;
+            }
+        }
+        self
+    }
+
+    fn merge(mut self, o: Self) -> Self {
+        for a in 0..3 {
+            for k in 0..BINS {
+                self.b[a][k].grow(&o.b[a][k]);
+                self.n[a][k] += o.n[a][k];
+            }
+        }
+        self
+    }
 }
 
 /// Best bin boundary over all three axes: `(axis, first right bin, A_L N_L + A_R N_R)`.
+/// Large ranges are binned in parallel chunks (the top levels of the tree would
+/// otherwise run on one thread).
 fn best_split(prims: &[PrimRef], cb: &Aabb, ext: &[f32; 3]) -> Option<(usize, usize, f32)> {
+    use rayon::prelude::*;
+    let nb = bin_count(prims.len());
+    let scale = ext.map(|e| if e > 0.0 { nb as f32 * (1.0 - 1e-6) / e } else { 0.0 });
+    let bins = if prims.len() > PARALLEL_BINNING {
+        prims
+            .par_chunks(PARALLEL_BINNING / 4)
+            .map(|c| Bins::new().fill(c, &cb.lo, &scale, nb))
+            .reduce(Bins::new, Bins::merge)
+    } else {
+        Bins::new().fill(prims, &cb.lo, &scale, nb)
+    };
     let mut best: Option<(usize, usize, f32)> = None;
     for (axis, &e) in ext.iter().enumerate() {
         if e <= 0.0 {
             continue;
         }
-        let scale = BINS as f32 * (1.0 - 1e-6) / e;
-        let lo = cb.lo[axis];
-        let mut bb = [Aabb::EMPTY; BINS];
-        let mut cnt = [0u32; BINS];
-        for p in prims {
-            let k = bin_of(p.centroid(axis), lo, scale);
-            bb[k].grow(&p.b);
-            cnt[k] += 1;
-        }
+        let (bb, cnt) = (&bins.b[axis], &bins.n[axis]);
         // Sweep from the right, then from the left (Wald 2007, section 3.2).
         let mut right_cost = [0f32; BINS];
         let mut acc = Aabb::EMPTY;
         let mut n = 0u32;
-        for k in (1..BINS).rev() {
+        for k in (1..nb).rev() {
             acc.grow(&bb[k]);
             n += cnt[k];
             right_cost[k] = acc.half_area() * n as f32;
         }
         let mut acc = Aabb::EMPTY;
         let mut n = 0u32;
-        for k in 1..BINS {
+        for k in 1..nb {
             acc.grow(&bb[k - 1]);
             n += cnt[k - 1];
             if n == 0 || n as usize == prims.len() {
@@ -268,19 +338,26 @@ fn best_split(prims: &[PrimRef], cb: &Aabb, ext: &[f32; 3]) -> Option<(usize, us
     best
 }
 
-/// In-place partition; returns the number of elements for which `left` holds.
-fn partition(v: &mut [PrimRef], left: impl Fn(&PrimRef) -> bool) -> usize {
+/// In-place partition; returns the number of elements for which `left` holds and the
+/// bounds of both sides (gathered in the same pass).
+fn partition(v: &mut [PrimRef], left: impl Fn(&PrimRef) -> bool) -> (usize, [Bounds; 2]) {
+    let mut side = [Bounds { b: Aabb::EMPTY, cb: Aabb::EMPTY }; 2];
     let mut i = 0;
     let mut j = v.len();
     while i < j {
-        if left(&v[i]) {
+        let p = v[i];
+        let s = if left(&p) {
             i += 1;
+            0
         } else {
             j -= 1;
             v.swap(i, j);
-        }
+            1
+        };
+        side[s].b.grow(&p.b);
+        side[s].cb.grow_point([p.centroid(0), p.centroid(1), p.centroid(2)]);
     }
-    i
+    (i, side)
 }
 
 struct Collapse<'a, 'm, F: Fn(u32) -> (usize, usize)> {
