@@ -351,6 +351,40 @@ fn simd_kernels_equal_scalar_kernels() {
 }
 
 #[test]
+fn lane_range_kernels_equal_the_scalar_reduction() {
+    // Masked min/max over 16 lanes (the frustum set-up and the packet's far bound):
+    // NaN lanes are skipped, empty masks give (+inf, -inf), every kernel set agrees.
+    let mut rng = Rng(21);
+    for it in 0..2000 {
+        let mut x = [0f32; MAX_PACKET];
+        for (l, v) in x.iter_mut().enumerate() {
+            *v = match (it + l) % 13 {
+                0 => f32::NAN,
+                1 => f32::INFINITY,
+                2 => -0.0,
+                _ => rng.f() * 100.0,
+            };
+        }
+        let mask = match it % 5 {
+            0 => 0,
+            1 => u16::MAX,
+            _ => rng.next() as u16,
+        };
+        let want = simd::lane_range_kernel(Isa::Scalar, &x, mask);
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for (l, &v) in x.iter().enumerate() {
+            if mask & (1 << l) != 0 && !v.is_nan() {
+                (lo, hi) = (lo.min(v), hi.max(v));
+            }
+        }
+        assert_eq!(want, (lo, hi), "scalar reference, mask {mask:#06x}");
+        for isa in Isa::available() {
+            assert_eq!(simd::lane_range_kernel(isa, &x, mask), want, "{}", isa.name());
+        }
+    }
+}
+
+#[test]
 fn packet_triangle_kernel_equals_single_ray_test() {
     // One triangle against up to 16 rays at once must give, lane by lane, exactly the
     // single-ray watertight result (edge lanes are flagged for the per-ray fallback).

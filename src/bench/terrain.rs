@@ -25,6 +25,16 @@ const SIZE: f32 = 100.0;
 /// Peak height of the noise in world units.
 const HEIGHT: f32 = 14.0;
 
+/// Grid quads per side for at least `triangles` triangles (at least 5 per side; at most
+/// 65,535, i.e. 8.6 G triangles, which no limit lets through anyway).
+pub fn terrain_quads(triangles: u64) -> u32 {
+    let mut q = ((triangles as f64 / 2.0).sqrt() as u64).clamp(CHUNKS as u64, u16::MAX as u64);
+    while 2 * q * q < triangles && q < u16::MAX as u64 {
+        q += 1;
+    }
+    q as u32
+}
+
 /// Terrain scene with `quads` x `quads` grid cells (two triangles each), at least
 /// `CHUNKS` (5) per side.
 pub fn terrain_scene(quads: u32) -> Scene {
@@ -167,6 +177,17 @@ mod tests {
         assert!(s.bounds.max.y > s.bounds.min.y + 1.0, "{:?}", s.bounds);
         assert!(s.meshes.iter().all(|m| m.normals.len() == m.positions.len()));
         assert!(s.meshes.iter().flat_map(|m| &m.normals).all(|n| n.y > 0.0 && n.is_normalized()));
+    }
+
+    #[test]
+    fn terrain_quads_reach_the_asked_triangle_count() {
+        assert_eq!(terrain_quads(10_000_000), 2237); // 10,008,338 triangles
+        assert_eq!(terrain_quads(2 * 875 * 875), 875);
+        assert_eq!(terrain_quads(0), CHUNKS);
+        for t in [51, 1000, 1_234_567] {
+            let q = terrain_quads(t) as u64;
+            assert!(2 * q * q >= t && 2 * (q - 1) * (q - 1) < t, "{t}: {q}");
+        }
     }
 
     #[test]

@@ -7,6 +7,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use satrender::bench::terrain::{terrain_quads, terrain_scene};
 use satrender::camera::choose::{choose_camera, Aim, CameraRequest};
 use satrender::environment::{self, Rotation};
 use satrender::film::assemble::farm_tile;
@@ -43,6 +44,11 @@ pub enum AaArg {
 pub struct RenderArgs {
     /// glTF 2.0 scene (.gltf or .glb); without it, the built-in default scene.
     pub scene: Option<PathBuf>,
+    /// Render the generated terrain (the bench's fractal heightfield, 25 meshes, seen
+    /// from its flyover camera) with at least this many triangles instead of a file:
+    /// the scale test (`--terrain 10000000` draws 10.0 M triangles).
+    #[arg(long, value_name = "TRIANGLES", conflicts_with_all = ["scene", "frames", "frame"])]
+    pub terrain: Option<u64>,
     /// Output OpenEXR file.
     #[arg(short, long, value_name = "OUT.exr")]
     pub output: PathBuf,
@@ -395,6 +401,18 @@ pub fn run(args: RenderArgs) -> Result<()> {
         t_load = Instant::now();
         Ok(())
     };
+    if let Some(triangles) = args.terrain {
+        let quads = terrain_quads(triangles);
+        let drawn = 2 * u64::from(quads) * u64::from(quads);
+        if drawn > args.max_triangles {
+            bail!(
+                "--terrain {triangles} draws {drawn} triangles, more than --max-triangles {}",
+                args.max_triangles
+            );
+        }
+        let mut each = each;
+        return each(terrain_scene(quads));
+    }
     match &args.scene {
         Some(path) => scene::load_sequence(path, &options, &times, each)?,
         None => scene::load_sequence_from_slice(

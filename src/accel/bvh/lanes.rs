@@ -55,12 +55,7 @@ impl Packet {
     /// Lanes with an empty (or NaN) interval are inactive, as in [`Packet::new`].
     #[inline(always)]
     pub fn from_block(b: &RayBlock) -> (Self, Mask) {
-        Self::from_lanes(
-            [b.org_x, b.org_y, b.org_z],
-            [b.dir_x, b.dir_y, b.dir_z],
-            b.tnear,
-            b.tfar,
-        )
+        Self::from_lanes([b.org_x, b.org_y, b.org_z], [b.dir_x, b.dir_y, b.dir_z], b.tnear, b.tfar)
     }
 
     /// The packet of rays given lane by lane: origins `o[axis][lane]`, directions
@@ -105,16 +100,40 @@ impl Packet {
             // kz = 0 if |x| is largest, 1 if |y|, else 2 (ties as WatertightRay::new).
             let zx = ax > ay && ax > az;
             let zy = !(ax > ay) && ay > az;
-            let dz = if zx { x } else if zy { y } else { z };
+            let dz = if zx {
+                x
+            } else if zy {
+                y
+            } else {
+                z
+            };
             // (kx, ky) = (kz + 1, kz + 2) mod 3, swapped when dir[kz] < 0.
-            let d1 = if zx { y } else if zy { z } else { x };
-            let d2 = if zx { z } else if zy { x } else { y };
+            let d1 = if zx {
+                y
+            } else if zy {
+                z
+            } else {
+                x
+            };
+            let d2 = if zx {
+                z
+            } else if zy {
+                x
+            } else {
+                y
+            };
             let neg = dz < 0.0;
             let (dx, dy) = if neg { (d2, d1) } else { (d1, d2) };
             p.shear[0][l] = dx / dz;
             p.shear[1][l] = dy / dz;
             p.shear[2][l] = 1.0 / dz;
-            let kz = if zx { 0 } else if zy { 1 } else { 2 };
+            let kz = if zx {
+                0
+            } else if zy {
+                1
+            } else {
+                2
+            };
             key[l] = kz | (neg as u32) << 2;
             live[l] = (p.tnear[l] <= p.tfar[l]) as u32;
         }

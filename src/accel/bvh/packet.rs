@@ -253,4 +253,3 @@ pub fn any_hit<K: Kernels>(k: K, tree: Tree<'_>, rays: &[Ray], out: &mut [bool])
         still
     });
 }
-

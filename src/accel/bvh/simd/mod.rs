@@ -104,6 +104,7 @@ use super::lanes::{Frustum, Mask, Packet, TriLanes};
 use super::node::{Node8, WIDTH};
 use super::triangle::{Best, RayPre, Tri4};
 use super::{packet, traverse, traverse::Tree};
+use crate::accel::MAX_PACKET;
 use crate::ray::{Ray, RayBlock, BLOCK_LANES};
 
 /// Which kernel set this CPU runs.
@@ -234,6 +235,11 @@ pub fn frustum_kernel(isa: Isa, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32
 /// Runs the open-lanes kernel of `isa` on its own (for tests).
 pub fn open_lanes_kernel(isa: Isa, p: &Packet, d: f32, lanes: Mask) -> Mask {
     dispatch!(isa, |k| k.open_lanes(p, d, lanes))
+}
+
+/// Runs the masked lane-range kernel of `isa` on its own (for tests).
+pub fn lane_range_kernel(isa: Isa, x: &[f32; MAX_PACKET], mask: Mask) -> (f32, f32) {
+    dispatch!(isa, |k| k.lane_range(x, mask))
 }
 
 /// Runs the packet triangle kernel of `isa` on its own (for tests).
