@@ -99,7 +99,8 @@ impl Packet {
             let (ax, ay, az) = (x.abs(), y.abs(), z.abs());
             // kz = 0 if |x| is largest, 1 if |y|, else 2 (ties as WatertightRay::new).
             let zx = ax > ay && ax > az;
-            let zy = !(ax > ay) && ay > az;
+            let x_over_y = ax > ay;
+            let zy = !x_over_y && ay > az;
             let dz = if zx {
                 x
             } else if zy {
