@@ -58,6 +58,26 @@ macro_rules! entry_points {
                 unsafe { run(self, tree, rays, best) }
             }
 
+            /// [`packet::closest_block`] with these kernels.
+            pub fn packet_closest_block(
+                self,
+                tree: Tree<'_>,
+                block: &RayBlock,
+                best: &mut [Best; BLOCK_LANES],
+            ) {
+                #[target_feature(enable = $features)]
+                unsafe fn run(
+                    k: $set,
+                    tree: Tree<'_>,
+                    block: &RayBlock,
+                    best: &mut [Best; BLOCK_LANES],
+                ) {
+                    packet::closest_block(k, tree, block, best)
+                }
+                // SAFETY: as in `closest`.
+                unsafe { run(self, tree, block, best) }
+            }
+
             /// [`packet::any_hit`] with these kernels.
             pub fn packet_any_hit(self, tree: Tree<'_>, rays: &[Ray], out: &mut [bool]) {
                 #[target_feature(enable = $features)]
@@ -84,7 +104,8 @@ use super::lanes::{Frustum, Mask, Packet, TriLanes};
 use super::node::{Node8, WIDTH};
 use super::triangle::{Best, RayPre, Tri4};
 use super::{packet, traverse, traverse::Tree};
-use crate::ray::Ray;
+use crate::accel::MAX_PACKET;
+use crate::ray::{Ray, RayBlock, BLOCK_LANES};
 
 /// Which kernel set this CPU runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -182,6 +203,20 @@ pub fn packet_closest(isa: Isa, tree: Tree<'_>, rays: &[Ray], best: &mut [Best])
     )
 }
 
+/// Closest hits of the 16 rays of a structure-of-arrays block with kernel set `isa`.
+pub fn packet_closest_block(
+    isa: Isa,
+    tree: Tree<'_>,
+    block: &RayBlock,
+    best: &mut [Best; BLOCK_LANES],
+) {
+    dispatch!(
+        isa,
+        |k| k.packet_closest_block(tree, block, best),
+        packet::closest_block(Scalar, tree, block, best)
+    )
+}
+
 /// Occlusion of a group of up to 16 rays with kernel set `isa`.
 pub fn packet_any_hit(isa: Isa, tree: Tree<'_>, rays: &[Ray], out: &mut [bool]) {
     dispatch!(isa, |k| k.packet_any_hit(tree, rays, out), packet::any_hit(Scalar, tree, rays, out))
@@ -200,6 +235,11 @@ pub fn frustum_kernel(isa: Isa, n: &Node8, f: &Frustum, tfar: f32) -> (u32, [f32
 /// Runs the open-lanes kernel of `isa` on its own (for tests).
 pub fn open_lanes_kernel(isa: Isa, p: &Packet, d: f32, lanes: Mask) -> Mask {
     dispatch!(isa, |k| k.open_lanes(p, d, lanes))
+}
+
+/// Runs the masked lane-range kernel of `isa` on its own (for tests).
+pub fn lane_range_kernel(isa: Isa, x: &[f32; MAX_PACKET], mask: Mask) -> (f32, f32) {
+    dispatch!(isa, |k| k.lane_range(x, mask))
 }
 
 /// Runs the packet triangle kernel of `isa` on its own (for tests).
