@@ -376,6 +376,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         animation: args.animation.clone(),
         ..LoadOptions::default()
     };
+    // One pool of `--threads` workers for everything that runs on rayon: loading (the
+    // images decode in parallel) as well as rendering, so `--threads 1` means one
+    // thread for both.
+    let pool = thread_pool(args.threads)?;
     let mut next = 0usize;
     let mut t_load = Instant::now();
     let each = |scene: Scene| -> Result<()> {
@@ -389,6 +393,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         let load_seconds = t_load.elapsed().as_secs_f64();
         render_loaded(
             &args,
+            &pool,
             scene,
             &output,
             preview.as_deref(),
@@ -413,18 +418,20 @@ pub fn run(args: RenderArgs) -> Result<()> {
         let mut each = each;
         return each(terrain_scene(quads));
     }
-    match &args.scene {
-        Some(path) => scene::load_sequence(path, &options, &times, each)?,
-        None => scene::load_sequence_from_slice(
-            DEFAULT_SCENE,
-            "<built-in default scene>",
-            None,
-            &options,
-            &times,
-            each,
-        )?,
-    }
-    Ok(())
+    pool.install(|| -> Result<()> {
+        match &args.scene {
+            Some(path) => scene::load_sequence(path, &options, &times, each)?,
+            None => scene::load_sequence_from_slice(
+                DEFAULT_SCENE,
+                "<built-in default scene>",
+                None,
+                &options,
+                &times,
+                each,
+            )?,
+        }
+        Ok(())
+    })
 }
 
 /// Renders one loaded (posed) scene to `output` (and `preview`); `first` prints the
@@ -432,6 +439,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
 #[allow(clippy::too_many_arguments)]
 fn render_loaded(
     args: &RenderArgs,
+    pool: &rayon::ThreadPool,
     mut scene: Scene,
     output: &std::path::Path,
     preview: Option<&std::path::Path>,
@@ -542,7 +550,6 @@ fn render_loaded(
         }
         None => None,
     };
-    let pool = thread_pool(args.threads)?;
     let mut settings = RenderSettings {
         crop,
         spp: args.spp,
