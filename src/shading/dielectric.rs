@@ -42,20 +42,9 @@ mod tests {
 
     fn params(ior: f32, color: Vec3, weight: f32, metallic: f32) -> SurfaceParams {
         SurfaceParams {
-            base_color: Vec4::new(0.8, 0.2, 0.1, 1.0),
-            metallic,
-            roughness: 0.5,
-            normal_ts: None,
-            occlusion: 1.0,
-            emissive: Vec3::ZERO,
-            unlit: false,
             dielectric_f0: (color * f0_from_ior(ior)).min(Vec3::ONE),
             specular_weight: weight,
-            clearcoat: 0.0,
-            clearcoat_roughness: 0.0,
-            clearcoat_normal_ts: None,
-            sheen_color: Vec3::ZERO,
-            sheen_roughness: 0.0,
+            ..SurfaceParams::test_surface(Vec4::new(0.8, 0.2, 0.1, 1.0), metallic, 0.5)
         }
     }
 

@@ -89,22 +89,7 @@ mod tests {
     use glam::Vec4;
 
     fn params() -> SurfaceParams {
-        SurfaceParams {
-            base_color: Vec4::new(0.5, 0.02, 0.01, 1.0),
-            metallic: 0.0,
-            roughness: 0.44,
-            normal_ts: None,
-            occlusion: 1.0,
-            emissive: Vec3::ZERO,
-            unlit: false,
-            dielectric_f0: Vec3::splat(0.04),
-            specular_weight: 1.0,
-            clearcoat: 0.0,
-            clearcoat_roughness: 0.0,
-            clearcoat_normal_ts: None,
-            sheen_color: Vec3::ZERO,
-            sheen_roughness: 0.0,
-        }
+        SurfaceParams::test_surface(Vec4::new(0.5, 0.02, 0.01, 1.0), 0.0, 0.44)
     }
 
     #[test]

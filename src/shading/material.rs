@@ -42,6 +42,30 @@ pub struct SurfaceParams {
     pub sheen_roughness: f32,
 }
 
+#[cfg(test)]
+impl SurfaceParams {
+    /// A test surface: the given base colour, metalness and roughness, glTF's defaults
+    /// for the rest (no maps, no emission, IOR 1.5, full specular, no layers).
+    pub(crate) fn test_surface(base_color: Vec4, metallic: f32, roughness: f32) -> Self {
+        Self {
+            base_color,
+            metallic,
+            roughness,
+            normal_ts: None,
+            occlusion: 1.0,
+            emissive: Vec3::ZERO,
+            unlit: false,
+            dielectric_f0: Vec3::splat(0.04),
+            specular_weight: 1.0,
+            clearcoat: 0.0,
+            clearcoat_roughness: 0.0,
+            clearcoat_normal_ts: None,
+            sheen_color: Vec3::ZERO,
+            sheen_roughness: 0.0,
+        }
+    }
+}
+
 /// Evaluates `material` with vertex colour `vertex_color`; `sample` returns a texture's
 /// filtered value (footprint already chosen for its UV set and transform), or `None`
 /// when it cannot be read (the mesh lacks the UV set), in which case the texture is
