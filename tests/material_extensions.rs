@@ -21,6 +21,15 @@ fn load(rel: &str) -> Scene {
     scene::load(&features().join(rel), &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// `load`, asserting that every extension the file uses is supported and that loading
+/// warned about nothing.
+fn load_supported(rel: &str) -> Scene {
+    let s = load(rel);
+    assert!(s.extensions.iter().all(|e| e.support == ExtensionSupport::Supported));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    s
+}
+
 /// The file's JSON (GLB chunk 0).
 fn json(rel: &str) -> serde_json::Value {
     let b = std::fs::read(features().join(rel)).unwrap();
@@ -31,9 +40,7 @@ fn json(rel: &str) -> serde_json::Value {
 #[test]
 fn unlit_pixels_are_the_base_colour() {
     let rel = "UnlitTest/glTF-Binary/UnlitTest.glb";
-    let s = load(rel);
-    assert!(s.extensions.iter().all(|e| e.support == ExtensionSupport::Supported));
-    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let s = load_supported(rel);
     // baseColorFactor of the two materials, from the JSON.
     let j = json(rel);
     let colours: Vec<Vec3> = j["materials"]
@@ -160,9 +167,7 @@ fn render_plain(s: &Scene, cam: &satrender::camera::Camera) -> satrender::film::
 fn clearcoat_column_is_the_base_under_the_coat_fresnel_plus_a_grey_coat() {
     use satrender::camera::{Camera, CameraModel};
     let rel = "ClearCoatTest/glTF-Binary/ClearCoatTest.glb";
-    let mut s = load(rel);
-    assert!(s.extensions.iter().all(|e| e.support == ExtensionSupport::Supported));
-    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let mut s = load_supported(rel);
     // Every KHR_materials_clearcoat of the JSON is loaded with its factors and textures.
     let j = json(rel);
     let mut coated = 0;
@@ -257,9 +262,7 @@ fn sheen_cloth_gains_light_at_grazing_and_loses_at_most_the_albedo_scaling() {
     use satrender::shading::sheen;
     use satrender::texture::ColorSpace;
     let rel = "SheenCloth/glTF/SheenCloth.gltf";
-    let s = load(rel);
-    assert!(s.extensions.iter().all(|e| e.support == ExtensionSupport::Supported));
-    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let s = load_supported(rel);
     // sheenColorFactor [1, 1, 1], roughness 1, both read from the same image: colour as
     // sRGB RGB, roughness as linear A.
     let sh = s.materials[0].sheen.as_ref().unwrap();
