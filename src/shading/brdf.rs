@@ -12,9 +12,23 @@
 //!   (|N.V| + sqrt(alpha^2 + (1 - alpha^2)(N.V)^2)))` (B.3.2), which already contains
 //!   the `1 / (4 |N.L| |N.V|)` of the microfacet model.
 //!
+//! The specification's `fresnel_mix` weights the diffuse part by `1 - F(V.H)`, which is
+//! not energy-conserving: a white rough dielectric (roughness 0.5) reflects 1.054 of the
+//! light at 75 degrees from the normal and 1.116 at grazing angles, because light the
+//! specular lobe reflects is reflected by the diffuse part too. Here the diffuse part is
+//! further scaled by `k(N.V) = min(1, (1 - E_spec(N.V)) / D(N.V))`, with `E_spec` the
+//! specular lobe's directional albedo and `D` that of `(1 - F) / pi` (both tabulated by
+//! [`super::albedo`]): the base then reflects `E_spec + c_diff min(D, 1 - E_spec) <= 1`
+//! (the albedo scaling of Kelemen and Szirmay-Kalos 2001, "A microfacet based coupled
+//! specular-matte BRDF model with importance sampling", which KHR_materials_sheen uses
+//! for its layer). `k = 1` wherever the specification's BRDF conserves energy (for
+//! roughness 0.5, from normal incidence to about 50 degrees), so there it is exactly the
+//! specification's.
+//!
 //! The sheen and clear-coat layers of `KHR_materials_sheen` / `_clearcoat` ride on the
 //! same value ([`super::layers`] composes them); without them it is exactly this BRDF.
 
+use super::albedo::specular_terms;
 use super::clearcoat::ClearcoatLobe;
 use super::sheen::SheenLobe;
 use glam::Vec3;
@@ -22,7 +36,7 @@ use std::f32::consts::PI;
 
 /// Smallest `alpha` used: a perfect mirror lit by a punctual light would need a delta
 /// distribution, so roughness 0 is evaluated as this (finite) very sharp lobe.
-const MIN_ALPHA: f32 = 1e-3;
+pub(crate) const MIN_ALPHA: f32 = 1e-3;
 
 /// The BRDF of one shading point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -98,17 +112,37 @@ impl MetalRoughBrdf {
         let n_h = n.dot(h).max(0.0);
         let v_h = v.dot(h).abs();
         let f = self.f0 + (self.f90 - self.f0) * (1.0 - v_h).powi(5);
-        (Vec3::ONE - f) * self.c_diff / PI + f * ggx_dv(self.alpha, n_h, n_l, n_v)
+        let diffuse = (Vec3::ONE - f) * self.c_diff * self.diffuse_energy(n_v);
+        diffuse / PI + f * ggx_dv(self.alpha, n_h, n_l, n_v)
     }
 
-    /// Directional albedo under uniform white light: `c_diff` plus the specular
-    /// lobe's split-sum environment term, from Karis's analytic fit
-    /// ("Physically Based Shading on Mobile", Unreal Engine blog, 2014,
-    /// `EnvBRDFApprox`). The base layer only; [`MetalRoughBrdf::ambient`] adds the
-    /// layers for the constant-sky ambient term.
+    /// The specular lobe's directional albedo `E_spec` and that of the
+    /// specification's diffuse weight `(1 - F) / pi`, `D`, at view cosine `n_v`.
+    fn lobe_albedos(&self, n_v: f32) -> (Vec3, Vec3) {
+        let [a, b, d0, d1] = specular_terms(n_v, self.roughness);
+        (self.f0 * a + self.f90 * b, Vec3::ONE - self.f0 * d0 - self.f90 * d1)
+    }
+
+    /// The diffuse part's energy scale `k(N.V) = min(1, (1 - E_spec) / D)` per channel
+    /// (module documentation): 1 without a specular lobe or a diffuse colour.
+    pub fn diffuse_energy(&self, n_v: f32) -> Vec3 {
+        if !self.specular || self.c_diff == Vec3::ZERO {
+            return Vec3::ONE;
+        }
+        let (e_spec, d) = self.lobe_albedos(n_v);
+        let keep = (Vec3::ONE - e_spec).max(Vec3::ZERO);
+        Vec3::select(d.cmpgt(keep), keep / d, Vec3::ONE)
+    }
+
+    /// Directional albedo under uniform white light, `E_spec + c_diff min(D, 1 -
+    /// E_spec)`, from the tabulated quadrature of this very BRDF. The base layer only;
+    /// [`MetalRoughBrdf::ambient`] adds the layers for the constant-sky ambient term.
     pub fn ambient_albedo(&self, n_dot_v: f32) -> Vec3 {
-        let (a, b) = env_brdf_approx(self.roughness, n_dot_v);
-        self.c_diff + self.f0 * a + self.f90 * b
+        if !self.specular {
+            return self.c_diff;
+        }
+        let (e_spec, d) = self.lobe_albedos(n_dot_v);
+        e_spec + self.c_diff * d.min((Vec3::ONE - e_spec).max(Vec3::ZERO))
     }
 }
 
@@ -118,21 +152,15 @@ pub(crate) fn ggx_dv(alpha: f32, n_h: f32, n_l: f32, n_v: f32) -> f32 {
     let a2 = alpha * alpha;
     let d_den = n_h * n_h * (a2 - 1.0) + 1.0;
     let d = a2 / (PI * d_den * d_den);
-    let vis = 1.0
-        / ((n_l + (a2 + (1.0 - a2) * n_l * n_l).sqrt())
-            * (n_v + (a2 + (1.0 - a2) * n_v * n_v).sqrt()));
-    d * vis
+    d * smith_visibility(alpha, n_l, n_v)
 }
 
-/// Karis's `EnvBRDFApprox` scale and bias `(a, b)`: the split-sum specular albedo of a
-/// GGX lobe of perceptual `roughness` is `F0 a + F90 b`.
-pub(crate) fn env_brdf_approx(roughness: f32, n_dot_v: f32) -> (f32, f32) {
-    let n_v = clamp01(n_dot_v);
-    let r = roughness;
-    let (c0, c1) = ([-1.0, -0.0275, -0.572, 0.022], [1.0, 0.0425, 1.04, -0.04]);
-    let rr: [f32; 4] = std::array::from_fn(|i| r * c0[i] + c1[i]);
-    let a004 = (rr[0] * rr[0]).min((-9.28 * n_v).exp2()) * rr[0] + rr[1];
-    (-1.04 * a004 + rr[2], 1.04 * a004 + rr[3])
+/// The height-correlated Smith joint visibility `V` of the specular lobe (B.3.2), which
+/// contains the microfacet model's `1 / (4 |N.L| |N.V|)`.
+pub(crate) fn smith_visibility(alpha: f32, n_l: f32, n_v: f32) -> f32 {
+    let a2 = alpha * alpha;
+    1.0 / ((n_l + (a2 + (1.0 - a2) * n_l * n_l).sqrt())
+        * (n_v + (a2 + (1.0 - a2) * n_v * n_v).sqrt()))
 }
 
 fn clamp01(x: f32) -> f32 {
@@ -165,10 +193,34 @@ mod tests {
             crate::shading::hemisphere_integral(256, |l| f64::from(b.eval(Vec3::Z, v, l).x * l.z))
                 as f32;
         assert!(e > 0.8 && e <= 1.0, "{e}");
-        // Karis's fit is coarse (it was fitted to UE4's IBL LUT, which uses a
-        // different Smith term): it underestimates this case by about 0.18.
-        let approx = b.ambient_albedo(v.z).x;
-        assert!(approx < e && e - approx < 0.2, "{approx} vs {e}");
+        // The tabulated albedo is the same integral.
+        let table = b.ambient_albedo(v.z).x;
+        assert!((table - e).abs() < 0.01, "{table} vs {e}");
+    }
+
+    #[test]
+    fn white_dielectric_never_reflects_more_than_it_receives() {
+        // The specification's fresnel_mix alone reaches 1.05-1.12 at these angles
+        // (roughness 0.5); the albedo-scaled diffuse part keeps every angle <= 1, and
+        // near normal incidence, where the specification conserves energy, the BRDF is
+        // the specification's. (Lobes broad enough for the midpoint quadrature at
+        // grazing angles; sharper ones are covered by the table's own tests.)
+        for r in [0.5f32, 0.75, 1.0] {
+            let b = MetalRoughBrdf::new(Vec3::ONE, 0.0, r);
+            for deg in [0.0f32, 30.0, 60.0, 75.0, 85.0, 89.0] {
+                let (s, c) = deg.to_radians().sin_cos();
+                let v = Vec3::new(s, 0.0, c);
+                let e = crate::shading::hemisphere_integral(192, |l| {
+                    f64::from(b.eval(Vec3::Z, v, l).x * l.z)
+                });
+                assert!(e <= 1.0 + 4e-3, "roughness {r}, {deg} deg: {e}");
+                if deg <= 30.0 {
+                    assert_eq!(b.diffuse_energy(c), Vec3::ONE, "{r} {deg}");
+                }
+                let table = f64::from(b.ambient_albedo(c).x);
+                assert!((table - e).abs() < 0.02, "roughness {r}, {deg} deg: {table} vs {e}");
+            }
+        }
     }
 
     #[test]

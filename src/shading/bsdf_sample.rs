@@ -55,7 +55,7 @@ pub fn basis(n: Vec3) -> (Vec3, Vec3) {
 }
 
 /// Smith's GGX masking `G1` for `cos = n.w`.
-fn g1(alpha: f32, cos: f32) -> f32 {
+pub(crate) fn g1(alpha: f32, cos: f32) -> f32 {
     let a2 = alpha * alpha;
     2.0 * cos / (cos + (a2 + (1.0 - a2) * cos * cos).sqrt())
 }
@@ -68,7 +68,7 @@ fn ggx_d(alpha: f32, cos: f32) -> f32 {
 }
 
 /// Heitz 2018, listing 1 (isotropic): a visible normal for local view `v` (z up).
-fn sample_vndf(v: Vec3, alpha: f32, r: Vec2) -> Vec3 {
+pub(crate) fn sample_vndf(v: Vec3, alpha: f32, r: Vec2) -> Vec3 {
     let vh = Vec3::new(alpha * v.x, alpha * v.y, v.z).normalize();
     let lensq = vh.x * vh.x + vh.y * vh.y;
     let t1 = if lensq > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { Vec3::X };

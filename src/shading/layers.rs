@@ -8,7 +8,8 @@
 //! [`super::clearcoat`]. Its importance sampling and density are in
 //! [`super::bsdf_sample`]; both read the same lobes, so eval, sampling and pdf agree.
 
-use super::brdf::{env_brdf_approx, MetalRoughBrdf};
+use super::albedo::specular_terms;
+use super::brdf::MetalRoughBrdf;
 use super::clearcoat::ClearcoatLobe;
 use super::material::SurfaceParams;
 use super::sheen::SheenLobe;
@@ -56,7 +57,7 @@ impl MetalRoughBrdf {
     /// constant-sky ambient term: the base's [`MetalRoughBrdf::ambient_albedo`] scaled
     /// by the sheen's `1 - max3(sheenColor) E(N.V)` (the simplified form the sheen
     /// extension gives for indirect light) plus the sheen's albedo, then mixed with the
-    /// coat's split-sum albedo (`F0 = F90 = 1`: the coat's Fresnel is the mix weight)
+    /// coat's tabulated albedo (`F0 = F90 = 1`: the coat's Fresnel is the mix weight)
     /// by `clearcoat * clearcoat_fresnel`.
     pub fn ambient(&self, n: Vec3, v: Vec3) -> Vec3 {
         let n_v = n.dot(v);
@@ -66,7 +67,7 @@ impl MetalRoughBrdf {
         }
         if let Some(c) = &self.clearcoat {
             let w = c.blend(v);
-            let (a, b) = env_brdf_approx(c.roughness, c.normal.dot(v));
+            let [a, b, _, _] = specular_terms(c.normal.dot(v), c.roughness);
             e = e * (1.0 - w) + Vec3::splat(w * (a + b));
         }
         e

@@ -10,6 +10,7 @@
 //! (`KHR_materials_clearcoat`), composed over the base by [`layers`];
 //! `KHR_materials_unlit` skips the BRDF.
 
+pub mod albedo;
 pub mod brdf;
 pub mod bsdf_sample;
 pub mod clearcoat;

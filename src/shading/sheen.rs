@@ -17,6 +17,7 @@
 //! quadrature of the very BRDF above ([`albedo`]), so it matches the lobe exactly
 //! rather than a table of a slightly different fit.
 
+use super::albedo::AlbedoTable;
 use glam::Vec3;
 use std::f32::consts::PI;
 use std::sync::OnceLock;
@@ -139,28 +140,16 @@ pub fn albedo_quadrature(n_v: f32, roughness: f32, steps: usize) -> f32 {
     (sum * 2.0 * f64::from(dt * dp)) as f32
 }
 
-fn table() -> &'static [[f32; E_ROUGH]; E_COS] {
-    static TABLE: OnceLock<[[f32; E_ROUGH]; E_COS]> = OnceLock::new();
+fn table() -> &'static AlbedoTable<1> {
+    static TABLE: OnceLock<AlbedoTable<1>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        std::array::from_fn(|i| {
-            std::array::from_fn(|j| {
-                let c = i as f32 / (E_COS - 1) as f32;
-                let r = j as f32 / (E_ROUGH - 1) as f32;
-                albedo_quadrature(c, r, 64).min(1.0)
-            })
-        })
+        AlbedoTable::build(E_COS, E_ROUGH, |c, r| [albedo_quadrature(c, r, 64).min(1.0)])
     })
 }
 
 /// The white sheen's directional albedo `E(cos, roughness)`, bilinear in the table.
 pub fn albedo(n_v: f32, roughness: f32) -> f32 {
-    let t = table();
-    let x = if n_v.is_nan() { 0.0 } else { n_v.clamp(0.0, 1.0) } * (E_COS - 1) as f32;
-    let y = if roughness.is_nan() { 0.0 } else { roughness.clamp(0.0, 1.0) } * (E_ROUGH - 1) as f32;
-    let (i, j) = ((x as usize).min(E_COS - 2), (y as usize).min(E_ROUGH - 2));
-    let (fx, fy) = (x - i as f32, y - j as f32);
-    let row = |i: usize| t[i][j] + (t[i][j + 1] - t[i][j]) * fy;
-    row(i) + (row(i + 1) - row(i)) * fx
+    table().lookup(n_v, roughness)[0]
 }
 
 #[cfg(test)]
@@ -193,7 +182,7 @@ mod tests {
         }
         for i in 0..E_COS {
             for j in 0..E_ROUGH {
-                let e = table()[i][j];
+                let [e] = table().node(i, j);
                 assert!((0.0..=1.0).contains(&e), "{i},{j}: {e}");
             }
         }
