@@ -9,10 +9,11 @@
 //! throughout: the table holds every prefix modulo `2^32`, which is all the queries
 //! need (see the module notes of [`super`]).
 
+use super::store::CellStore;
 use rayon::prelude::*;
 
 /// One cell type of a table.
-pub(super) trait Cell: Copy + Default + Send + Sync {
+pub(super) trait Cell: bytemuck::Pod + Default + Send + Sync {
     /// Addition as the table defines it (wrapping for integers).
     fn add(self, other: Self) -> Self;
 }
@@ -82,6 +83,22 @@ fn accumulate_row<T: Cell, S: Source<T>, const C: usize>(
     let mut acc = [T::default(); C];
     cur[..C].copy_from_slice(&prev[..C]);
     let cells = cur[C..].chunks_exact_mut(C).zip(prev[C..].chunks_exact(C));
+    if cs == C && (0..C).all(|k| sel[k] == k) {
+        // Every channel kept in order (the common case): fixed-size cells the compiler
+        // turns into one vector add per step of each prefix.
+        for ((out, above), texel) in cells.zip(src.chunks_exact(C)) {
+            let (out, above, texel): (&mut [T; C], &[T; C], &[S; C]) = (
+                out.try_into().expect("chunks of C"),
+                above.try_into().expect("chunks of C"),
+                texel.try_into().expect("chunks of C"),
+            );
+            for k in 0..C {
+                acc[k] = acc[k].add(texel[k].cell());
+                out[k] = above[k].add(acc[k]);
+            }
+        }
+        return;
+    }
     for ((out, above), texel) in cells.zip(src.chunks_exact(cs)) {
         for k in 0..C {
             acc[k] = acc[k].add(texel[sel[k]].cell());
@@ -90,34 +107,60 @@ fn accumulate_row<T: Cell, S: Source<T>, const C: usize>(
     }
 }
 
+/// The last row of the exclusive table of `rows` source rows alone (a band's carry
+/// increment): column sums over the rows, then one prefix along the row. Column sums
+/// have no dependency from texel to texel, so this pass is much cheaper than
+/// [`accumulate_row`] on every row.
+fn band_total<'a, T: Cell, S: Source<T> + 'a, const C: usize>(
+    rows: impl Iterator<Item = usize>,
+    row: impl Fn(usize) -> &'a [S],
+    w: usize,
+    cs: usize,
+    sel: &[usize; C],
+) -> Vec<T> {
+    let mut columns = vec![T::default(); w * C];
+    for j in rows {
+        for (sum, texel) in columns.chunks_exact_mut(C).zip(row(j).chunks_exact(cs)) {
+            for k in 0..C {
+                sum[k] = sum[k].add(texel[sel[k]].cell());
+            }
+        }
+    }
+    let mut total = vec![T::default(); (w + 1) * C];
+    for i in 0..w {
+        for k in 0..C {
+            total[(i + 1) * C + k] = total[i * C + k].add(columns[i * C + k]);
+        }
+    }
+    total
+}
+
 /// Zero cells after the table, so that a query may read four lanes at any cell
 /// whatever the channel count ([`super::cuts::integral_lanes`]).
 pub(super) const PAD: usize = 3;
 
 /// The exclusive `(w + 1) x (h + 1)` table of `src`, `C` channels per cell, followed by
 /// [`PAD`] zero cells.
-pub(super) fn build<T: Cell, S: Source<T>, const C: usize>(src: &Layout<'_, S>) -> Vec<T> {
+pub(super) fn build<T: Cell, S: Source<T>, const C: usize>(src: &Layout<'_, S>) -> CellStore<T> {
     let sel: [usize; C] = std::array::from_fn(|k| src.sel[k]);
     let (w, h, cs) = (src.w, src.h, src.cs);
     let stride = (w + 1) * C;
     let row_len = w * cs;
     let row = |j: usize| &src.data[j * row_len..(j + 1) * row_len];
     let cells = stride * (h + 1);
-    let mut s = vec![T::default(); cells + PAD];
-    let bands = (rayon::current_num_threads() * 4).min(h / MIN_BAND_ROWS).max(1);
+    let mut s = CellStore::<T>::zeroed(cells + PAD);
+    // One band per thread would leave threads idle behind a slow one; one thread needs
+    // no carries at all.
+    let threads = rayon::current_num_threads();
+    let bands = if threads <= 1 { 1 } else { (threads * 4).min(h / MIN_BAND_ROWS).max(1) };
     let band_rows = h.div_ceil(bands);
-    // Pass 1: each band's rows summed into one row (the band's own exclusive table's
-    // last row), in two scratch rows; nothing is written to the table.
+    // Pass 1: each band's own last table row (all but the last band's), from column
+    // sums; nothing is written to the table.
     let totals: Vec<Vec<T>> = (0..bands.saturating_sub(1))
         .into_par_iter()
         .map(|b| {
-            let zero = vec![T::default(); stride];
-            let (mut prev, mut cur) = (zero.clone(), zero);
-            for j in b * band_rows..((b + 1) * band_rows).min(h) {
-                accumulate_row::<T, S, C>(&prev, &mut cur, row(j), cs, &sel);
-                std::mem::swap(&mut prev, &mut cur);
-            }
-            prev
+            let rows = b * band_rows..((b + 1) * band_rows).min(h);
+            band_total::<T, S, C>(rows, &row, w, cs, &sel)
         })
         .collect();
     // Carries: the table row above each band.

@@ -36,11 +36,13 @@
 
 mod build;
 mod cuts;
+mod store;
 mod terms;
 
 use super::{ChannelMask, TexelImage, Texels, WrapMode};
 use build::{Cell, Layout, Source};
 use cuts::{Cuts, Prefix};
+use store::CellStore;
 use terms::AxisTerms;
 
 /// The element type a table was built with.
@@ -63,8 +65,8 @@ struct Coarse {
 
 #[derive(Clone, Debug)]
 enum Table {
-    U32 { s: Vec<u32>, coarse: Option<Coarse> },
-    F64(Vec<f64>),
+    U32 { s: CellStore<u32>, coarse: Option<Coarse> },
+    F64(CellStore<f64>),
 }
 
 /// A box resolved against a table's size and wrap modes: the fast path's cuts, or the
@@ -153,9 +155,9 @@ pub fn coarse_tile(max: u64, w: u32, h: u32) -> Option<u32> {
 }
 
 /// Builds the `C`-channel table of `src`.
-fn build_table<T: Cell, S: Source<T>>(src: &Layout<'_, S>, c: usize) -> Vec<T> {
+fn build_table<T: Cell, S: Source<T>>(src: &Layout<'_, S>, c: usize) -> CellStore<T> {
     match c {
-        0 => Vec::new(),
+        0 => CellStore::zeroed(0),
         1 => build::build::<T, S, 1>(src),
         2 => build::build::<T, S, 2>(src),
         3 => build::build::<T, S, 3>(src),
@@ -237,7 +239,7 @@ impl SummedAreaTable {
             stride: (w as usize + 1) * channels,
             scale,
             direct_area,
-            table: Table::F64(Vec::new()),
+            table: Table::F64(CellStore::zeroed(0)),
         }
     }
 

@@ -34,19 +34,28 @@ fn reference(d: &[u16], w: usize, h: usize, c: usize, k: usize) -> Vec<u64> {
 
 #[test]
 fn parallel_bands_match_a_sequential_prefix() {
-    // Taller than several bands so the carry pass runs, with selected channels.
+    // Taller than several bands so the carry pass runs; selected channels (the general
+    // path) and all of them (the in-order fast path), on one thread (no bands) and
+    // three.
     let (w, h) = (3usize, 7 * build::MIN_BAND_ROWS + 5);
     let d: Vec<u8> = (0..w * h * 4).map(|k| (k * 37 % 251) as u8).collect();
     let wide: Vec<u16> = d.iter().map(|&v| u16::from(v)).collect();
-    let mask = ChannelMask::G.union(ChannelMask::A);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
-    let sat = pool.install(|| SummedAreaTable::with_channels(&img(w as u32, h as u32, 4, d), mask));
-    assert_eq!(sat.channels(), 2);
-    let s = u32_cells(&sat);
-    for (stored, k) in [(0, 1), (1, 3)] {
-        let want = reference(&wide, w, h, 4, k);
-        for (cell, want) in want.iter().enumerate() {
-            assert_eq!(u64::from(s[cell * 2 + stored]), *want, "cell {cell} channel {k}");
+    let cases =
+        [(ChannelMask::G.union(ChannelMask::A), vec![1, 3]), (ChannelMask::ALL, vec![0, 1, 2, 3])];
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        for (mask, kept) in &cases {
+            let image = img(w as u32, h as u32, 4, d.clone());
+            let sat = pool.install(|| SummedAreaTable::with_channels(&image, *mask));
+            assert_eq!(sat.channels(), kept.len());
+            let s = u32_cells(&sat);
+            for (stored, &k) in kept.iter().enumerate() {
+                let want = reference(&wide, w, h, 4, k);
+                for (cell, want) in want.iter().enumerate() {
+                    let got = u64::from(s[cell * kept.len() + stored]);
+                    assert_eq!(got, *want, "{threads} threads, cell {cell} channel {k}");
+                }
+            }
         }
     }
 }
