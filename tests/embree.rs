@@ -96,18 +96,26 @@ fn scene_of(meshes: &[(&[Vec3], &[[u32; 3]])], options: SceneOptions) -> Committ
 
 const UNIT_TRIANGLE: [Vec3; 3] = [Vec3::ZERO, Vec3::X, Vec3::Y];
 
+/// `got` equals `want` up to Embree's rounding: its Pluecker test is one or two ulps off
+/// on some CPUs' kernels (AVX2 on AMD EPYC: t = 1 - 2^-24) and exact on others.
+fn assert_close(got: [f32; 3], want: [f32; 3]) {
+    let ok =
+        got.iter().zip(&want).all(|(g, w)| (g - w).abs() <= 4.0 * f32::EPSILON * w.abs().max(1.0));
+    assert!(ok, "{got:?} vs {want:?}");
+}
+
 #[test]
-fn triangle_hit_and_miss_with_exact_t_u_v() {
+fn triangle_hit_and_miss_with_t_u_v() {
     let scene = scene_of(&[(&UNIT_TRIANGLE, &[[0, 1, 2]])], SceneOptions::default());
     for coherent in [false, true] {
         let h =
             scene.intersect(&Ray::new(Vec3::new(0.25, 0.5, 1.0), -Vec3::Z), coherent).expect("hit");
-        assert_eq!((h.t, h.u, h.v), (1.0, 0.25, 0.5));
+        assert_close([h.t, h.u, h.v], [1.0, 0.25, 0.5]);
         assert_eq!((h.geom_id, h.prim_id), (0, 0));
         assert_eq!(h.ng.normalize(), Vec3::Z);
         let far = scene.intersect(&Ray::new(Vec3::new(0.5, 0.125, 4.0), -2.0 * Vec3::Z), coherent);
         let far = far.expect("hit");
-        assert_eq!((far.t, far.u, far.v), (2.0, 0.5, 0.125));
+        assert_close([far.t, far.u, far.v], [2.0, 0.5, 0.125]);
         // Outside the triangle (u + v > 1), beyond tfar, before tnear, pointing away.
         let miss = Ray::new(Vec3::new(0.75, 0.5, 1.0), -Vec3::Z);
         assert_eq!(scene.intersect(&miss, coherent), None);
@@ -123,12 +131,13 @@ fn triangle_hit_and_miss_with_exact_t_u_v() {
 }
 
 #[test]
-fn accel_backend_hits_the_triangle_exactly() {
+fn accel_backend_hits_the_triangle() {
     let acc =
         EmbreeAccel::build(&[TriangleMesh { positions: &UNIT_TRIANGLE, indices: &[[0, 1, 2]] }])
             .unwrap();
     let h = acc.intersect(&Ray::new(Vec3::new(0.25, 0.5, 1.0), -Vec3::Z)).unwrap();
-    assert_eq!((h.t, h.u, h.v, h.geom_id, h.prim_id), (1.0, 0.25, 0.5, 0, 0));
+    assert_close([h.t, h.u, h.v], [1.0, 0.25, 0.5]);
+    assert_eq!((h.geom_id, h.prim_id), (0, 0));
     assert!(acc.intersect(&Ray::new(Vec3::new(0.75, 0.5, 1.0), -Vec3::Z)).is_none());
 }
 

@@ -68,14 +68,6 @@ void satrender_embree_c_trace16(RTCScene scene, const satr_ray_block *rays,
 #endif
     for (size_t b = 0; b < n; b++) {
         const satr_ray_block *r = &rays[b];
-        memcpy(rh.ray.org_x, r->org_x, sizeof r->org_x);
-        memcpy(rh.ray.org_y, r->org_y, sizeof r->org_y);
-        memcpy(rh.ray.org_z, r->org_z, sizeof r->org_z);
-        memcpy(rh.ray.dir_x, r->dir_x, sizeof r->dir_x);
-        memcpy(rh.ray.dir_y, r->dir_y, sizeof r->dir_y);
-        memcpy(rh.ray.dir_z, r->dir_z, sizeof r->dir_z);
-        memcpy(rh.ray.tnear, r->tnear, sizeof r->tnear);
-        memcpy(rh.ray.tfar, r->tfar, sizeof r->tfar);
         for (int l = 0; l < LANES; l++) {
             /* Embree's preconditions (finite origin and direction, 0 <= tnear <= tfar),
              * so that no input reaches undefined behaviour; x - x == 0 iff x is finite.
@@ -85,6 +77,17 @@ void satrender_embree_c_trace16(RTCScene scene, const satr_ray_block *rays,
                    & (r->dir_y[l] - r->dir_y[l] == 0.0f) & (r->dir_z[l] - r->dir_z[l] == 0.0f)
                    & (r->tnear[l] >= 0.0f) & (r->tnear[l] <= r->tfar[l]);
             valid[l] = -ok;
+            /* Lanes Embree does not accept carry an inactive ray (org 0, dir +z,
+             * tnear 1 > tfar 0): Debian's Embree 3.13.5 asserts that every lane of a
+             * coherent packet is a valid ray, masked or not. */
+            rh.ray.org_x[l] = ok ? r->org_x[l] : 0.0f;
+            rh.ray.org_y[l] = ok ? r->org_y[l] : 0.0f;
+            rh.ray.org_z[l] = ok ? r->org_z[l] : 0.0f;
+            rh.ray.dir_x[l] = ok ? r->dir_x[l] : 0.0f;
+            rh.ray.dir_y[l] = ok ? r->dir_y[l] : 0.0f;
+            rh.ray.dir_z[l] = ok ? r->dir_z[l] : 1.0f;
+            rh.ray.tnear[l] = ok ? r->tnear[l] : 1.0f;
+            rh.ray.tfar[l] = ok ? r->tfar[l] : 0.0f;
             rh.hit.geomID[l] = RTC_INVALID_GEOMETRY_ID;
         }
 #if SATR_EMBREE_MAJOR == 4

@@ -374,10 +374,13 @@ mod tests {
         let acc = EmbreeAccel::build(&meshes).unwrap();
         let down = Ray::new(Vec3::new(0.7, 0.2, 5.0), -Vec3::Z);
         let up = Ray::new(Vec3::new(0.2, 0.7, -5.0), Vec3::Z);
+        // Distances up to Embree's rounding (one ulp off on some CPUs' kernels).
         let h = acc.intersect(&down).unwrap();
-        assert_eq!((h.geom_id, h.prim_id, h.t), (0, 0, 4.0));
+        assert_eq!((h.geom_id, h.prim_id), (0, 0));
+        assert!((h.t - 4.0).abs() < 4e-6, "{}", h.t);
         let h = acc.intersect(&up).unwrap();
-        assert_eq!((h.geom_id, h.prim_id, h.t), (1, 1, 5.0));
+        assert_eq!((h.geom_id, h.prim_id), (1, 1));
+        assert!((h.t - 5.0).abs() < 4e-6, "{}", h.t);
         let s = acc.stats();
         assert_eq!((s.backend, s.triangles), ("embree", 4));
         assert!(s.memory_bytes > 2 * (4 * 12 + 4 + 2 * 12), "{s:?}");

@@ -48,6 +48,12 @@ fn ray_hit_layout_matches_embree_conventions() {
     assert_eq!(size_of::<sys::RTCRayHit4>() * 4, size_of::<sys::RTCRayHit16>());
 }
 
+/// Hit distance 1 up to Embree's rounding: its Pluecker test returns 1 - 2^-24 on some
+/// CPUs (AVX2 kernels on AMD EPYC) and exactly 1 on others.
+fn near_one(t: f32) -> bool {
+    (t - 1.0).abs() <= 4.0 * f32::EPSILON
+}
+
 #[test]
 fn library_writes_nothing_past_the_single_ray_struct() {
     let scene = unit_triangle_scene();
@@ -58,7 +64,7 @@ fn library_writes_nothing_past_the_single_ray_struct() {
     };
     compat::intersect1(&scene, &mut g.inner, false);
     assert_eq!(g.inner.hit.geomID, 0);
-    assert_eq!(g.inner.ray.tfar, 1.0);
+    assert!(near_one(g.inner.ray.tfar), "{}", g.inner.ray.tfar);
     assert!(g.guard.iter().all(|&w| w == GUARD), "Embree wrote past RTCRayHit");
 }
 
@@ -84,7 +90,7 @@ macro_rules! guarded_packet_test {
             }
             compat::$intersect(&scene, &valid.0, &mut g.inner, true);
             assert_eq!(g.inner.hit.geomID, [0; $n]);
-            assert_eq!(g.inner.ray.tfar, [1.0; $n]);
+            assert!(g.inner.ray.tfar.iter().all(|&t| near_one(t)), "{:?}", g.inner.ray.tfar);
             assert!(g.guard.iter().all(|&w| w == GUARD), "Embree wrote past the packet");
         }
     };

@@ -208,19 +208,15 @@ const _: () = assert!(BLOCK_LANES == 16);
 impl RayHitPacket16 {
     /// Loads `block`, activating the lanes Embree accepts (finite origin and direction,
     /// `0 <= tnear <= tfar`, as [`RayPacket::set`]) and resetting every lane's hit.
+    /// Lanes it does not accept carry [`RayBlock::INACTIVE`]'s values: Debian's Embree
+    /// 3.13.5 asserts that *every* lane of a coherent packet is a valid ray, masked or
+    /// not (seen on an AVX2 machine: a masked NaN direction aborted the process).
     #[inline]
     #[allow(clippy::needless_range_loop)] // Lane loops over several arrays in lockstep.
     pub fn load_block(&mut self, block: &RayBlock) {
         let ray = &mut self.rayhit.ray;
-        ray.org_x = block.org_x;
-        ray.org_y = block.org_y;
-        ray.org_z = block.org_z;
-        ray.dir_x = block.dir_x;
-        ray.dir_y = block.dir_y;
-        ray.dir_z = block.dir_z;
-        ray.tnear = block.tnear;
-        ray.tfar = block.tfar;
-        // Branch-free (`&`, not `&&`), so the loop vectorises.
+        let pad = &RayBlock::INACTIVE;
+        // Branch-free (`&`, not `&&`; selects, not branches), so the loop vectorises.
         for l in 0..16 {
             let finite = f32::is_finite;
             let ok = finite(block.org_x[l])
@@ -232,6 +228,15 @@ impl RayHitPacket16 {
                 & (block.tnear[l] >= 0.0)
                 & (block.tnear[l] <= block.tfar[l]);
             self.valid.0[l] = -i32::from(ok);
+            let pick = |v: [f32; 16], p: [f32; 16]| if ok { v[l] } else { p[l] };
+            ray.org_x[l] = pick(block.org_x, pad.org_x);
+            ray.org_y[l] = pick(block.org_y, pad.org_y);
+            ray.org_z[l] = pick(block.org_z, pad.org_z);
+            ray.dir_x[l] = pick(block.dir_x, pad.dir_x);
+            ray.dir_y[l] = pick(block.dir_y, pad.dir_y);
+            ray.dir_z[l] = pick(block.dir_z, pad.dir_z);
+            ray.tnear[l] = pick(block.tnear, pad.tnear);
+            ray.tfar[l] = pick(block.tfar, pad.tfar);
         }
         self.rayhit.hit.geomID = [compat::INVALID_GEOMETRY_ID; 16];
     }
