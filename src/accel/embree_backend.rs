@@ -104,6 +104,7 @@ impl EmbreeAccel {
             uses[inst.mesh as usize] += 1;
         }
         let mut top = Scene::new(&device, scene_options)?;
+        top.reserve_instances(instances.len());
         let mut bottoms: Vec<Option<Arc<CommittedScene>>> = vec![None; meshes.len()];
         let mut buffer_bytes = 0;
         let mut cofactor = Vec::with_capacity(instances.len());

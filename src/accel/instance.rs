@@ -64,11 +64,11 @@ pub fn validate_instances(
     Ok(())
 }
 
-/// An instance's transforms, precomputed for tracing.
+/// An instance's transforms, precomputed for tracing. The object-to-world matrix
+/// itself is not kept (a builder needs it once, for [`world_box`]): tracing only maps
+/// rays in and normals out, and the top levels hold one of these per instance.
 #[derive(Clone, Copy, Debug)]
 pub struct InstanceXf {
-    /// Object to world.
-    pub to_world: Mat4,
     /// World to object.
     pub to_object: Mat4,
     /// `det(A) A^-T` of the linear part `A`: object-space edge cross products to world.
@@ -82,12 +82,7 @@ impl InstanceXf {
     pub fn new(to_world: Mat4) -> Self {
         let linear = Mat3::from_mat4(to_world);
         let cofactor = linear.inverse().transpose() * linear.determinant();
-        Self {
-            to_world,
-            to_object: to_world.inverse(),
-            cofactor,
-            identity: to_world == Mat4::IDENTITY,
-        }
+        Self { to_object: to_world.inverse(), cofactor, identity: to_world == Mat4::IDENTITY }
     }
 
     /// `ray` in object space (same `t` interval).
@@ -112,23 +107,24 @@ impl InstanceXf {
             self.cofactor * ng
         }
     }
+}
 
-    /// World-space box of the object-space box `lo..hi` (its eight corners transformed).
-    pub fn world_box(&self, lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
-        let mut wlo = Vec3::splat(f32::INFINITY);
-        let mut whi = Vec3::splat(f32::NEG_INFINITY);
-        for c in 0..8 {
-            let p = Vec3::new(
-                if c & 1 == 0 { lo.x } else { hi.x },
-                if c & 2 == 0 { lo.y } else { hi.y },
-                if c & 4 == 0 { lo.z } else { hi.z },
-            );
-            let w = self.to_world.transform_point3(p);
-            wlo = wlo.min(w);
-            whi = whi.max(w);
-        }
-        (wlo, whi)
+/// World-space box of the object-space box `lo..hi` placed by `to_world` (its eight
+/// corners transformed).
+pub fn world_box(to_world: &Mat4, lo: Vec3, hi: Vec3) -> (Vec3, Vec3) {
+    let mut wlo = Vec3::splat(f32::INFINITY);
+    let mut whi = Vec3::splat(f32::NEG_INFINITY);
+    for c in 0..8 {
+        let p = Vec3::new(
+            if c & 1 == 0 { lo.x } else { hi.x },
+            if c & 2 == 0 { lo.y } else { hi.y },
+            if c & 4 == 0 { lo.z } else { hi.z },
+        );
+        let w = to_world.transform_point3(p);
+        wlo = wlo.min(w);
+        whi = whi.max(w);
     }
+    (wlo, whi)
 }
 
 /// Object-space bounds of a mesh (`None` when it has no triangles).

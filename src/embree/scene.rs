@@ -48,33 +48,32 @@ pub struct SceneOptions {
     pub compact: bool,
 }
 
-/// A geometry attached to a scene, of either kind.
-enum Attached {
-    Triangles(TriangleGeometry),
-    Instance(InstanceGeometry),
-}
-
-impl Attached {
-    fn triangle_count(&self) -> usize {
-        match self {
-            Attached::Triangles(g) => g.triangle_count(),
-            Attached::Instance(i) => i.triangle_count(),
-        }
-    }
-}
-
 /// Owner of the `RTCScene` handle and of everything Embree reads while it lives.
+/// Geometry ids are given in attach order across both kinds; the two are kept apart
+/// so that an instance costs its own 24 bytes here, not the size of a triangle
+/// geometry (a top level may hold millions of instances).
 struct Handle {
     raw: sys::RTCScene,
-    /// Geometry `i` has Embree geometry id `i`.
-    geometries: Vec<Attached>,
+    triangles: Vec<TriangleGeometry>,
+    instances: Vec<InstanceGeometry>,
     device: Device,
+}
+
+impl Handle {
+    fn geometry_count(&self) -> usize {
+        self.triangles.len() + self.instances.len()
+    }
+
+    fn triangle_count(&self) -> usize {
+        self.triangles.iter().map(TriangleGeometry::triangle_count).sum::<usize>()
+            + self.instances.iter().map(InstanceGeometry::triangle_count).sum::<usize>()
+    }
 }
 
 impl Drop for Handle {
     fn drop(&mut self) {
         // SAFETY: `raw` came from rtcNewScene and this is our only reference. It is
-        // released before the `geometries` field (and their buffers) drops.
+        // released before the geometry fields (and their buffers) drop.
         unsafe { sys::rtcReleaseScene(self.raw) };
     }
 }
@@ -88,7 +87,7 @@ pub struct Scene {
 impl std::fmt::Debug for Scene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Scene")
-            .field("geometries", &self.handle.geometries.len())
+            .field("geometries", &self.handle.geometry_count())
             .field("options", &self.options)
             .finish()
     }
@@ -103,7 +102,8 @@ impl Scene {
         if raw.is_null() {
             return Err(EmbreeError::invalid_argument("rtcNewScene returned null"));
         }
-        let handle = Handle { raw, geometries: Vec::new(), device: device.clone() };
+        let handle =
+            Handle { raw, triangles: Vec::new(), instances: Vec::new(), device: device.clone() };
         let mut flags = sys::RTC_SCENE_FLAG_NONE;
         if options.robust {
             flags |= sys::RTC_SCENE_FLAG_ROBUST;
@@ -128,8 +128,14 @@ impl Scene {
         let id = self.next_id()?;
         geometry.commit(self.options.quality.raw())?;
         self.bind(geometry.raw(), id, geometry.device())?;
-        self.handle.geometries.push(Attached::Triangles(geometry));
+        self.handle.triangles.push(geometry);
         Ok(id)
+    }
+
+    /// Reserves room for `additional` more instances (a top level about to attach
+    /// one per placement then grows without slack).
+    pub fn reserve_instances(&mut self, additional: usize) {
+        self.handle.instances.reserve_exact(additional);
     }
 
     /// Attaches an instance (committed by [`InstanceGeometry::new`]); returns its
@@ -138,25 +144,25 @@ impl Scene {
     pub fn attach_instance(&mut self, instance: InstanceGeometry) -> Result<u32, EmbreeError> {
         let id = self.next_id()?;
         self.bind(instance.raw(), id, instance.device())?;
-        self.handle.geometries.push(Attached::Instance(instance));
+        self.handle.instances.push(instance);
         Ok(id)
     }
 
     fn next_id(&self) -> Result<u32, EmbreeError> {
-        u32::try_from(self.handle.geometries.len())
+        u32::try_from(self.handle.geometry_count())
             .ok()
             .filter(|&id| id != compat::INVALID_GEOMETRY_ID)
             .ok_or_else(|| EmbreeError::invalid_argument("too many geometries"))
     }
 
     /// Binds committed geometry `raw` (owned by the caller, who moves it into
-    /// `self.handle.geometries` right after) under `id`.
+    /// `self.handle.triangles` or `.instances` right after) under `id`.
     fn bind(&self, raw: sys::RTCGeometry, id: u32, device: &Device) -> Result<(), EmbreeError> {
         // SAFETY: scene and geometry handles are live; Embree checks that both belong to
         // the same device and that `id` is unused before binding. On success the scene
         // holds its own reference and reads the geometry's buffers (or instanced scene),
         // which stay alive because the caller moves the geometry into
-        // `self.handle.geometries`.
+        // `self.handle.triangles` or `.instances`.
         unsafe { sys::rtcAttachGeometryByID(self.handle.raw, raw, id) };
         self.handle.device.check("rtcAttachGeometryByID")?;
         device.check("rtcAttachGeometryByID")
@@ -164,7 +170,7 @@ impl Scene {
 
     /// Number of attached geometries.
     pub fn geometry_count(&self) -> usize {
-        self.handle.geometries.len()
+        self.handle.geometry_count()
     }
 
     /// Builds the BVH. The committed scene is immutable and thread-safe to trace.
@@ -192,7 +198,7 @@ unsafe impl Sync for CommittedScene {}
 impl std::fmt::Debug for CommittedScene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CommittedScene")
-            .field("geometries", &self.handle.geometries.len())
+            .field("geometries", &self.handle.geometry_count())
             .field("triangles", &self.triangle_count())
             .finish()
     }
@@ -210,12 +216,12 @@ impl CommittedScene {
 
     /// Number of geometries (geometry ids are `0..geometry_count()`).
     pub fn geometry_count(&self) -> usize {
-        self.handle.geometries.len()
+        self.handle.geometry_count()
     }
 
     /// Total number of triangles.
     pub fn triangle_count(&self) -> usize {
-        self.handle.geometries.iter().map(Attached::triangle_count).sum()
+        self.handle.triangle_count()
     }
 
     /// Bounding box `(lower, upper)` of the built scene (empty scene: lower > upper).

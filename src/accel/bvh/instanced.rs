@@ -15,7 +15,7 @@
 use super::simd;
 use super::triangle::{Best, NO_TRIANGLE};
 use super::Bvh;
-use crate::accel::instance::{mesh_bounds, validate_instances, InstanceXf};
+use crate::accel::instance::{mesh_bounds, validate_instances, world_box, InstanceXf};
 use crate::accel::{validate_meshes, Accel, AccelError, AccelStats, InstancedScene, MAX_PACKET};
 use crate::ray::{Hit, Ray};
 use glam::Vec3;
@@ -89,16 +89,18 @@ impl InstancedBvh {
             .map(|i| Placed { mesh: i.mesh, xf: InstanceXf::new(i.transform) })
             .collect();
         // World boxes of the instances whose mesh has triangles.
-        let mut items: Vec<(u32, Vec3, Vec3)> = instances
+        let mut items: Vec<(u32, Vec3, Vec3)> = scene
+            .instances
             .iter()
             .enumerate()
-            .filter_map(|(k, p)| {
-                let (lo, hi) = object_boxes[p.mesh as usize]?;
-                let (lo, hi) = p.xf.world_box(lo, hi);
+            .filter_map(|(k, inst)| {
+                let (lo, hi) = object_boxes[inst.mesh as usize]?;
+                let (lo, hi) = world_box(&inst.transform, lo, hi);
                 Some((k as u32, lo, hi))
             })
             .collect();
-        let mut top = Vec::with_capacity(2 * items.len() / TOP_LEAF + 1);
+        // Exactly the nodes the median split makes: no growth slack per instance.
+        let mut top = Vec::with_capacity(top_nodes(items.len()));
         if !items.is_empty() {
             build_top(&mut items, 0, &mut top);
         }
@@ -202,6 +204,16 @@ impl InstancedBvh {
             },
         );
         best.get()
+    }
+}
+
+/// Nodes [`build_top`] makes over `n` items: a leaf for up to [`TOP_LEAF`], else an
+/// inner node over the halves `n / 2` and `n - n / 2`.
+fn top_nodes(n: usize) -> usize {
+    match n {
+        0 => 0,
+        n if n <= TOP_LEAF => 1,
+        n => 1 + top_nodes(n / 2) + top_nodes(n - n / 2),
     }
 }
 
@@ -348,6 +360,20 @@ mod tests {
 
     /// A unit cube (12 triangles) placed by a grid of rotated, scaled and mirrored
     /// instances; the BVH must give the brute-force hit for random rays.
+    #[test]
+    fn top_level_reserves_exactly_the_nodes_it_builds() {
+        // By hand: 3 items split 1 | 2 (three nodes), 5 split 2 | 3 (1 + 1 + 3).
+        assert_eq!([0, 1, 2, 3, 5].map(top_nodes), [0, 1, 1, 3, 5]);
+        for n in [1usize, 2, 3, 5, 27, 1000, 1023, 10_000] {
+            let mut items: Vec<(u32, Vec3, Vec3)> = (0..n)
+                .map(|k| (k as u32, Vec3::splat(k as f32), Vec3::splat(k as f32 + 1.0)))
+                .collect();
+            let mut top = Vec::with_capacity(top_nodes(n));
+            build_top(&mut items, 0, &mut top);
+            assert_eq!((top.len(), top.capacity()), (top_nodes(n), top_nodes(n)), "{n}");
+        }
+    }
+
     #[test]
     fn two_level_hits_equal_brute_force_through_instances() {
         let mut pos = Vec::new();

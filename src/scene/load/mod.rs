@@ -345,6 +345,7 @@ fn build_posed(
         };
         if instanced {
             if let Some(locals) = built.get(&key) {
+                instances.reserve(worlds.len() * locals.len());
                 for &w in &worlds {
                     instances.extend(locals.iter().map(|&l| Instance::new(l, w)));
                 }
@@ -405,6 +406,7 @@ fn build_posed(
             }
         }
         if instanced {
+            instances.reserve(worlds.len() * locals.len());
             for &w in &worlds {
                 instances.extend(locals.iter().map(|&l| Instance::new(l, w)));
             }
@@ -412,6 +414,10 @@ fn build_posed(
         }
     }
     report(&stats, diag)?;
+    // The renderer keeps the scene for the whole render: no growth slack (with many
+    // instancing nodes, `instances` grew by doubling).
+    instances.shrink_to_fit();
+    meshes.shrink_to_fit();
 
     let bounds = instance_bounds(&meshes, &instances);
     let cameras = cameras::cameras(root, &placed, diag)?;
@@ -447,8 +453,7 @@ fn instance_bounds(meshes: &[Mesh], instances: &[Instance]) -> Aabb {
         } else if placed <= EXACT_BOUNDS_VERTICES {
             mesh.positions.iter().for_each(|p| bounds.grow(pl.point(*p)));
         } else {
-            let xf = crate::accel::instance::InstanceXf::new(pl.transform);
-            let (lo, hi) = xf.world_box(b.min, b.max);
+            let (lo, hi) = crate::accel::instance::world_box(&pl.transform, b.min, b.max);
             bounds.grow(lo);
             bounds.grow(hi);
         }
