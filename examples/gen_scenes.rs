@@ -41,7 +41,7 @@ struct MeshData {
 
 impl Builder {
     fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();
@@ -154,7 +154,7 @@ impl Builder {
     }
 
     fn glb(mut self, roots: &[usize]) -> Vec<u8> {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let mut doc = json!({
@@ -183,7 +183,7 @@ impl Builder {
             }
         }
         let mut json = serde_json::to_vec(&doc).expect("JSON of a serde_json value");
-        while json.len() % 4 != 0 {
+        while !json.len().is_multiple_of(4) {
             json.push(b' ');
         }
         let total = 12 + 8 + json.len() + 8 + self.bin.len();
@@ -255,7 +255,7 @@ fn cube(c: Vec3, h: f32) -> MeshData {
 fn checker(size: u32, checks: u32, a: u8, b: u8) -> image::RgbImage {
     let cell = size / checks;
     image::RgbImage::from_fn(size, size, |x, y| {
-        let v = if (x / cell + y / cell) % 2 == 0 { a } else { b };
+        let v = if (x / cell + y / cell).is_multiple_of(2) { a } else { b };
         image::Rgb([v, v, v])
     })
 }

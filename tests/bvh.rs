@@ -249,11 +249,11 @@ fn simd_kernels_equal_scalar_kernels() {
         let org = rng.v() * 2.0;
         let (lo, _) = n.child_box(0);
         let mut ray = Ray::new(org, Vec3::from(lo) + rng.v() * 0.5 - org);
-        if rng.next() % 5 == 0 {
+        if rng.next().is_multiple_of(5) {
             ray.dir.x = 0.0;
         }
         let pre = RayPre::new(&ray);
-        let tfar = if rng.next() % 3 == 0 { 1.5 } else { f32::INFINITY };
+        let tfar = if rng.next().is_multiple_of(3) { 1.5 } else { f32::INFINITY };
         let want = simd::node_kernel(Isa::Scalar, &n, &pre, tfar);
         node_hits += want.0.count_ones();
         for &isa in &isas {

@@ -51,7 +51,7 @@ fn geometric(
         rays[k + 1] = Ray::new(org, d);
         let denom = d.dot(normal);
         let tc = (p - org).dot(normal) / denom;
-        if r.u8() % 4 == 0 || !tc.is_finite() || tc <= 0.0 {
+        if r.u8().is_multiple_of(4) || !tc.is_finite() || tc <= 0.0 {
             continue; // a miss
         }
         let q = org + d * tc;
@@ -67,10 +67,10 @@ fn geometric(
             Vec2::ZERO
         };
         let mut uv = uv0 + duv;
-        if r.u8() % 8 == 0 {
+        if r.u8().is_multiple_of(8) {
             uv += Vec2::new(r.in_range(-50.0, 50.0), r.in_range(-50.0, 50.0)); // a UV seam
         }
-        let geom_id = if r.u8() % 8 == 0 { 1 } else { 0 };
+        let geom_id = if r.u8().is_multiple_of(8) { 1 } else { 0 };
         corners[k] = Some(SurfaceSample { geom_id, prim_id: 0, position: q, uv });
     }
     let surface = CenterSurface { sample: center, normal, dpdu, dpdv };

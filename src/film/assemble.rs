@@ -575,8 +575,8 @@ mod tests {
                 assert!(t.area() > 0, "{w}x{h} {cols}x{rows} tile {i} is empty");
                 assert_eq!(t.x0 % 16, 0);
                 assert_eq!(t.y0 % 16, 0);
-                assert!(t.x1 % 16 == 0 || t.x1 == w, "{t:?}");
-                assert!(t.y1 % 16 == 0 || t.y1 == h, "{t:?}");
+                assert!(t.x1.is_multiple_of(16) || t.x1 == w, "{t:?}");
+                assert!(t.y1.is_multiple_of(16) || t.y1 == h, "{t:?}");
                 for y in t.y0..t.y1 {
                     for x in t.x0..t.x1 {
                         covered[(y * w + x) as usize] += 1;

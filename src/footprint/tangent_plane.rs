@@ -62,7 +62,7 @@ impl<'a> Plane<'a> {
             .or_else(|| unit(center.dpdu.as_dvec3().cross(center.dpdv.as_dvec3())));
         let o = rays[0].org.as_dvec3();
         let d = unit(rays[0].dir.as_dvec3()).unwrap_or(DVec3::Z);
-        let parallel = n.map_or(true, |n| n.dot(d).abs() < PARALLEL_COS);
+        let parallel = n.is_none_or(|n| n.dot(d).abs() < PARALLEL_COS);
         let dist = if p.is_finite() && o.is_finite() { (p - o).length() } else { 0.0 };
         let size = f64::from(spread.pixel_size).max(0.0);
         let angle = f64::from(spread.pixel_angle).max(0.0);

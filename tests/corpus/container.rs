@@ -18,7 +18,7 @@ pub fn cases() -> Vec<Case> {
         f
     };
     let mut padded_json = json.clone();
-    while padded_json.len() % 4 != 0 {
+    while !padded_json.len().is_multiple_of(4) {
         padded_json.push(b' ');
     }
     let total = |body: usize| (12 + body) as u32;

@@ -186,7 +186,7 @@ pub fn push_f32s<'a>(bin: &mut Vec<u8>, values: impl IntoIterator<Item = &'a f32
 
 /// Pads to a multiple of 4 bytes with zeros (glTF alignment).
 pub fn pad4(bytes: &mut Vec<u8>) {
-    while bytes.len() % 4 != 0 {
+    while !bytes.len().is_multiple_of(4) {
         bytes.push(0);
     }
 }
@@ -195,7 +195,7 @@ pub fn pad4(bytes: &mut Vec<u8>) {
 /// BIN chunk padded with zeros, every length exact.
 pub fn glb(json: &[u8], bin: Option<&[u8]>) -> Vec<u8> {
     let mut j = json.to_vec();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let mut chunks = chunk(GLB_JSON, &j);

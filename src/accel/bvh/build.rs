@@ -330,7 +330,7 @@ fn best_split(prims: &[PrimRef], cb: &Aabb, ext: &[f32; 3]) -> Option<(usize, us
                 continue;
             }
             let cost = acc.half_area() * n as f32 + right_cost[k];
-            if best.map_or(true, |b| cost < b.2) {
+            if best.is_none_or(|b| cost < b.2) {
                 best = Some((axis, k, cost));
             }
         }
