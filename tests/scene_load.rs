@@ -135,13 +135,61 @@ fn flight_helmet_warns_about_three_missing_leather_images() {
 }
 
 #[test]
-fn boombox_draco_is_refused_by_name() {
-    let err = load_model("BoomBox/glTF-Draco/BoomBox.gltf", &LoadOptions::default())
-        .err()
-        .map(|e| e.to_string());
-    let err = err.unwrap_or_default();
-    assert!(err.contains("KHR_draco_mesh_compression") && err.contains("re-export"), "{err}");
-    assert!(err.contains("BoomBox.gltf"), "names the file: {err}");
+fn boombox_draco_decodes_to_the_declared_bounds() {
+    let s = load_model("BoomBox/glTF-Draco/BoomBox.gltf", &LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    // indices accessor: count 18108 = 6036 triangles; 3575 vertices.
+    assert_eq!(s.triangle_count(), 6036);
+    assert!(s.meshes[0].positions.len() <= 3575);
+    // (The shared copy lacks its occlusion-roughness-metallic PNG: that warning only.)
+    assert!(s.warnings.iter().all(|w| w.contains("is missing")), "{:?}", s.warnings);
+    let ext = &s.extensions[0];
+    assert_eq!(
+        (ext.name.as_str(), ext.support),
+        ("KHR_draco_mesh_compression", scene::ExtensionSupport::Supported)
+    );
+    // POSITION's min/max as the exporter wrote them (from the uncompressed data),
+    // under the node's rotation [0, 1, 0, 0] (180 degrees about +Y: x, z negated).
+    // Draco quantises positions (about 1e-6 over this 2 cm box).
+    let (min, max) = (
+        Vec3::new(-0.009926145, -0.009781475, -0.01008609),
+        Vec3::new(0.009930999, 0.009780322, 0.01008609),
+    );
+    assert!((s.bounds.min - min).abs().max_element() < 2e-5, "{:?}", s.bounds);
+    assert!((s.bounds.max - max).abs().max_element() < 2e-5, "{:?}", s.bounds);
+    // Decoded normals and tangents are unit vectors (the file's are).
+    let m = &s.meshes[0];
+    assert!(m.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-3));
+    let t = m.tangents.as_ref().unwrap_or_else(|| panic!("TANGENT decoded"));
+    assert!(t.iter().all(|t| (t.truncate().length() - 1.0).abs() < 1e-3 && t.w.abs() == 1.0));
+    assert!(m.texcoords[0].as_ref().is_some_and(|uv| uv.len() == m.positions.len()));
+}
+
+#[test]
+fn draco_data_that_disagrees_with_its_accessors_is_refused_by_name() {
+    let dir = models().join("BoomBox/glTF-Draco");
+    let text = std::fs::read_to_string(dir.join("BoomBox.gltf")).unwrap_or_else(|e| panic!("{e}"));
+    let doc: Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}"));
+    let load = |doc: &Value| {
+        let bytes = serde_json::to_vec(doc).unwrap_or_default();
+        load_from_slice(&bytes, "boom.gltf", Some(&dir), &LoadOptions::default())
+    };
+    // POSITION's accessor declares one vertex fewer than the Draco data holds.
+    let mut short = doc.clone();
+    short["accessors"][4]["count"] = json!(3574);
+    let err = error_of(load(&short));
+    assert_mentions(&err, &["boom.gltf", "accessors[4].count", "3575"]);
+    // The indices as UNSIGNED_BYTE: the decoded indices do not fit.
+    let mut narrow = doc.clone();
+    narrow["accessors"][0]["componentType"] = json!(5121);
+    let err = error_of(load(&narrow));
+    assert_mentions(&err, &["accessors[0].componentType", "does not fit"]);
+    // A Draco attribute id the data does not have.
+    let mut wrong_id = doc;
+    wrong_id["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]
+        ["attributes"]["NORMAL"] = json!(9);
+    let err = error_of(load(&wrong_id));
+    assert_mentions(&err, &["KHR_draco_mesh_compression.attributes.NORMAL", "id 9"]);
 }
 
 // ---------------------------------------------------------------------------------
@@ -160,7 +208,7 @@ impl Builder {
     }
 
     fn view(&mut self, bytes: &[u8], stride: Option<usize>) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let mut v = json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
@@ -225,11 +273,11 @@ impl Builder {
 
 fn glb(doc: &Value, bin: &[u8]) -> Vec<u8> {
     let mut json = serde_json::to_vec(doc).unwrap_or_default();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
@@ -510,19 +558,19 @@ fn unknown_required_extension() {
 }
 
 #[test]
-fn draco_only_in_extensions_used_loads_the_fallback() {
+fn draco_extension_over_data_that_is_not_draco_is_an_error_naming_it() {
     let mut b = Builder::new();
     let pos = b.floats(&QUAD, "VEC3");
     let mut rest = one_primitive(json!({"POSITION": pos}), None, Some(6));
     rest["meshes"][0]["primitives"][0]["extensions"] =
         json!({"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}});
     rest["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
-    let s = load_glb(&b.glb(rest.clone())).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(s.triangle_count(), 2);
-    // Without a fallback it is an error naming Draco.
-    b.accessors[pos].as_object_mut().map(|a| a.remove("bufferView"));
+    // bufferView 0 holds the plain positions, not a Draco stream.
     let err = error_of(load_glb(&b.glb(rest)));
-    assert_mentions(&err, &["KHR_draco_mesh_compression", "re-export"]);
+    assert_mentions(
+        &err,
+        &["test.glb", "meshes[0].primitives[0].extensions.KHR_draco_mesh_compression", "decoded"],
+    );
 }
 
 /// A PNG with the given header dimensions (IHDR patched, CRC recomputed).
@@ -551,6 +599,12 @@ fn crc32(data: &[u8]) -> u32 {
 
 /// A quad with TEXCOORD_0 and a material whose base colour is `image` (embedded).
 fn textured_quad(image: &[u8], extra_material: Value) -> Vec<u8> {
+    let (b, rest) = textured_quad_parts(image, extra_material);
+    b.glb(rest)
+}
+
+/// [`textured_quad`]'s buffer and JSON, for tests that change the JSON further.
+fn textured_quad_parts(image: &[u8], extra_material: Value) -> (Builder, Value) {
     let mut b = Builder::new();
     let pos = b.floats(&QUAD, "VEC3");
     let uv = b.floats(&[0., 1., 1., 1., 1., 0., 0., 0.], "VEC2");
@@ -565,7 +619,7 @@ fn textured_quad(image: &[u8], extra_material: Value) -> Vec<u8> {
     rest["textures"] = json!([{"source": 0, "sampler": 0}]);
     rest["samplers"] = json!([{"wrapS": 33071, "wrapT": 33648, "magFilter": 9728}]);
     rest["images"] = json!([{"bufferView": img_view, "mimeType": "image/png", "name": "tex"}]);
-    b.glb(rest)
+    (b, rest)
 }
 
 #[test]
@@ -578,11 +632,40 @@ fn huge_declared_image_is_refused_before_decoding() {
 }
 
 #[test]
-fn unsupported_image_format_names_the_image() {
+fn ktx2_that_is_not_basis_data_names_the_image() {
     let ktx2 =
         [0xAB, b'K', b'T', b'X', b' ', b'2', b'0', 0xBB, b'\r', b'\n', 0x1A, b'\n', 0, 0, 0, 0];
     let err = error_of(load_glb(&textured_quad(&ktx2, json!({}))));
-    assert_mentions(&err, &["images[0] 'tex'", "KTX2", "not supported"]);
+    assert_mentions(&err, &["images[0] 'tex'", "KTX2", "Basis Universal"]);
+}
+
+#[test]
+fn basisu_texture_is_transcoded_from_its_ktx2_source() {
+    // An 8x8 UASTC KTX2 of four 4x4 quadrants (tests/data/ktx2/README.md); the
+    // texture's KHR_texture_basisu source is image 1, `source` a PNG fallback.
+    let ktx2 = include_bytes!("data/ktx2/quad_uastc_zstd.ktx2");
+    let (b, mut rest) = textured_quad_parts(ktx2, json!({}));
+    let mut ktx_image = rest["images"][0].clone();
+    ktx_image["mimeType"] = json!("image/ktx2");
+    ktx_image["name"] = json!("quad");
+    rest["extensionsUsed"] = json!(["KHR_texture_basisu"]);
+    rest["textures"] = json!([{"source": 0, "extensions": {"KHR_texture_basisu": {"source": 1}}}]);
+    rest["images"] = json!([{"uri": "fallback-that-is-never-read.png"}, ktx_image]);
+    let s = load_glb(&b.glb(rest)).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let t = &s.textures[0];
+    assert_eq!(
+        (t.name.as_str(), t.image.width, t.image.height, t.image.channels),
+        ("quad", 8, 8, 3)
+    );
+    // sRGB 255 -> 65535, 0 -> 0 (base colour is an sRGB slot); UASTC stores these
+    // solid blocks exactly.
+    let Texels::U16(texels) = &t.image.texels else { panic!("sRGB texels are 16-bit") };
+    let at = |x: usize, y: usize| &texels[(y * 8 + x) * 3..(y * 8 + x) * 3 + 3];
+    assert_eq!(at(0, 0), [65535, 0, 0]);
+    assert_eq!(at(7, 0), [0, 65535, 0]);
+    assert_eq!(at(0, 7), [0, 0, 65535]);
+    assert_eq!(at(4, 4), [65535, 65535, 65535]);
 }
 
 #[test]

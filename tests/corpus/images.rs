@@ -134,7 +134,7 @@ pub fn cases() -> Vec<Case> {
         .tolerating(&[BAD_IMAGE]),
         Case::error(
             "ktx2_image_uri",
-            "image 0 is tex.ktx2, a KTX2 container (unsupported)",
+            "image 0 is tex.ktx2, a KTX2 header over zeros (no Basis Universal data)",
             {
                 let mut g = set_uri("tex.ktx2");
                 g.side_files.push(("tex.ktx2".into(), ktx2.clone()));

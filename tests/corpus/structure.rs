@@ -58,7 +58,7 @@ pub fn cases() -> Vec<Case> {
         .naming("EXT_satrender_bogus"),
         Case::error(
             "required_draco",
-            "KHR_draco_mesh_compression required (the message must say to re-export)",
+            "KHR_draco_mesh_compression required, its bufferView holds plain data, not Draco",
             quad_with(|j| {
                 j["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
                 j["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
@@ -67,22 +67,26 @@ pub fn cases() -> Vec<Case> {
                 });
             })
             .glb_files("draco"),
-            &["draco", "export|without"],
+            &["draco", "decode"],
         )
         .naming("KHR_draco_mesh_compression"),
-        Case::error(
+        Case::clean(
             "required_basisu",
-            "KHR_texture_basisu required, the texture has only a KTX2 source",
-            quad_with(|j| {
-                j["extensionsUsed"] = json!(["KHR_texture_basisu"]);
-                j["extensionsRequired"] = json!(["KHR_texture_basisu"]);
-                j["textures"][0] = json!({"extensions": {"KHR_texture_basisu": {"source": 0}}});
-                j["images"][0] = json!({"uri": "tex.ktx2"});
-            })
-            .glb_files("basisu"),
-            &["extension|unsupported|required|ktx|basis"],
-        )
-        .naming("KHR_texture_basisu"),
+            "KHR_texture_basisu required, the texture has only a KTX2 source (a real ETC1S file)",
+            {
+                let mut g = quad_with(|j| {
+                    j["extensionsUsed"] = json!(["KHR_texture_basisu"]);
+                    j["extensionsRequired"] = json!(["KHR_texture_basisu"]);
+                    j["textures"][0] = json!({"extensions": {"KHR_texture_basisu": {"source": 0}}});
+                    j["images"][0] = json!({"uri": "tex.ktx2"});
+                });
+                g.side_files.push((
+                    "tex.ktx2".into(),
+                    include_bytes!("../data/ktx2/quad_etc1s.ktx2").to_vec(),
+                ));
+                g.glb_files("basisu")
+            },
+        ),
         Case::error(
             "required_not_a_string",
             "extensionsRequired holds a number",

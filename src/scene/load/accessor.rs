@@ -4,6 +4,7 @@
 //! `gltf` crate's readers do not decode.
 
 use super::buffers::Buffers;
+use super::draco::Decoded;
 use super::error::{Diag, SceneError};
 use gltf::json::accessor::{ComponentType, Type};
 use gltf::json::validation::Checked;
@@ -17,6 +18,9 @@ pub(crate) struct AccessorSource<'a> {
     pub buffers: &'a Buffers<'a>,
     /// Largest decoded array accepted, in bytes.
     pub max_bytes: u64,
+    /// Accessors whose data was decompressed (KHR_draco_mesh_compression): read from
+    /// these bytes instead of their (undefined) bufferView.
+    pub decoded: &'a Decoded,
 }
 
 /// The vertex attributes the loader reads, each with its own allowed formats.
@@ -361,8 +365,19 @@ impl AccessorSource<'_> {
         // huge declared count cannot allocate before it is refused.
         let n = layout.count as usize * layout.components;
         let mut out = Vec::new();
-        match acc.buffer_view {
-            Some(view) => {
+        match (self.decoded.get(&index), acc.buffer_view) {
+            (Some(bytes), _) => read_strided(
+                bytes,
+                0,
+                elem as u64,
+                layout.count,
+                layout.components,
+                csize,
+                decode,
+                &mut out,
+            )
+            .map_err(|m| diag.json(format!("{path} (decompressed)"), m))?,
+            (None, Some(view)) => {
                 let bytes = self.buffers.view(
                     self.root,
                     view.value(),
@@ -397,7 +412,7 @@ impl AccessorSource<'_> {
                 .map_err(|m| diag.json(&path, m))?;
             }
             // Spec 3.6.2.3: without a bufferView the accessor starts as zeros.
-            None => out.resize(n, T::default()),
+            (None, None) => out.resize(n, T::default()),
         }
         if let Some(sparse) = &acc.sparse {
             self.apply_sparse(index, layout, sparse, decode, &mut out, diag)?;

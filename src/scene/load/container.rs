@@ -125,9 +125,9 @@ fn check_required_extensions(root: &Root, diag: &Diag) -> Result<(), SceneError>
         if SUPPORTED.iter().any(|(name, _)| name == ext) {
             continue;
         }
-        let advice = if ext == "KHR_draco_mesh_compression" {
-            "; Draco-compressed meshes cannot be decoded: re-export the model without Draco \
-             compression (for example with the glTF exporter's compression option off)"
+        let advice = if ext == "EXT_meshopt_compression" {
+            "; meshopt-compressed buffers cannot be decoded: re-export the model without \
+             meshopt compression (for example gltfpack without -c)"
                 .to_owned()
         } else {
             String::new()

@@ -32,6 +32,14 @@ pub(crate) const SUPPORTED: &[(&str, &str)] = &[
         "converted to metallic-roughness per shading point (Khronos convert-between-workflows)",
     ),
     (
+        "KHR_draco_mesh_compression",
+        "compressed primitives are decoded (pure-Rust draco-core) and checked like plain accessors",
+    ),
+    (
+        "KHR_texture_basisu",
+        "KTX2 images (ETC1S or UASTC, optionally Zstandard) are transcoded (pure-Rust basisu) to RGBA8",
+    ),
+    (
         "EXT_mesh_gpu_instancing",
         "every instance's TRANSLATION/ROTATION/SCALE is applied (the mesh is stored once and traced through instances)",
     ),
@@ -50,13 +58,10 @@ fn ignored_note(name: &str) -> &'static str {
         "KHR_materials_variants" => {
             "every primitive uses its default material; variants cannot be selected"
         }
-        "KHR_draco_mesh_compression" => {
-            "the uncompressed fallback accessors are used (Draco data cannot be decoded)"
-        }
         "EXT_meshopt_compression" => {
             "the uncompressed fallback buffers are used (meshopt data cannot be decoded)"
         }
-        "KHR_texture_basisu" | "EXT_texture_webp" | "EXT_texture_avif" | "MSFT_texture_dds" => {
+        "EXT_texture_webp" | "EXT_texture_avif" | "MSFT_texture_dds" => {
             "textures use their PNG/JPEG source image (this image format cannot be decoded)"
         }
         "KHR_animation_pointer" => "animated material, camera and light properties are not applied",

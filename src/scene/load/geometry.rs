@@ -69,27 +69,11 @@ pub(crate) fn build(
     let Checked::Valid(mode) = prim.mode else {
         return Err(diag.json(format!("{path}.mode"), "not a valid primitive mode"));
     };
-    let draco = prim
-        .extensions
-        .as_ref()
-        .is_some_and(|e| e.others.contains_key("KHR_draco_mesh_compression"));
-
     let attribute =
         |s: &GltfSemantic| prim.attributes.get(&Checked::Valid(s.clone())).map(|i| i.value());
     let pos_index = attribute(&GltfSemantic::Positions).ok_or_else(|| {
         diag.json(format!("{path}.attributes"), "primitive has no POSITION attribute")
     })?;
-    if draco {
-        // Draco is only in extensionsUsed (otherwise loading stopped earlier): the
-        // uncompressed fallback must really be there.
-        let acc = root.accessors.get(pos_index);
-        if acc.is_some_and(|a| a.buffer_view.is_none() && a.sparse.is_none()) {
-            return Err(diag.json(
-                format!("{path}.extensions.KHR_draco_mesh_compression"),
-                "the primitive is Draco-compressed and has no uncompressed fallback; re-export the model without Draco compression",
-            ));
-        }
-    }
     let Some(_) = topology::triangles(mode, &[]) else {
         stats.skipped_primitives += 1;
         return Ok(None);

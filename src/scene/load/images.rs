@@ -1,10 +1,11 @@
-//! Images (spec 3.8.3) and samplers (3.8.4): each image fetched and decoded once per
-//! colour space, all in parallel (rayon), sRGB slots converted to linear 16-bit, and
+//! Images (spec 3.8.3) and samplers (3.8.4): each image (PNG, JPEG, or KTX2 through
+//! `ktx2`) fetched and decoded once per colour space, all in parallel (rayon), sRGB slots converted to linear 16-bit, and
 //! the decoded size checked against the limit from the image header before any
 //! pixel is decompressed (a small PNG can declare gigapixels).
 
 use super::buffers::Buffers;
 use super::error::{Diag, SceneError};
+use super::ktx2;
 use super::materials::TextureKey;
 use super::srgb;
 use super::uri::{self, Resolved};
@@ -68,17 +69,6 @@ fn fetch(
     }
 }
 
-/// Names the container format of bytes the `image` crate cannot decode here.
-fn describe_unsupported(bytes: &[u8], guessed: Option<ImageFormat>) -> String {
-    if bytes.starts_with(&[0xAB, b'K', b'T', b'X', b' ', b'2', b'0', 0xBB]) {
-        "KTX2 (KHR_texture_basisu)".to_owned()
-    } else if let Some(f) = guessed {
-        format!("{f:?}")
-    } else {
-        "an unknown format".to_owned()
-    }
-}
-
 /// Decodes `bytes`; the result keeps the file's channel count and bit depth, with
 /// sRGB colour channels converted to linear 16-bit.
 fn decode(
@@ -89,6 +79,18 @@ fn decode(
     diag: &Diag,
 ) -> Result<TexelImage, SceneError> {
     let bad = |m: String| diag.invalid(format!("{what}: {m}"));
+    if ktx2::is_ktx2(bytes) {
+        let img = ktx2::decode(bytes, max_bytes)
+            .map_err(|m| bad(format!("KTX2 image (KHR_texture_basisu): {m}")))?;
+        let channels = if img.has_alpha { 4 } else { 3 };
+        let data = if img.has_alpha {
+            img.texels
+        } else {
+            img.texels.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]]).collect()
+        };
+        let texels = eight(data, usize::from(channels), color_space == ColorSpace::Srgb);
+        return Ok(TexelImage { width: img.width, height: img.height, channels, texels });
+    }
     let mut reader = ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| bad(format!("cannot read image: {e}")))?;
@@ -96,8 +98,8 @@ fn decode(
         Some(ImageFormat::Png | ImageFormat::Jpeg) => {}
         other => {
             return Err(bad(format!(
-                "{} images are not supported (only PNG and JPEG)",
-                describe_unsupported(bytes, other)
+                "{} images are not supported (only PNG, JPEG and KTX2 with Basis Universal)",
+                other.map_or_else(|| "an unknown format".to_owned(), |f| format!("{f:?}"))
             )))
         }
     }

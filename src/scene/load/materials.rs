@@ -137,16 +137,29 @@ pub(super) fn texture_ref(
             format!("texture {index} does not exist ({} textures)", root.textures.len()),
         )
     })?;
-    let image = texture.source.value();
-    if image == u32::MAX as usize {
+    // KHR_texture_basisu: the KTX2 image replaces `source` (which, when present, is a
+    // fallback for clients without the extension).
+    let basisu = texture.extensions.as_ref().and_then(|e| e.others.get("KHR_texture_basisu"));
+    let (image, source_path) = match basisu {
+        Some(ext) => {
+            let at = format!("textures[{index}].extensions.KHR_texture_basisu.source");
+            let image = ext
+                .get("source")
+                .and_then(Value::as_u64)
+                .ok_or_else(|| diag.json(&at, "missing or not an image index"))?;
+            (usize::try_from(image).unwrap_or(usize::MAX), at)
+        }
+        None => (texture.source.value(), format!("textures[{index}].source")),
+    };
+    if basisu.is_none() && image == u32::MAX as usize {
         return Err(diag.json(
             format!("textures[{index}]"),
-            "texture has no PNG or JPEG source image (KTX2/Basis, WebP and DDS textures are not supported)",
+            "texture has no PNG, JPEG or KTX2 (KHR_texture_basisu) source image (WebP, AVIF and DDS textures are not supported)",
         ));
     }
     if image >= root.images.len() {
         return Err(diag.json(
-            format!("textures[{index}].source"),
+            source_path,
             format!("image {image} does not exist ({} images)", root.images.len()),
         ));
     }

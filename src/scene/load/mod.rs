@@ -8,10 +8,12 @@
 //! - `container`: GLB chunks or plain JSON, version and required extensions;
 //! - `uri` and `buffers`: `data:` URIs, percent-decoded relative files, buffer views;
 //! - `accessor`: every component type, normalisation, stride and sparse accessors;
+//!   `draco`: KHR_draco_mesh_compression primitives decoded into accessor bytes;
 //! - `nodes`, `topology`, `geometry`, `tangents`: triangle meshes, in world space when
 //!   drawn once, else once in object space plus instances (`instancing`: meshes
 //!   referenced by several nodes, EXT_mesh_gpu_instancing);
-//! - `materials`, `images`, `srgb`: PBR materials and their decoded textures;
+//! - `materials`, `images`, `ktx2`, `srgb`: PBR materials and their decoded textures
+//!   (KHR_texture_basisu images transcoded by `ktx2`);
 //! - `cameras`, `lights`: the rest of the scene.
 
 mod accessor;
@@ -19,12 +21,14 @@ mod animation;
 mod buffers;
 mod cameras;
 mod container;
+mod draco;
 mod error;
 mod extensions;
 mod features;
 mod geometry;
 mod images;
 mod instancing;
+mod ktx2;
 mod lights;
 mod material_extensions;
 mod materials;
@@ -208,7 +212,17 @@ pub fn load_sequence_from_slice<E: From<SceneError>>(
     materials::resolve(&mut materials, &resolved);
 
     let roots = nodes::scene_roots(&root, options.scene.as_deref(), &diag)?;
-    let src = AccessorSource { root: &root, buffers: &buffers, max_bytes: options.max_bytes };
+    let decoded = if container::uses_extension(&root, draco::EXTENSION) {
+        draco::decode_all(&root, &buffers, options.max_bytes, &diag)?
+    } else {
+        draco::Decoded::new()
+    };
+    let src = AccessorSource {
+        root: &root,
+        buffers: &buffers,
+        max_bytes: options.max_bytes,
+        decoded: &decoded,
+    };
     let animations = animation::summaries(&src, &diag)?;
     let chosen = animation::choose(&root, options.animation.as_deref(), &diag)?;
     let document = Document { root: &root, src: &src, roots: &roots, materials: &materials };
