@@ -348,7 +348,8 @@ fn non_finite_footprints_give_finite_values() {
 fn coarse_checker(size: u32, square: u32) -> TexelImage {
     let d = (0..size)
         .flat_map(|j| {
-            (0..size).map(move |i| if (i / square + j / square).is_multiple_of(2) { 255 } else { 0 })
+            (0..size)
+                .map(move |i| if (i / square + j / square).is_multiple_of(2) { 255 } else { 0 })
         })
         .collect();
     TexelImage { width: size, height: size, channels: 1, texels: Texels::U8(d) }
