@@ -9,7 +9,7 @@
 //! from [`Accel::intersect_packets`] go to the smallest Embree packet (4, 8 or 16) that
 //! holds them, with the unused lanes masked off.
 
-use super::instance::{is_flat, validate_instances, InstanceXf};
+use super::instance::{is_flat, is_valid_transform, validate_instances, InstanceXf};
 use super::{
     validate_meshes, Accel, AccelError, AccelStats, InstancedScene, MeshInstance, TriangleMesh,
     MAX_PACKET,
@@ -318,6 +318,37 @@ impl Accel for EmbreeAccel {
     fn stats(&self) -> AccelStats {
         self.stats.clone()
     }
+
+    fn retransform(&mut self, instances: &[MeshInstance]) -> bool {
+        // Directly placed meshes (cofactor `None`) are triangle geometries in world
+        // space: they must stay where they are.
+        let fits = self.two_level
+            && instances.len() == self.mesh_of.len()
+            && instances.iter().zip(&self.mesh_of).zip(&self.cofactor).all(|((i, &m), c)| {
+                i.mesh == m
+                    && is_valid_transform(&i.transform)
+                    && (c.is_some() || i.transform == Mat4::IDENTITY)
+            });
+        // The raw-C baseline may share the scene: then it cannot change.
+        let Some(scene) = Arc::get_mut(&mut self.scene).filter(|_| fits) else { return false };
+        let start = Instant::now();
+        let moved: Vec<Mat4> = instances
+            .iter()
+            .zip(&self.cofactor)
+            .filter(|(_, c)| c.is_some())
+            .map(|(i, _)| i.transform)
+            .collect();
+        if scene.retransform_instances(&moved).is_err() {
+            return false;
+        }
+        for (c, i) in self.cofactor.iter_mut().zip(instances) {
+            if let Some(c) = c {
+                *c = InstanceXf::new(i.transform).cofactor;
+            }
+        }
+        self.stats.build_seconds = start.elapsed().as_secs_f64();
+        true
+    }
 }
 
 /// Embree traced by the raw-C baseline (`crate::embree::baseline`): `satrender
@@ -453,25 +484,80 @@ mod tests {
         }
     }
 
+    /// Mesh 1 placed directly (identity, drawn once), mesh 0 twice through instances
+    /// (one mirroring), those two shifted by `shift`.
+    fn three_placements(shift: Vec3) -> [MeshInstance; 3] {
+        let mirror = Mat4::from_scale_rotation_translation(
+            Vec3::new(-1.5, 1.0, 0.5),
+            glam::Quat::from_rotation_y(0.4),
+            Vec3::new(3.0, 0.0, 0.0) + shift,
+        );
+        [
+            MeshInstance { mesh: 1, transform: Mat4::IDENTITY },
+            MeshInstance {
+                mesh: 0,
+                transform: Mat4::from_translation(Vec3::new(-3.0, 0.0, 0.0) - shift),
+            },
+            MeshInstance { mesh: 0, transform: mirror },
+        ]
+    }
+
     #[test]
-    fn instanced_hits_name_mesh_and_instance_with_world_normals() {
-        use crate::accel::brute::BruteForce;
-        use glam::Quat;
+    fn retransformed_instances_answer_as_a_fresh_build() {
         let (low, idx, high) = two_quads();
         let meshes = [
             TriangleMesh { positions: &low, indices: &idx },
             TriangleMesh { positions: &high, indices: &idx },
         ];
-        let mirror = Mat4::from_scale_rotation_translation(
-            Vec3::new(-1.5, 1.0, 0.5),
-            Quat::from_rotation_y(0.4),
-            Vec3::new(3.0, 0.0, 0.0),
+        let (before, after) =
+            (three_placements(Vec3::ZERO), three_placements(Vec3::new(0.3, 0.1, 0.0)));
+        let mut moved =
+            EmbreeAccel::build_instanced(InstancedScene { meshes: &meshes, instances: &before })
+                .unwrap();
+        assert!(moved.retransform(&after));
+        let fresh =
+            EmbreeAccel::build_instanced(InstancedScene { meshes: &meshes, instances: &after })
+                .unwrap();
+        let rays: Vec<Ray> = (0..300)
+            .map(|k| {
+                let x = -4.0 + 8.0 * (k as f32 + 0.37) / 300.0;
+                Ray::new(Vec3::new(x, 0.43, 4.0), Vec3::new(0.05, 0.01, -1.0))
+            })
+            .collect();
+        let hits = |a: &EmbreeAccel| rays.iter().map(|r| a.intersect(r)).collect::<Vec<_>>();
+        let (a, b) = (hits(&moved), hits(&fresh));
+        assert_eq!(a, b);
+        assert_ne!(
+            a,
+            hits(
+                &EmbreeAccel::build_instanced(InstancedScene {
+                    meshes: &meshes,
+                    instances: &before
+                })
+                .unwrap()
+            )
         );
-        let instances = [
-            MeshInstance { mesh: 1, transform: Mat4::IDENTITY },
-            MeshInstance { mesh: 0, transform: Mat4::from_translation(Vec3::new(-3.0, 0.0, 0.0)) },
-            MeshInstance { mesh: 0, transform: mirror },
+        // The directly placed mesh cannot move; a scene the raw-C baseline shares cannot
+        // change.
+        let mut direct_moved = after;
+        direct_moved[0].transform = Mat4::from_translation(Vec3::X);
+        assert!(!moved.retransform(&direct_moved));
+        let mut shared = fresh;
+        let baseline = shared.c_baseline();
+        assert!(!shared.retransform(&before));
+        drop(baseline);
+        assert!(shared.retransform(&before));
+    }
+
+    #[test]
+    fn instanced_hits_name_mesh_and_instance_with_world_normals() {
+        use crate::accel::brute::BruteForce;
+        let (low, idx, high) = two_quads();
+        let meshes = [
+            TriangleMesh { positions: &low, indices: &idx },
+            TriangleMesh { positions: &high, indices: &idx },
         ];
+        let instances = three_placements(Vec3::ZERO);
         let scene = InstancedScene { meshes: &meshes, instances: &instances };
         let acc = EmbreeAccel::build_instanced(scene).unwrap();
         let brute = BruteForce::build_instanced(scene).unwrap();

@@ -51,10 +51,7 @@ pub fn validate_instances(
                 reason: format!("places mesh {}, but there are {} meshes", inst.mesh, meshes.len()),
             });
         }
-        let m = inst.transform;
-        let affine = m.row(3) == glam::Vec4::W;
-        let det = Mat3::from_mat4(m).determinant();
-        if !m.is_finite() || !affine || det == 0.0 || !det.is_finite() {
+        if !is_valid_transform(&inst.transform) {
             return Err(AccelError::BadInstance {
                 instance: i,
                 reason: "transform is not a finite, invertible affine matrix".into(),
@@ -62,6 +59,12 @@ pub fn validate_instances(
         }
     }
     Ok(())
+}
+
+/// Whether `m` is a finite, invertible affine matrix (last row `0 0 0 1`).
+pub fn is_valid_transform(m: &Mat4) -> bool {
+    let det = Mat3::from_mat4(*m).determinant();
+    m.is_finite() && m.row(3) == glam::Vec4::W && det != 0.0 && det.is_finite()
 }
 
 /// An instance's transforms, precomputed for tracing. The object-to-world matrix

@@ -180,4 +180,16 @@ pub trait Accel: Send + Sync {
 
     /// Build statistics.
     fn stats(&self) -> AccelStats;
+
+    /// Moves the instances to new placements over the same meshes: `instances` places
+    /// the meshes of the build, instance by instance (same count, same mesh each),
+    /// with new transforms. Only what depends on the placements (the top level) is
+    /// rebuilt, after which every query answers exactly as a fresh build over
+    /// `instances` would. Returns `false` when this structure cannot (a single-level
+    /// build, different meshes, an invalid transform, a backend without the
+    /// operation); the structure must then be dropped and built anew.
+    fn retransform(&mut self, instances: &[MeshInstance]) -> bool {
+        let _ = instances;
+        false
+    }
 }

@@ -7,6 +7,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use satrender::accel::{Accel, MeshInstance};
 use satrender::bench::terrain::{terrain_quads, terrain_scene};
 use satrender::camera::choose::{choose_camera, Aim, CameraRequest};
 use satrender::environment::{self, Rotation};
@@ -20,7 +21,7 @@ use satrender::render::{
     build_accel, thread_pool, AaMode, Backend, Background, RenderLimits, RenderSettings, Renderer,
     TraceMode, MAX_AA_DEPTH,
 };
-use satrender::scene::{self, LoadOptions, Scene};
+use satrender::scene::{self, LoadOptions, Mesh, Scene};
 use satrender::texture::FilterKind;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -382,6 +383,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let pool = thread_pool(args.threads)?;
     let mut next = 0usize;
     let mut t_load = Instant::now();
+    // The previous frame's accelerator, while frames remain to render.
+    let mut reuse: Option<Reuse> = None;
     let each = |scene: Scene| -> Result<()> {
         let frame = frames.get(next).and_then(|f| f.0);
         let (output, preview) = match frame {
@@ -401,6 +404,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
             &args.aov,
             next == 0,
             load_seconds,
+            &mut reuse,
+            next + 1 < frames.len(),
         )?;
         next += 1;
         t_load = Instant::now();
@@ -434,8 +439,62 @@ pub fn run(args: RenderArgs) -> Result<()> {
     })
 }
 
+/// What a frame of `--frames` leaves for the next: its accelerator and what it was
+/// built over.
+struct Reuse {
+    backend: Backend,
+    meshes: Vec<Mesh>,
+    instances: Vec<MeshInstance>,
+    accel: Box<dyn Accel>,
+}
+
+/// Bit patterns of a transform (`==` would take -0.0 for 0.0).
+fn transform_bits(i: &MeshInstance) -> (u32, [u32; 16]) {
+    (i.mesh, i.transform.to_cols_array().map(f32::to_bits))
+}
+
+/// Whether two frames' meshes give the same triangles, bit for bit (what an
+/// accelerator is built from: positions and indices).
+fn same_triangles(a: &[Mesh], b: &[Mesh]) -> bool {
+    fn bits(m: &Mesh) -> impl Iterator<Item = [u32; 3]> + '_ {
+        m.positions.iter().map(|p| p.to_array().map(f32::to_bits))
+    }
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            x.indices == y.indices && x.positions.len() == y.positions.len() && bits(x).eq(bits(y))
+        })
+}
+
+/// The accelerator of `scene`: the previous frame's when the triangles are the same
+/// (moved to the new instance transforms when only those changed: the top level is
+/// rebuilt, the meshes' structures kept), else a new build. Returns how it was made.
+fn frame_accel(
+    scene: &Scene,
+    backend: Backend,
+    previous: Option<Reuse>,
+) -> Result<(Box<dyn Accel>, &'static str)> {
+    let usable =
+        previous.filter(|p| p.backend == backend && same_triangles(&p.meshes, &scene.meshes));
+    if let Some(p) = usable {
+        let instances = scene.mesh_instances();
+        let mut accel = p.accel;
+        if instances.iter().map(transform_bits).eq(p.instances.iter().map(transform_bits)) {
+            return Ok((accel, "reused from the previous frame (geometry unchanged)"));
+        }
+        if accel.retransform(&instances) {
+            return Ok((
+                accel,
+                "reused from the previous frame, top level rebuilt (instances moved)",
+            ));
+        }
+    }
+    Ok((build_accel(scene, backend)?, "built"))
+}
+
 /// Renders one loaded (posed) scene to `output` (and `preview`); `first` prints the
-/// loader's warnings (later frames repeat them).
+/// loader's warnings (later frames repeat them). The previous frame's accelerator in
+/// `reuse` is used when the geometry allows; with `keep` (frames remain), this frame's
+/// is left there for the next.
 #[allow(clippy::too_many_arguments)]
 fn render_loaded(
     args: &RenderArgs,
@@ -447,6 +506,8 @@ fn render_loaded(
     aovs: &[Aov],
     first: bool,
     load_seconds: f64,
+    reuse: &mut Option<Reuse>,
+    keep: bool,
 ) -> Result<()> {
     let say = |level: u8, msg: &str| {
         if !args.quiet && args.verbose >= level {
@@ -588,10 +649,11 @@ fn render_loaded(
         settings.crop = Some(rect);
     }
     let filter = args.filter;
-    let (film, stats) = pool.install(|| -> Result<_> {
+    let previous = reuse.take();
+    let (film, stats, accel) = pool.install(|| -> Result<_> {
         let t_build = Instant::now();
-        let accel = build_accel(&scene, backend)?;
-        say(1, &format!("{} built in {:.2} s", backend.name(), t_build.elapsed().as_secs_f64()));
+        let (accel, how) = frame_accel(&scene, backend, previous)?;
+        say(1, &format!("{} {how} in {:.2} s", backend.name(), t_build.elapsed().as_secs_f64()));
         let t_tex = Instant::now();
         // The textures move into the renderer: each decoded image is freed once its
         // table is built (the render reads only the prepared textures).
@@ -636,8 +698,15 @@ fn render_loaded(
         );
         let result = renderer.render(&camera, &settings, &|n| bar.inc(n));
         bar.finish_and_clear();
-        Ok(result?)
+        drop(renderer);
+        let (film, stats) = result?;
+        Ok((film, stats, accel))
     })?;
+    if keep {
+        let instances = scene.mesh_instances();
+        let meshes = std::mem::take(&mut scene.meshes);
+        *reuse = Some(Reuse { backend, meshes, instances, accel });
+    }
 
     if stats.nonfinite > 0 {
         say(

@@ -67,27 +67,41 @@ impl InstanceGeometry {
             return Err(EmbreeError::invalid_argument("rtcNewGeometry returned null"));
         }
         // From here on Drop releases `raw`, also on the error paths below.
-        let geometry = Self { raw, instanced, device: device.clone() };
+        let mut geometry = Self { raw, instanced, device: device.clone() };
+        // SAFETY: `raw` is a live instance geometry not yet attached; the instanced scene
+        // is committed and alive (held by `geometry`).
+        unsafe { sys::rtcSetGeometryInstancedScene(raw, geometry.instanced.raw()) };
+        device.check("rtcSetGeometryInstancedScene")?;
+        geometry.set_transform(to_world)?;
+        Ok(geometry)
+    }
+
+    /// Places the instance by `to_world` (affine; its last row is ignored) and commits
+    /// the geometry. A scene it is attached to sees the change at its next commit.
+    pub(crate) fn set_transform(&mut self, to_world: Mat4) -> Result<(), EmbreeError> {
+        if !to_world.is_finite() {
+            return Err(EmbreeError::invalid_argument("instance transform is not finite"));
+        }
         // 3x4 column-major: the first three columns of the linear part, then the
         // translation (glam's Mat4 is column-major too).
         let m = to_world.to_cols_array();
         let xfm: [f32; 12] =
             [m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10], m[12], m[13], m[14]];
-        // SAFETY: `raw` is a live instance geometry not yet attached; the instanced scene
-        // is committed and alive (held by `geometry`); `xfm` holds the 12 floats
-        // RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR reads and Embree copies them during the call.
+        // SAFETY: `raw` is a live instance geometry and `&mut self` means no thread
+        // traces a scene through it now (a committed scene holding it is borrowed
+        // mutably by its only caller, see `CommittedScene::retransform_instances`);
+        // `xfm` holds the 12 floats RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR reads and Embree
+        // copies them during the call.
         unsafe {
-            sys::rtcSetGeometryInstancedScene(raw, geometry.instanced.raw());
             sys::rtcSetGeometryTransform(
-                raw,
+                self.raw,
                 0,
                 sys::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
                 xfm.as_ptr().cast(),
             );
-            sys::rtcCommitGeometry(raw);
+            sys::rtcCommitGeometry(self.raw);
         }
-        device.check("rtcSetGeometryInstancedScene/rtcSetGeometryTransform")?;
-        Ok(geometry)
+        self.device.check("rtcSetGeometryTransform")
     }
 
     /// Triangles the instance places (those of the instanced scene).

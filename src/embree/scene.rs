@@ -12,7 +12,7 @@ use super::instance::InstanceGeometry;
 use super::packet::RayPacket;
 use super::sys;
 use crate::ray::{Hit, Ray};
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 
 /// Embree's BVH build quality (`RTCBuildQuality`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -182,13 +182,35 @@ impl Scene {
     }
 }
 
-/// A built scene: immutable, traced from any number of threads.
+/// A built scene: traced from any number of threads; changed only through `&mut`.
 pub struct CommittedScene {
     handle: Handle,
 }
 
-// SAFETY: a committed scene is never modified again (no method takes `&mut self` or
-// touches its geometries), and Embree documents rtcIntersect*/rtcOccluded* on a committed
+impl CommittedScene {
+    /// Moves the scene's instances (in attach order) to `transforms` and rebuilds its
+    /// BVH (`rtcSetGeometryTransform`, `rtcCommitGeometry` per instance, then
+    /// `rtcCommitScene`); triangle geometries and the instanced scenes stay as they
+    /// are. `&mut self`: nothing traces the scene meanwhile.
+    pub fn retransform_instances(&mut self, transforms: &[Mat4]) -> Result<(), EmbreeError> {
+        if transforms.len() != self.handle.instances.len() {
+            return Err(EmbreeError::invalid_argument(format!(
+                "{} transforms for {} instances",
+                transforms.len(),
+                self.handle.instances.len()
+            )));
+        }
+        for (instance, &m) in self.handle.instances.iter_mut().zip(transforms) {
+            instance.set_transform(m)?;
+        }
+        // SAFETY: the scene handle is live and exclusively borrowed: no thread traces it.
+        unsafe { sys::rtcCommitScene(self.handle.raw) };
+        self.handle.device.check("rtcCommitScene")
+    }
+}
+
+// SAFETY: a committed scene is modified only through `&mut self`
+// (`retransform_instances`, which no shared reference can reach), and Embree documents rtcIntersect*/rtcOccluded* on a committed
 // scene as safe to call concurrently from multiple threads. Dropping it from another
 // thread only releases reference counts.
 unsafe impl Send for CommittedScene {}

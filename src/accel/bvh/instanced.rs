@@ -15,8 +15,12 @@
 use super::simd;
 use super::triangle::{Best, NO_TRIANGLE};
 use super::Bvh;
-use crate::accel::instance::{mesh_bounds, validate_instances, world_box, InstanceXf};
-use crate::accel::{validate_meshes, Accel, AccelError, AccelStats, InstancedScene, MAX_PACKET};
+use crate::accel::instance::{
+    is_valid_transform, mesh_bounds, validate_instances, world_box, InstanceXf,
+};
+use crate::accel::{
+    validate_meshes, Accel, AccelError, AccelStats, InstancedScene, MeshInstance, MAX_PACKET,
+};
 use crate::ray::{Hit, Ray};
 use glam::Vec3;
 
@@ -47,7 +51,38 @@ pub struct InstancedBvh {
     top: Vec<TopNode>,
     /// Instance ids in top-level leaf order.
     order: Vec<u32>,
+    /// Object-space box of each mesh (`None`: no triangles), for re-placing instances.
+    object_boxes: Vec<Option<(Vec3, Vec3)>>,
     stats: AccelStats,
+}
+
+/// The top level over `instances` of meshes with `object_boxes`: per-instance
+/// transforms, the tree and its leaf order.
+fn place(
+    instances: &[MeshInstance],
+    object_boxes: &[Option<(Vec3, Vec3)>],
+) -> (Vec<Placed>, Vec<TopNode>, Vec<u32>) {
+    let placed: Vec<Placed> = instances
+        .iter()
+        .map(|i| Placed { mesh: i.mesh, xf: InstanceXf::new(i.transform) })
+        .collect();
+    // World boxes of the instances whose mesh has triangles.
+    let mut items: Vec<(u32, Vec3, Vec3)> = instances
+        .iter()
+        .enumerate()
+        .filter_map(|(k, inst)| {
+            let (lo, hi) = object_boxes[inst.mesh as usize]?;
+            let (lo, hi) = world_box(&inst.transform, lo, hi);
+            Some((k as u32, lo, hi))
+        })
+        .collect();
+    // Exactly the nodes the median split makes: no growth slack per instance.
+    let mut top = Vec::with_capacity(top_nodes(items.len()));
+    if !items.is_empty() {
+        build_top(&mut items, 0, &mut top);
+    }
+    let order = items.iter().map(|i| i.0).collect();
+    (placed, top, order)
 }
 
 /// The smallest float above `t` (for accepting a tie with a larger instance id).
@@ -83,28 +118,7 @@ impl InstancedBvh {
             .map(|m| Bvh::build(std::slice::from_ref(m)))
             .collect::<Result<Vec<_>, _>>()?;
         let object_boxes: Vec<_> = scene.meshes.iter().map(mesh_bounds).collect();
-        let instances: Vec<Placed> = scene
-            .instances
-            .iter()
-            .map(|i| Placed { mesh: i.mesh, xf: InstanceXf::new(i.transform) })
-            .collect();
-        // World boxes of the instances whose mesh has triangles.
-        let mut items: Vec<(u32, Vec3, Vec3)> = scene
-            .instances
-            .iter()
-            .enumerate()
-            .filter_map(|(k, inst)| {
-                let (lo, hi) = object_boxes[inst.mesh as usize]?;
-                let (lo, hi) = world_box(&inst.transform, lo, hi);
-                Some((k as u32, lo, hi))
-            })
-            .collect();
-        // Exactly the nodes the median split makes: no growth slack per instance.
-        let mut top = Vec::with_capacity(top_nodes(items.len()));
-        if !items.is_empty() {
-            build_top(&mut items, 0, &mut top);
-        }
-        let order: Vec<u32> = items.iter().map(|i| i.0).collect();
+        let (instances, top, order) = place(scene.instances, &object_boxes);
         let triangles = instances.iter().map(|p| scene.meshes[p.mesh as usize].indices.len()).sum();
         let memory_bytes = bottoms.iter().map(|b| b.stats.memory_bytes).sum::<usize>()
             + top.len() * std::mem::size_of::<TopNode>()
@@ -118,7 +132,7 @@ impl InstancedBvh {
             memory_bytes,
             sah_cost: None,
         };
-        Ok(Self { bottoms, instances, top, order, stats })
+        Ok(Self { bottoms, instances, top, order, object_boxes, stats })
     }
 
     /// Visits, near to far by box entry, every instance whose world box `ray` meets
@@ -286,6 +300,18 @@ impl Accel for InstancedBvh {
         }
     }
 
+    fn retransform(&mut self, instances: &[MeshInstance]) -> bool {
+        let same_meshes = instances.len() == self.instances.len()
+            && instances.iter().zip(&self.instances).all(|(n, p)| n.mesh == p.mesh);
+        if !same_meshes || !instances.iter().all(|i| is_valid_transform(&i.transform)) {
+            return false;
+        }
+        let start = std::time::Instant::now();
+        (self.instances, self.top, self.order) = place(instances, &self.object_boxes);
+        self.stats.build_seconds = start.elapsed().as_secs_f64();
+        true
+    }
+
     fn stats(&self) -> AccelStats {
         self.stats.clone()
     }
@@ -374,13 +400,12 @@ mod tests {
         }
     }
 
-    #[test]
-    fn two_level_hits_equal_brute_force_through_instances() {
-        let mut pos = Vec::new();
-        for c in 0..8 {
-            pos.push(Vec3::new((c & 1) as f32, ((c >> 1) & 1) as f32, ((c >> 2) & 1) as f32));
-        }
-        let idx: Vec<[u32; 3]> = vec![
+    /// The unit cube's 8 corners and 12 outward triangles.
+    fn unit_cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let pos = (0..8)
+            .map(|c| Vec3::new((c & 1) as f32, ((c >> 1) & 1) as f32, ((c >> 2) & 1) as f32))
+            .collect();
+        let idx = vec![
             [0, 2, 1],
             [1, 2, 3],
             [4, 5, 6],
@@ -394,22 +419,27 @@ mod tests {
             [1, 3, 5],
             [3, 7, 5],
         ];
-        let meshes = [TriangleMesh { positions: &pos, indices: &idx }];
-        let mut instances = Vec::new();
-        for i in 0..27u32 {
-            let (x, y, z) = ((i % 3) as f32, ((i / 3) % 3) as f32, (i / 9) as f32);
-            let s = if i % 4 == 0 { Vec3::new(-0.5, 0.7, 0.6) } else { Vec3::splat(0.6) };
-            let m = Mat4::from_scale_rotation_translation(
-                s,
-                Quat::from_rotation_y(0.3 * i as f32),
-                Vec3::new(2.0 * x, 2.0 * y, 2.0 * z),
-            );
-            instances.push(MeshInstance { mesh: 0, transform: m });
-        }
-        let scene = InstancedScene { meshes: &meshes, instances: &instances };
-        let bvh = InstancedBvh::build(scene).unwrap();
-        let brute = BruteForce::build_instanced(scene).unwrap();
-        assert_eq!((bvh.stats().triangles, bvh.stats().instances), (27 * 12, 27));
+        (pos, idx)
+    }
+
+    /// 27 instances of mesh 0 on a 3x3x3 grid shifted by `shift`, turned, some mirrored.
+    fn cube_field(shift: Vec3) -> Vec<MeshInstance> {
+        (0..27u32)
+            .map(|i| {
+                let (x, y, z) = ((i % 3) as f32, ((i / 3) % 3) as f32, (i / 9) as f32);
+                let s = if i % 4 == 0 { Vec3::new(-0.5, 0.7, 0.6) } else { Vec3::splat(0.6) };
+                let m = Mat4::from_scale_rotation_translation(
+                    s,
+                    Quat::from_rotation_y(0.3 * i as f32),
+                    Vec3::new(2.0 * x, 2.0 * y, 2.0 * z) + shift * i as f32,
+                );
+                MeshInstance { mesh: 0, transform: m }
+            })
+            .collect()
+    }
+
+    /// `n` rays from the plane z = -4 towards the field (xorshift, fixed seed).
+    fn random_rays(n: usize) -> Vec<Ray> {
         let mut state = 12345u32;
         let mut rnd = || {
             state ^= state << 13;
@@ -417,13 +447,52 @@ mod tests {
             state ^= state << 5;
             state as f32 / u32::MAX as f32
         };
-        let rays: Vec<Ray> = (0..600)
+        (0..n)
             .map(|_| {
                 let org = Vec3::new(rnd() * 12.0 - 3.0, rnd() * 12.0 - 3.0, -4.0);
                 let to = Vec3::new(rnd() * 6.0, rnd() * 6.0, rnd() * 6.0);
                 Ray::new(org, to - org)
             })
-            .collect();
+            .collect()
+    }
+
+    #[test]
+    fn retransformed_instances_answer_as_a_fresh_build() {
+        let (pos, idx) = unit_cube();
+        let meshes = [TriangleMesh { positions: &pos, indices: &idx }];
+        let (before, after) = (cube_field(Vec3::ZERO), cube_field(Vec3::new(0.05, -0.03, 0.02)));
+        let mut moved =
+            InstancedBvh::build(InstancedScene { meshes: &meshes, instances: &before }).unwrap();
+        assert!(moved.retransform(&after));
+        let fresh =
+            InstancedBvh::build(InstancedScene { meshes: &meshes, instances: &after }).unwrap();
+        let rays = random_rays(600);
+        let (mut a, mut b) = (vec![None; rays.len()], vec![None; rays.len()]);
+        moved.intersect_packets(&rays, &mut a, 16);
+        fresh.intersect_packets(&rays, &mut b, 16);
+        assert_eq!(a, b);
+        assert!(a.iter().filter(|h| h.is_some()).count() > 100);
+        assert!(rays.iter().all(|r| moved.occluded(r) == fresh.occluded(r)));
+        // Another mesh, a count change or a singular transform: refused.
+        let mut other = after.clone();
+        other[3].mesh = 1;
+        let mut flat = after.clone();
+        flat[0].transform = Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0));
+        for bad in [other, flat, after[1..].to_vec()] {
+            assert!(!moved.retransform(&bad));
+        }
+    }
+
+    #[test]
+    fn two_level_hits_equal_brute_force_through_instances() {
+        let (pos, idx) = unit_cube();
+        let meshes = [TriangleMesh { positions: &pos, indices: &idx }];
+        let instances = cube_field(Vec3::ZERO);
+        let scene = InstancedScene { meshes: &meshes, instances: &instances };
+        let bvh = InstancedBvh::build(scene).unwrap();
+        let brute = BruteForce::build_instanced(scene).unwrap();
+        assert_eq!((bvh.stats().triangles, bvh.stats().instances), (27 * 12, 27));
+        let rays = random_rays(600);
         let mut packets = vec![None; rays.len()];
         bvh.intersect_packets(&rays, &mut packets, 16);
         let mut hits = 0;
