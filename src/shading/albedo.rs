@@ -149,7 +149,7 @@ mod tests {
                 hemisphere_integral(160, |l| {
                     let h = (l + v).normalize();
                     let s = (1.0 - v.dot(h).abs()).powi(5);
-                    let w = if k % 2 == 0 { 1.0 - s } else { s };
+                    let w = if k.is_multiple_of(2) { 1.0 - s } else { s };
                     let lobe = if k < 2 { ggx_dv(alpha, h.z.max(0.0), l.z, n_v) } else { 1.0 / PI };
                     f64::from(lobe * w * l.z)
                 }) as f32
