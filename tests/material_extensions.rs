@@ -313,3 +313,90 @@ fn sheen_cloth_gains_light_at_grazing_and_loses_at_most_the_albedo_scaling() {
     assert!(grazing.1 > 20 && facing.1 > 20, "{grazing:?} {facing:?}");
     assert!(g > f && g > 1.0, "mean gain grazing {g}, facing {f}");
 }
+
+#[test]
+fn transmission_spheres_show_the_backdrop_straight_through_times_one_minus_f_squared() {
+    // KHR_materials_transmission, thin-walled (no KHR_materials_volume): the smooth
+    // YellowTrans sphere (transmission 1, roughness 0, double-sided) passes the ray
+    // straight through both walls, each transmitting (1 - F) baseColor; head-on
+    // F = F0 = 0.04 (ior 1.5) and the far wall is met at the same angle (a chord of a
+    // sphere), so the sphere shows the backdrop times (0.96 c)^2, with no refraction
+    // offset: the backdrop along the same camera ray.
+    let rel = "TransmissionTest/glTF-Binary/TransmissionTest.glb";
+    let mut s = load(rel);
+    for e in &s.extensions {
+        if e.name == "KHR_materials_transmission" {
+            assert_eq!(e.support, ExtensionSupport::Supported);
+        }
+    }
+    assert!(s.warnings.iter().all(|w| !w.contains("transmission")), "{:?}", s.warnings);
+    // Every KHR_materials_transmission of the JSON is loaded with its factor/texture.
+    let j = json(rel);
+    for m in j["materials"].as_array().unwrap() {
+        let mat = s.materials.iter().find(|x| Some(x.name.as_str()) == m["name"].as_str()).unwrap();
+        match m["extensions"].get("KHR_materials_transmission") {
+            Some(ext) => {
+                let t = mat.transmission.as_ref().unwrap();
+                assert_eq!(t.factor, ext["transmissionFactor"].as_f64().unwrap() as f32);
+                assert_eq!(t.texture.is_some(), ext.get("transmissionTexture").is_some());
+            }
+            None => assert!(mat.transmission.is_none()),
+        }
+    }
+    let find = |s: &Scene, name: &str| s.materials.iter().position(|m| m.name == name).unwrap();
+    let (yellow, backdrop) = (find(&s, "YellowTrans"), find(&s, "Cloth Backdrop"));
+    let c = s.materials[yellow].base_color_factor.truncate();
+    // The rough and metal yellow spheres share the base colour: tell them apart.
+    for name in ["YellowTransRough", "YellowTransMetal"] {
+        let k = find(&s, name);
+        s.materials[k].base_color_factor = Vec4::new(0.5, 0.5, 0.5, 1.0);
+    }
+    let request = CameraRequest { width: Some(240), height: Some(180), ..CameraRequest::default() };
+    let cam = choose_camera(&s, &request).unwrap().camera;
+    // With the backdrop, with a black one, and with the sphere cut out (alpha 0
+    // under MASK: the same camera rays meet the backdrop directly).
+    let mut black = s.clone();
+    black.materials[backdrop].base_color_factor = Vec4::new(0.0, 0.0, 0.0, 1.0);
+    // No specular either (KHR_materials_specular strength 0: F0 = F90 = 0).
+    black.materials[backdrop].specular.factor = 0.0;
+    let mut gone = s.clone();
+    gone.materials[yellow].alpha_mode = scene::AlphaMode::Mask;
+    gone.materials[yellow].base_color_factor.w = 0.0;
+    let mut opaque = s.clone();
+    opaque.materials[yellow].transmission = None;
+    let mut opaque_black = black.clone();
+    opaque_black.materials[yellow].transmission = None;
+    let with = render_plain(&s, &cam);
+    let [without, behind, op, op_black] = [&black, &gone, &opaque, &opaque_black]
+        .map(|s| render_plain(s, &cam).pixels().map(|p| p.rgba.truncate()).collect::<Vec<_>>());
+    // Head-on pixels of the yellow sphere: albedo c and normal within 18 degrees of
+    // the view (Schlick F there is 0.04 + 0.96 x 0.05^5, still 0.04).
+    let (mut through, mut seen, mut opaque_diff, mut n) = (Vec3::ZERO, Vec3::ZERO, 0.0f32, 0);
+    for (k, p) in with.pixels().enumerate() {
+        if (p.surface.albedo - c).abs().max_element() > 1e-4 {
+            continue;
+        }
+        let (x, y) = (k as u32 % 240, k as u32 / 240);
+        let v = -cam.ray(glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5)).dir.normalize();
+        if p.surface.normal.dot(v) < 0.95 {
+            continue;
+        }
+        through += p.rgba.truncate() - without[k];
+        seen += behind[k];
+        opaque_diff = opaque_diff.max((op[k] - op_black[k]).abs().max_element());
+        n += 1;
+    }
+    assert!(n > 20, "{n} head-on pixels");
+    let want = seen * (c * 0.96) * (c * 0.96);
+    eprintln!("YellowTrans over {n} px: backdrop through the sphere {through}, (0.96 c)^2 x backdrop {want}");
+    // Measured within 0.01% (the backdrop's texture is filtered over the camera
+    // bundle's footprint directly and over the ray cone's through the sphere).
+    for i in 0..3 {
+        assert!(
+            (through[i] - want[i]).abs() <= 0.005 * want[i],
+            "channel {i}: {through} vs {want}"
+        );
+    }
+    // The opaque base does not see the backdrop at all.
+    assert!(opaque_diff < 1e-6, "{opaque_diff}");
+}

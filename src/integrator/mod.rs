@@ -24,6 +24,8 @@ pub mod surface;
 
 #[cfg(test)]
 mod render_tests;
+#[cfg(test)]
+mod transmission_tests;
 
 pub use emitters::Emitters;
 // The renderer's handles on the estimator (hidden from the docs).

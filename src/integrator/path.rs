@@ -40,6 +40,10 @@ use glam::Vec3;
 /// Most surfaces a ray passes (cut-outs, blends, culled back faces) before giving up.
 const MAX_LAYERS: usize = 16;
 
+/// Most transmissions `direct` follows before the surface it lights (a glass
+/// sphere's two boundaries, twice).
+const MAX_DIRECT_TRANSMISSIONS: u32 = 4;
+
 /// Rays a tracer traced.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PathCounters {
@@ -258,12 +262,16 @@ impl Tracer<'_> {
         let mut x = *x;
         let mut v = v;
         let mut cone = cone;
-        for depth in 0..max_depth {
+        let (mut depth, mut free_transmissions) = (0u32, 0u32);
+        loop {
             sum += beta * self.direct(&x, v, s, c);
             let lobe = s.next_2d();
             let r = s.next_2d();
             let Some(bs) = x.brdf.sample(x.n, v, lobe.x, r) else { break };
-            if x.ng.dot(bs.l) <= 0.0 {
+            // Transmitted (below the shading normal): the geometric side must agree.
+            let below = x.n.dot(bs.l) < 0.0;
+            let g_l = x.ng.dot(bs.l);
+            if g_l == 0.0 || (g_l < 0.0) != below {
                 break;
             }
             beta *= bs.weight;
@@ -271,7 +279,8 @@ impl Tracer<'_> {
                 break;
             }
             cone = cone.scatter(x.curvature, x.brdf.alpha);
-            let org = x.position + x.ng * offset_scale(x.position);
+            let side = if below { -x.ng } else { x.ng };
+            let org = x.position + side * offset_scale(x.position);
             let mut ray = Ray::new(org, bs.l);
             let mut next = None;
             for _ in 0..MAX_LAYERS {
@@ -284,45 +293,59 @@ impl Tracer<'_> {
                     ray.tnear = hit.t + hit.t.abs().max(1e-6) * 1e-5;
                     continue;
                 };
-                let pass = if !eh.front && !eh.material.double_sided {
-                    true
-                } else {
-                    match eh.material.alpha_mode {
-                        AlphaMode::Opaque => false,
-                        AlphaMode::Mask => eh.alpha() < eh.material.alpha_cutoff,
-                        AlphaMode::Blend => s.next_1d() >= eh.alpha().clamp(0.0, 1.0),
-                    }
-                };
-                if pass {
+                if eh.passes(|| s.next_1d()) {
                     ray.tnear = hit.t + hit.t.abs().max(1e-6) * 1e-5;
                     continue;
                 }
                 next = Some((hit, eh, at));
                 break;
             }
+            // The segment inside a volume is attenuated (Beer-Lambert) over its length.
+            let inside = x.interior.filter(|i| i.contains(bs.l));
+            // MIS weight of a light this sample finds: next-event estimation covers only
+            // the viewer's side, so a transmitted direction is found by this sample alone.
+            let weight = |p_light: f32| if below { 1.0 } else { self.mis(bs.pdf, p_light) };
             let Some((hit, eh, at)) = next else {
                 if let Some(env) = self.env {
-                    let w = self.mis(bs.pdf, self.env_pdf(bs.l));
-                    sum += beta * env.radiance(bs.l) * w;
+                    if let Some(i) = inside {
+                        beta *= i.transmittance(f32::INFINITY);
+                    }
+                    sum += beta * env.radiance(bs.l) * weight(self.env_pdf(bs.l));
                 }
                 break;
             };
+            if let Some(i) = inside {
+                beta *= i.transmittance(hit.t);
+            }
             let le = eh.emission(bs.l);
             if le != Vec3::ZERO {
                 let cos_l = eh.sp.ng.dot(-bs.l).abs();
                 let p_area = self.emitters.pdf_area(hit.inst_id, hit.prim_id);
                 let p_light = if cos_l > 1e-6 { p_area * hit.t * hit.t / cos_l } else { 0.0 };
-                sum += beta * le * self.mis(bs.pdf, p_light);
+                sum += beta * le * weight(p_light);
             }
-            if depth + 1 >= max_depth {
-                break;
-            }
-            if depth >= 2 {
-                let q = beta.max_element().min(0.95);
-                if s.next_1d() >= q {
+            // `direct` sees through transmissive surfaces: a transmission does not
+            // count as its one bounce (up to MAX_DIRECT_TRANSMISSIONS of them).
+            if below
+                && self.kind == IntegratorKind::Direct
+                && free_transmissions < MAX_DIRECT_TRANSMISSIONS
+            {
+                free_transmissions += 1;
+            } else {
+                depth += 1;
+                if depth >= max_depth {
                     break;
                 }
-                beta /= q;
+                if depth >= 3 {
+                    let q = beta.max_element().min(0.95);
+                    if s.next_1d() >= q {
+                        break;
+                    }
+                    beta /= q;
+                }
+            }
+            if beta.max_element() <= 0.0 {
+                break;
             }
             x = eh.shading_point(bs.l, self.lambertian);
             v = -bs.l;
@@ -483,6 +506,49 @@ pub(crate) mod tests {
         let (mean, max) = furnace_with(material, false);
         assert!((0.85..=1.02).contains(&mean), "layered {mean}");
         assert!(max < 1.08, "{max}");
+    }
+
+    #[test]
+    fn transmissive_white_furnace_never_gains() {
+        // White transmission-1 spheres (KHR_materials_transmission), thin-walled and as
+        // a glass volume (KHR_materials_volume, ior 1.5), smooth and rough. Smooth, every
+        // crossing splits light into exactly F and 1 - F, so the sphere equals the
+        // radiance-1 environment up to the depth cut-off. Rough, the single-scattering
+        // GGX microfacets lose energy: a thin wall is one GGX lobe (reflected, or
+        // mirrored through the wall), so each of its two walls keeps what a white rough
+        // metal sphere of the same roughness keeps (measured on the same sphere). Never
+        // above 1 on average; single pixels scatter more where the lobe choice is uneven
+        // (grazing, F near 1 at the silhouette of glass).
+        let (metal, _) = furnace(1.0, 0.5, false);
+        let volume = crate::scene::Volume {
+            thickness_factor: 1.0,
+            attenuation_color: Vec3::ONE,
+            attenuation_distance: f32::INFINITY,
+        };
+        for (name, rough, vol, lo, max_px) in [
+            ("thin smooth", 0.0, None, 0.98, 1.08),
+            ("thin rough", 0.5, None, metal * metal - 0.02, 1.08),
+            ("glass smooth", 0.0, Some(volume.clone()), 0.97, 1.5),
+            // Rough glass: each boundary is a single-scattering GGX interface of albedo
+            // 0.80-0.99 (shading::transmission's quadrature), and rays reflected inside
+            // meet several; past the critical angle the rarely drawn refraction through
+            // tilted microfacets makes single pixels noisy.
+            ("glass rough", 0.5, Some(volume.clone()), 0.7, 3.0),
+        ] {
+            let material = Material {
+                base_color_factor: Vec4::ONE,
+                metallic_factor: 0.0,
+                roughness_factor: rough,
+                double_sided: vol.is_none(),
+                transmission: Some(crate::scene::Transmission { factor: 1.0, texture: None }),
+                volume: vol,
+                ..Material::default()
+            };
+            let (mean, max) = furnace_with(material, false);
+            eprintln!("transmissive furnace {name}: mean {mean}, max {max} (rough metal {metal})");
+            assert!((lo..=1.01).contains(&mean), "{name}: {mean} (lower bound {lo})");
+            assert!(max < max_px, "{name}: {max}");
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::cone::{triangle_curvature, uv_footprint, RayCone};
 use crate::footprint::UvFootprint;
 use crate::ray::Hit;
 use crate::render::surface::{interpolate, SurfacePoint};
-use crate::scene::{Material, Object, Scene};
+use crate::scene::{AlphaMode, Material, Object, Scene};
 use crate::shading::layers::coated_emission;
 use crate::shading::{evaluate, normal_map, MetalRoughBrdf, SurfaceParams};
 use crate::texture::PreparedTexture;
@@ -24,6 +24,50 @@ pub struct ShadingPoint {
     pub brdf: MetalRoughBrdf,
     /// Surface curvature estimate (for the cone leaving it).
     pub curvature: f32,
+    /// The absorbing medium behind the surface when it bounds a `KHR_materials_volume`.
+    pub interior: Option<Interior>,
+}
+
+/// The inside of a `KHR_materials_volume` at a boundary point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Interior {
+    /// Unit geometric normal pointing out of the volume (the mesh's front side).
+    pub outward: Vec3,
+    /// Extinction coefficient per unit length (0: clear).
+    pub sigma_t: Vec3,
+}
+
+impl Interior {
+    /// The interior behind a hit of material inputs `p` whose viewer-side geometric
+    /// normal is `ng` (`front`: the viewer is outside); `None` unless `p` is a volume.
+    pub fn of(p: &SurfaceParams, ng: Vec3, front: bool) -> Option<Self> {
+        (p.volume && p.transmission > 0.0)
+            .then(|| Self { outward: if front { ng } else { -ng }, sigma_t: p.sigma_t })
+    }
+
+    /// Whether a ray leaving the boundary along unit `dir` travels inside.
+    pub fn contains(&self, dir: Vec3) -> bool {
+        self.outward.dot(dir) < 0.0
+    }
+
+    /// Beer-Lambert transmittance `exp(-sigma_t d)` over distance `d` inside
+    /// (KHR_materials_volume, "Attenuation"); `d` infinite gives 0 where `sigma_t > 0`.
+    pub fn transmittance(&self, d: f32) -> Vec3 {
+        let s = self.sigma_t;
+        let one = |x: f32| if x > 0.0 { (-x * d).exp() } else { 1.0 };
+        Vec3::new(one(s.x), one(s.y), one(s.z))
+    }
+}
+
+/// The BSDF of a hit with material inputs `p` seen from its `front` or back side:
+/// [`brdf_for`], with the refraction inverted inside a volume.
+pub fn brdf_facing(p: &SurfaceParams, lambertian: bool, coat: Vec3, front: bool) -> MetalRoughBrdf {
+    let b = brdf_for(p, lambertian, coat);
+    if front {
+        b
+    } else {
+        b.seen_from_inside()
+    }
 }
 
 /// The shading frame of a hit: `(ng, n)` facing the viewer along `v`, the shading
@@ -163,8 +207,9 @@ impl EvaluatedHit<'_> {
             position: self.sp.position,
             ng,
             n,
-            brdf: brdf_for(p, lambertian, coat),
+            brdf: brdf_facing(p, lambertian, coat, self.front),
             curvature: hit_curvature(&self.mesh, self.sp.prim_id),
+            interior: Interior::of(p, ng, self.front),
         }
     }
 
@@ -181,6 +226,27 @@ impl EvaluatedHit<'_> {
         } else {
             Vec3::ZERO
         }
+    }
+
+    /// Whether a ray meeting this hit passes it: a single-sided material's back face
+    /// (culled, glTF 3.9.2) unless the material bounds a volume (a ray inside it must
+    /// meet its boundary), a cut-out (`MASK`), or a blend drawn as absent (`pick`, a
+    /// uniform number, at or above alpha).
+    pub fn passes(&self, pick: impl FnOnce() -> f32) -> bool {
+        let m = self.material;
+        if !self.front && !m.double_sided && !self.is_volume() {
+            return true;
+        }
+        match m.alpha_mode {
+            AlphaMode::Opaque => false,
+            AlphaMode::Mask => self.alpha() < m.alpha_cutoff,
+            AlphaMode::Blend => pick() >= self.alpha().clamp(0.0, 1.0),
+        }
+    }
+
+    /// Whether the material bounds a refracting `KHR_materials_volume`.
+    pub fn is_volume(&self) -> bool {
+        self.params.volume && self.params.transmission > 0.0
     }
 
     /// Base-colour alpha.

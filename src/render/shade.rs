@@ -27,19 +27,36 @@ use crate::camera::RayBundle;
 use crate::environment::Environment;
 use crate::film::VisibleSurface;
 use crate::footprint::{from_bundle, CameraSpread, SurfaceSample, UvFootprint};
-use crate::integrator::surface::{brdf_for, coat_normal, shading_frame};
+use crate::integrator::surface::{brdf_facing, coat_normal, shading_frame, Interior};
 use crate::integrator::{PathCounters, RayCone, ShadingPoint, Tracer};
 use crate::ray::{Hit, Ray};
 use crate::sampling::PixelSampler;
 use crate::scene::{AlphaMode, Material, Object, Scene};
 use crate::shading::layers::coated_emission;
-use crate::shading::{evaluate, incident, specular_aa, Lighting, MetalRoughBrdf};
+use crate::shading::{evaluate, incident, specular_aa, Lighting};
 use crate::texture::{LookupCache, PreparedTexture};
 use glam::{Vec2, Vec3, Vec4};
 use std::cell::RefCell;
 
+mod see_through;
+
+use see_through::Frame;
+
 /// Most surfaces a camera or shadow ray passes (cut-outs, blends, culled back faces).
 pub const MAX_LAYERS: usize = 16;
+
+/// A surface hit being shaded: the instance, its material, the interpolated point,
+/// the material inputs there, which face the ray met and the widened roughness.
+#[derive(Clone, Copy)]
+struct Shaded<'a> {
+    mesh: &'a Object<'a>,
+    material: &'a Material,
+    sp: &'a SurfacePoint,
+    params: &'a crate::shading::SurfaceParams,
+    front: bool,
+    /// Roughness widened by specular antialiasing, if applied.
+    wide: Option<f32>,
+}
 
 /// What a scene needs to be shaded; shared read-only by all threads.
 pub struct ShadeContext<'a> {
@@ -295,10 +312,13 @@ impl ShadeContext<'_> {
                 .then(|| self.widened_roughness(&hits, &mesh, material, &sp, &params));
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
-                let (color, normal) = self.radiance(
-                    &mesh, material, &sp, &params, wide, &rays[0], hit.t, front, spread, sampler,
-                    counters,
-                );
+                let dist = hit.t * rays[0].dir.length();
+                let cone = RayCone {
+                    width: spread.pixel_angle * dist + spread.pixel_size,
+                    spread: spread.pixel_angle,
+                };
+                let at = Shaded { mesh: &mesh, material, sp: &sp, params: &params, front, wide };
+                let (color, normal) = self.radiance(&at, &rays[0], cone, 0, sampler, counters);
                 profile::lap(clock, &mut counters.times.shade_ns);
                 rgb += trans * cover * color;
                 alpha += trans * cover;
@@ -404,23 +424,19 @@ impl ShadeContext<'_> {
     }
 
     /// Outgoing radiance towards the camera and the shading normal used. With a
-    /// tracer, everything but the surface's own emission comes from it (the primary
-    /// cone: the pixel's spread at the hit distance `t`).
-    #[allow(clippy::too_many_arguments)]
+    /// tracer, everything but the surface's own emission comes from it (`cone`: the
+    /// ray cone arriving at the hit). Without one, a transmissive surface adds what its
+    /// smooth transmitted ray sees ([`Self::see_through`], `depth` of them so far).
     fn radiance(
         &self,
-        mesh: &Object<'_>,
-        material: &Material,
-        sp: &SurfacePoint,
-        params: &crate::shading::SurfaceParams,
-        wide: Option<f32>,
+        at: &Shaded<'_>,
         ray: &Ray,
-        t: f32,
-        front: bool,
-        spread: CameraSpread,
+        cone: RayCone,
+        depth: u32,
         sampler: &mut PixelSampler,
         counters: &mut ShadeCounters,
     ) -> (Vec3, Vec3) {
+        let Shaded { mesh, material, sp, params, front, wide } = *at;
         let v = (-ray.dir).normalize_or(Vec3::Z);
         let (ng, n) = shading_frame(sp, material, params, v, front);
         let coat = coat_normal(sp, material, params, v, front);
@@ -428,17 +444,14 @@ impl ShadeContext<'_> {
         if let Some(tracer) = self.tracer {
             // Sampled light draws directions from the lobe, so the widened lobe is the
             // one sampled and evaluated (no envelope: it needs one lobe to sample).
+            let p = widened.as_ref().unwrap_or(params);
             let x = ShadingPoint {
                 position: sp.position,
                 ng,
                 n,
-                brdf: brdf_for(widened.as_ref().unwrap_or(params), tracer.lambertian, coat),
+                brdf: brdf_facing(p, tracer.lambertian, coat, front),
                 curvature: crate::integrator::surface::hit_curvature(mesh, sp.prim_id),
-            };
-            let dist = t * ray.dir.length();
-            let cone = RayCone {
-                width: spread.pixel_angle * dist + spread.pixel_size,
-                spread: spread.pixel_angle,
+                interior: Interior::of(p, ng, front),
             };
             let mut pc = PathCounters::default();
             let color =
@@ -451,8 +464,8 @@ impl ShadeContext<'_> {
             // KHR_materials_unlit: the base colour is the radiance.
             return (params.base_color.truncate(), n);
         }
-        let brdf = MetalRoughBrdf::for_point(params, coat);
-        let brdf_wide = widened.as_ref().map(|p| MetalRoughBrdf::for_point(p, coat));
+        let brdf = brdf_facing(params, false, coat, front);
+        let brdf_wide = widened.as_ref().map(|p| brdf_facing(p, false, coat, front));
         let mut color = coated_emission(params, coat, v)
             + self.lighting.ambient * params.occlusion * brdf.ambient(n, v);
         let eps = offset_scale(sp.position);
@@ -482,6 +495,11 @@ impl ShadeContext<'_> {
                 1.0
             };
             color += f * inc.irradiance * (n_l * vis);
+        }
+        if brdf.transmission.is_some() {
+            let interior = Interior::of(params, ng, front);
+            let from = Frame { position: sp.position, ng, n, v, interior };
+            color += self.see_through(&brdf, &from, cone, depth, sampler, counters);
         }
         (color, n)
     }

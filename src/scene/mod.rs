@@ -178,6 +178,12 @@ pub struct Material {
     /// `KHR_materials_sheen`, `None` when absent or `sheenColorFactor` is black (the
     /// extension: a zero colour disables the layer).
     pub sheen: Option<Sheen>,
+    /// `KHR_materials_transmission`, `None` when absent or `transmissionFactor` is 0
+    /// (a zero factor scales any texture to zero: no transmission).
+    pub transmission: Option<Transmission>,
+    /// `KHR_materials_volume`, `None` when absent or `thicknessFactor` is 0 (the
+    /// extension: thickness 0 means thin-walled).
+    pub volume: Option<Volume>,
 }
 
 impl Material {
@@ -200,6 +206,7 @@ impl Material {
                 .flat_map(|c| [&c.texture, &c.roughness_texture, &c.normal_texture]),
         )
         .chain(self.sheen.iter().flat_map(|s| [&s.color_texture, &s.roughness_texture]))
+        .chain(self.transmission.iter().map(|t| &t.texture))
         .flatten()
     }
 
@@ -212,6 +219,7 @@ impl Material {
             .as_mut()
             .map(|c| [&mut c.texture, &mut c.roughness_texture, &mut c.normal_texture]);
         let sh = self.sheen.as_mut().map(|s| [&mut s.color_texture, &mut s.roughness_texture]);
+        let tr = self.transmission.as_mut().map(|t| &mut t.texture);
         [
             &mut self.base_color_texture,
             &mut self.metallic_roughness_texture,
@@ -225,6 +233,7 @@ impl Material {
         .chain(sg)
         .chain(cc.into_iter().flatten())
         .chain(sh.into_iter().flatten())
+        .chain(tr)
     }
 }
 
@@ -263,6 +272,44 @@ pub struct Clearcoat {
     pub normal_texture: Option<TextureRef>,
     /// `clearcoatNormalTexture.scale`.
     pub normal_scale: f32,
+}
+
+/// `KHR_materials_transmission`: the share of light passing through the dielectric
+/// surface (a specular BTDF instead of the diffuse lobe).
+#[derive(Clone, Debug)]
+pub struct Transmission {
+    /// `transmissionFactor`.
+    pub factor: f32,
+    /// `transmissionTexture` (linear; R channel used).
+    pub texture: Option<TextureRef>,
+}
+
+/// `KHR_materials_volume`: the mesh bounds a homogeneous refractive, absorbing medium.
+#[derive(Clone, Debug)]
+pub struct Volume {
+    /// `thicknessFactor` (mesh units; > 0 here). Only rasterizers need its value (and
+    /// `thicknessTexture`'s, which is not read): a ray tracer measures the distance
+    /// travelled inside.
+    pub thickness_factor: f32,
+    /// `attenuationColor` (linear RGB): the colour white light turns into after
+    /// `attenuation_distance`.
+    pub attenuation_color: Vec3,
+    /// `attenuationDistance` (+inf: no attenuation).
+    pub attenuation_distance: f32,
+}
+
+impl Volume {
+    /// The extinction coefficient `sigma_t = -ln(attenuationColor) / attenuationDistance`
+    /// (KHR_materials_volume, "Attenuation"); 0 (no attenuation) for an infinite
+    /// distance, per channel.
+    pub fn sigma_t(&self) -> Vec3 {
+        let d = self.attenuation_distance;
+        if !(d.is_finite() && d > 0.0) {
+            return Vec3::ZERO;
+        }
+        let c = self.attenuation_color.clamp(Vec3::splat(1e-30), Vec3::ONE);
+        Vec3::new(-c.x.ln(), -c.y.ln(), -c.z.ln()) / d
+    }
 }
 
 /// `KHR_materials_sheen`: a Charlie sheen layer (Estevez & Kulla 2017) over the material.
@@ -317,6 +364,8 @@ impl Default for Material {
             specular_glossiness: None,
             clearcoat: None,
             sheen: None,
+            transmission: None,
+            volume: None,
         }
     }
 }

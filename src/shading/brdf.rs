@@ -17,12 +17,13 @@
 
 use super::clearcoat::ClearcoatLobe;
 use super::sheen::SheenLobe;
+use super::transmission::TransmissionLobe;
 use glam::Vec3;
 use std::f32::consts::PI;
 
 /// Smallest `alpha` used: a perfect mirror lit by a punctual light would need a delta
 /// distribution, so roughness 0 is evaluated as this (finite) very sharp lobe.
-const MIN_ALPHA: f32 = 1e-3;
+pub(crate) const MIN_ALPHA: f32 = 1e-3;
 
 /// The BRDF of one shading point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,6 +45,9 @@ pub struct MetalRoughBrdf {
     pub sheen: Option<SheenLobe>,
     /// `KHR_materials_clearcoat` layer over everything, if any.
     pub clearcoat: Option<ClearcoatLobe>,
+    /// `KHR_materials_transmission` lobe of the base ([`super::transmission`]), if any
+    /// (its diffuse share is then already taken out of `c_diff`).
+    pub transmission: Option<TransmissionLobe>,
 }
 
 impl MetalRoughBrdf {
@@ -61,6 +65,7 @@ impl MetalRoughBrdf {
             specular: true,
             sheen: None,
             clearcoat: None,
+            transmission: None,
         }
     }
 
@@ -76,6 +81,7 @@ impl MetalRoughBrdf {
             specular: false,
             sheen: None,
             clearcoat: None,
+            transmission: None,
         }
     }
 
@@ -96,8 +102,7 @@ impl MetalRoughBrdf {
             return Vec3::ZERO;
         }
         let n_h = n.dot(h).max(0.0);
-        let v_h = v.dot(h).abs();
-        let f = self.f0 + (self.f90 - self.f0) * (1.0 - v_h).powi(5);
+        let f = self.schlick(v.dot(h).abs());
         (Vec3::ONE - f) * self.c_diff / PI + f * ggx_dv(self.alpha, n_h, n_l, n_v)
     }
 

@@ -23,6 +23,14 @@
 //! before. A `KHR_materials_sheen` layer is broad (its lobe spans the hemisphere), so it
 //! is drawn by the cosine lobe, whose expected weight gains the sheen's albedo. Without
 //! layers the mixture is exactly the base's.
+//!
+//! Transmission ([`super::transmission`]): the base's share first picks the
+//! transmission lobe with probability `p_t = T / (T + Y(F) + Y(c_diff (1 - F)))`,
+//! `T = Y(tint (1 - F(n.v)))` (clamped to `[0.1, 0.9]`, so it is drawn even where the
+//! macro normal reflects totally), then specular or diffuse as above. Its density lives below the surface
+//! (`n.l < 0`), the others' above, so `pdf(l)` is `(1 - p_c) p_t pdf_t(l)` below and the
+//! reflection mixture times `1 - p_t` above. Materials without transmission skip all of
+//! it.
 
 use super::brdf::MetalRoughBrdf;
 use glam::{Vec2, Vec3};
@@ -55,13 +63,13 @@ pub fn basis(n: Vec3) -> (Vec3, Vec3) {
 }
 
 /// Smith's GGX masking `G1` for `cos = n.w`.
-fn g1(alpha: f32, cos: f32) -> f32 {
+pub(crate) fn g1(alpha: f32, cos: f32) -> f32 {
     let a2 = alpha * alpha;
     2.0 * cos / (cos + (a2 + (1.0 - a2) * cos * cos).sqrt())
 }
 
 /// GGX distribution `D(h)` for `cos = n.h`.
-fn ggx_d(alpha: f32, cos: f32) -> f32 {
+pub(crate) fn ggx_d(alpha: f32, cos: f32) -> f32 {
     let a2 = alpha * alpha;
     let d = cos * cos * (a2 - 1.0) + 1.0;
     a2 / (PI * d * d)
@@ -84,7 +92,7 @@ fn sample_vndf(v: Vec3, alpha: f32, r: Vec2) -> Vec3 {
 }
 
 /// `pdf` of drawing `l` from the GGX visible-normal lobe of `alpha` about unit `n`.
-fn ggx_pdf(alpha: f32, n: Vec3, v: Vec3, l: Vec3) -> f32 {
+pub(crate) fn ggx_pdf(alpha: f32, n: Vec3, v: Vec3, l: Vec3) -> f32 {
     let n_v = n.dot(v);
     let h = (v + l).normalize_or_zero();
     if n_v <= 0.0 || n.dot(l) <= 0.0 || h == Vec3::ZERO {
@@ -93,12 +101,17 @@ fn ggx_pdf(alpha: f32, n: Vec3, v: Vec3, l: Vec3) -> f32 {
     g1(alpha, n_v) * ggx_d(alpha, n.dot(h).max(0.0)) / (4.0 * n_v)
 }
 
-/// A reflection of `v` about a visible normal of the GGX lobe of `alpha` about `n`.
-fn sample_ggx(alpha: f32, n: Vec3, v: Vec3, r: Vec2) -> Vec3 {
+/// A visible normal (world space) of the GGX lobe of `alpha` about unit `n` for view `v`.
+pub(crate) fn sample_vndf_world(alpha: f32, n: Vec3, v: Vec3, r: Vec2) -> Vec3 {
     let (t, b) = basis(n);
     let vl = Vec3::new(v.dot(t), v.dot(b), v.dot(n));
     let h = sample_vndf(vl, alpha, r);
-    let hw = t * h.x + b * h.y + n * h.z;
+    t * h.x + b * h.y + n * h.z
+}
+
+/// A reflection of `v` about a visible normal of the GGX lobe of `alpha` about `n`.
+pub(crate) fn sample_ggx(alpha: f32, n: Vec3, v: Vec3, r: Vec2) -> Vec3 {
+    let hw = sample_vndf_world(alpha, n, v, r);
     (2.0 * v.dot(hw) * hw - v).normalize_or_zero()
 }
 
@@ -134,6 +147,33 @@ impl MetalRoughBrdf {
         (s, d)
     }
 
+    /// The transmission lobe's expected luminance weight at view cosine `n_v`, under
+    /// the sheen's albedo scaling.
+    fn scaled_transmission_weight(&self, n_v: f32) -> f32 {
+        let w = self.transmission_weight(n_v, Y);
+        match &self.sheen {
+            Some(sh) if w > 0.0 => w * sh.view_scaling(n_v),
+            _ => w,
+        }
+    }
+
+    /// Probability of choosing the transmission lobe (given the base) for view cosine
+    /// `n_v`: its share of the base's expected weight, clamped to `[0.1, 0.9]` when
+    /// the reflection lobes carry weight too (1 when they carry none).
+    fn transmission_probability(&self, n_v: f32) -> f32 {
+        if self.transmission.is_none() {
+            return 0.0;
+        }
+        let tr = self.scaled_transmission_weight(n_v);
+        let (s, d) = self.base_weights(n_v);
+        if s + d <= 0.0 {
+            return 1.0;
+        }
+        // Never 0 while the lobe exists: past the critical angle of the macro normal
+        // (T = 0) tilted microfacets still refract.
+        (tr / (tr + s + d)).clamp(0.1, 0.9)
+    }
+
     /// Probability of choosing the clear coat's lobe for view `v`.
     fn coat_probability(&self, v: Vec3) -> f32 {
         let Some(c) = &self.clearcoat else { return 0.0 };
@@ -141,8 +181,9 @@ impl MetalRoughBrdf {
             return 0.0;
         }
         let w = c.blend(v);
-        let (s, d) = self.base_weights(c.normal.dot(v));
-        let base = (1.0 - w) * (s + d);
+        let c_v = c.normal.dot(v);
+        let (s, d) = self.base_weights(c_v);
+        let base = (1.0 - w) * (s + d + self.scaled_transmission_weight(c_v));
         if base <= 0.0 {
             return 1.0;
         }
@@ -152,11 +193,23 @@ impl MetalRoughBrdf {
     /// The mixture density of drawing `l` at normal `n`, view `v`.
     pub fn pdf(&self, n: Vec3, v: Vec3, l: Vec3) -> f32 {
         let (n_v, n_l) = (n.dot(v), n.dot(l));
-        if n_v <= 0.0 || n_l <= 0.0 {
+        if n_v <= 0.0 {
             return 0.0;
         }
+        if n_l <= 0.0 {
+            // Below the surface only the transmission lobe draws (the coat reflects).
+            if self.transmission.is_none() || n_l == 0.0 {
+                return 0.0;
+            }
+            let pc = self.coat_probability(v);
+            let pt = self.transmission_probability(n_v);
+            return (1.0 - pc) * pt * self.transmission_pdf(n, v, l);
+        }
         let ps = self.specular_probability(n_v);
-        let base = ps * ggx_pdf(self.alpha, n, v, l) + (1.0 - ps) * n_l / PI;
+        let mut base = ps * ggx_pdf(self.alpha, n, v, l) + (1.0 - ps) * n_l / PI;
+        if self.transmission.is_some() {
+            base *= 1.0 - self.transmission_probability(n_v);
+        }
         match &self.clearcoat {
             None => base,
             Some(c) => {
@@ -168,7 +221,10 @@ impl MetalRoughBrdf {
 
     /// Draws an incoming direction for unit normal `n` and view `v` from three uniform
     /// numbers (`lobe` picks the lobe, `r` the direction in it); `None` when the draw
-    /// falls below the surface (the sample then carries no light).
+    /// falls on the wrong side for its lobe (a reflection below the surface, a
+    /// refraction above it or totally reflected): the sample then carries no light.
+    /// Each lobe thus only ever draws on its own side, which is what [`Self::pdf`]
+    /// counts (reflection above, transmission below), so the estimator stays unbiased.
     pub fn sample(&self, n: Vec3, v: Vec3, lobe: f32, r: Vec2) -> Option<BsdfSample> {
         let n_v = n.dot(v);
         if n_v <= 0.0 {
@@ -178,17 +234,27 @@ impl MetalRoughBrdf {
         let l = match &self.clearcoat {
             Some(c) if lobe < pc => sample_ggx(c.alpha, c.normal, v, r),
             _ => {
-                // The base's lobes, with `lobe` rescaled to [0, 1) past the coat's share.
-                let lobe = if pc > 0.0 { (lobe - pc) / (1.0 - pc) } else { lobe };
-                if lobe < self.specular_probability(n_v) {
-                    sample_ggx(self.alpha, n, v, r)
+                // The base's lobes, with `lobe` rescaled to [0, 1) past the coat's share
+                // and then past the transmission's.
+                let mut lobe = if pc > 0.0 { (lobe - pc) / (1.0 - pc) } else { lobe };
+                let pt = self.transmission_probability(n_v);
+                if lobe < pt {
+                    let l = self.sample_transmission(n, v, r)?;
+                    return self.weighted(n, v, l, -n.dot(l));
                 } else {
-                    // Cosine-weighted (Malley's method: uniform disk projected up).
-                    let (t, b) = basis(n);
-                    let rad = r.x.sqrt();
-                    let phi = 2.0 * PI * r.y;
-                    let (x, y) = (rad * phi.cos(), rad * phi.sin());
-                    t * x + b * y + n * (1.0 - r.x).max(0.0).sqrt()
+                    if pt > 0.0 {
+                        lobe = (lobe - pt) / (1.0 - pt);
+                    }
+                    if lobe < self.specular_probability(n_v) {
+                        sample_ggx(self.alpha, n, v, r)
+                    } else {
+                        // Cosine-weighted (Malley's method: uniform disk projected up).
+                        let (t, b) = basis(n);
+                        let rad = r.x.sqrt();
+                        let phi = 2.0 * PI * r.y;
+                        let (x, y) = (rad * phi.cos(), rad * phi.sin());
+                        t * x + b * y + n * (1.0 - r.x).max(0.0).sqrt()
+                    }
                 }
             }
         };
@@ -196,11 +262,16 @@ impl MetalRoughBrdf {
         if n_l <= 0.0 {
             return None;
         }
+        self.weighted(n, v, l, n_l)
+    }
+
+    /// The sample `l` (`abs_n_l = |n.l|`) with its mixture density and weight.
+    fn weighted(&self, n: Vec3, v: Vec3, l: Vec3, abs_n_l: f32) -> Option<BsdfSample> {
         let pdf = self.pdf(n, v, l);
         if pdf <= 0.0 || !pdf.is_finite() {
             return None;
         }
-        let weight = self.eval(n, v, l) * (n_l / pdf);
+        let weight = self.eval(n, v, l) * (abs_n_l / pdf);
         weight.is_finite().then_some(BsdfSample { l, weight, pdf })
     }
 }

@@ -12,6 +12,7 @@
 
 use super::brdf::MetalRoughBrdf;
 use super::material::SurfaceParams;
+use super::transmission::TransmissionLobe;
 use glam::Vec3;
 
 /// `((ior - 1) / (ior + 1))^2`: normal-incidence reflectance of a dielectric in air
@@ -31,7 +32,26 @@ impl MetalRoughBrdf {
         let f0 = (p.dielectric_f0 * weight).clamp(Vec3::ZERO, Vec3::ONE);
         brdf.f0 = f0.lerp(base, metallic);
         brdf.f90 = Vec3::splat(weight).lerp(Vec3::ONE, metallic);
+        if p.transmission > 0.0 {
+            // KHR_materials_transmission: mix(diffuse, specular_btdf * baseColor,
+            // transmission) — the diffuse keeps 1 - transmission of its weight.
+            let volume_ior = p.volume.then_some(p.ior);
+            brdf.transmission = TransmissionLobe::new(p.transmission, metallic, base, volume_ior);
+            if brdf.transmission.is_some() {
+                brdf.c_diff *= 1.0 - p.transmission.clamp(0.0, 1.0);
+            }
+        }
         brdf
+    }
+
+    /// This point's BSDF seen from the inside of its volume (the viewer on the back
+    /// face): the refraction's index ratio inverts. Unchanged without a refracting
+    /// transmission lobe.
+    pub fn seen_from_inside(mut self) -> Self {
+        if let Some(t) = &mut self.transmission {
+            *t = t.flipped();
+        }
+        self
     }
 }
 

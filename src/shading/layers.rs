@@ -4,6 +4,8 @@
 //! active at the same time, clearcoat is layered on top of sheen").
 //!
 //! `f = mix(f_sheen + f_base * s, f_coat (Nc.L / N.L), clearcoat * clearcoat_fresnel)`
+//! above the surface; below it (`KHR_materials_transmission`) the base's BTDF scaled
+//! by what the layers let through.
 //! with `s` the sheen's albedo scaling ([`super::sheen`]) and the coat's terms from
 //! [`super::clearcoat`]. Its importance sampling and density are in
 //! [`super::bsdf_sample`]; both read the same lobes, so eval, sampling and pdf agree.
@@ -32,6 +34,9 @@ impl MetalRoughBrdf {
     /// the light `l`: zero when either is below the surface. Callers multiply by
     /// `N.L`; the coat's own cosine `Nc.L` is folded in (module docs).
     pub fn eval(&self, n: Vec3, v: Vec3, l: Vec3) -> Vec3 {
+        if self.transmission.is_some() && n.dot(l) < 0.0 {
+            return self.eval_transmitted(n, v, l);
+        }
         let mut f = self.eval_base(n, v, l);
         if self.sheen.is_none() && self.clearcoat.is_none() {
             return f;
@@ -50,6 +55,27 @@ impl MetalRoughBrdf {
             f = f * (1.0 - w) + Vec3::splat(w * coat);
         }
         f
+    }
+
+    /// The BTDF below the surface under the layers: the transmitted light crosses
+    /// the sheen and the coat, which pass the share they do not reflect — the sheen's
+    /// view-dependent albedo scaling `1 - max3(sheenColor) E(N.V)` and the coat's
+    /// `1 - clearcoat * clearcoat_fresnel(V.Nc)` (the same factors that scale the base's
+    /// reflection and emission under them).
+    fn eval_transmitted(&self, n: Vec3, v: Vec3, l: Vec3) -> Vec3 {
+        self.eval_transmission(n, v, l) * self.layers_pass(n, v)
+    }
+
+    /// The share of transmitted light the sheen and coat let through towards `v`.
+    pub(crate) fn layers_pass(&self, n: Vec3, v: Vec3) -> f32 {
+        let mut k = 1.0;
+        if let Some(s) = &self.sheen {
+            k *= s.view_scaling(n.dot(v));
+        }
+        if let Some(c) = &self.clearcoat {
+            k *= 1.0 - c.blend(v);
+        }
+        k
     }
 
     /// Directional albedo under uniform white light, layers included, for the

@@ -40,6 +40,19 @@ pub struct SurfaceParams {
     pub sheen_color: Vec3,
     /// Sheen roughness: factor x texture A.
     pub sheen_roughness: f32,
+    /// `KHR_materials_transmission`: factor x texture R (0 without transmission).
+    pub transmission: f32,
+    /// Whether the surface bounds a `KHR_materials_volume` (`thicknessFactor` > 0):
+    /// refractive; false is thin-walled (also without the extension). Decided per
+    /// material, not per texel: a ray tracer measures the distance travelled inside,
+    /// so `thicknessTexture` (a rasterizer's stand-in for it) is not read, and a mesh
+    /// is never partly thin.
+    pub volume: bool,
+    /// `KHR_materials_ior` index of refraction (1.5 by default), used by refraction.
+    pub ior: f32,
+    /// The volume's extinction coefficient per unit length
+    /// ([`crate::scene::Volume::sigma_t`]; 0 without attenuation).
+    pub sigma_t: Vec3,
 }
 
 #[cfg(test)]
@@ -62,6 +75,10 @@ impl SurfaceParams {
             clearcoat_normal_ts: None,
             sheen_color: Vec3::ZERO,
             sheen_roughness: 0.0,
+            transmission: 0.0,
+            volume: false,
+            ior: 1.5,
+            sigma_t: Vec3::ZERO,
         }
     }
 }
@@ -137,6 +154,16 @@ pub fn evaluate(
         sheen_color = sh.color_factor * look(&sh.color_texture).map_or(Vec3::ONE, |t| t.truncate());
         sheen_roughness = sh.roughness_factor * look(&sh.roughness_texture).map_or(1.0, |t| t.w);
     }
+    let (mut transmission, mut volume, mut sigma_t) = (0.0, false, Vec3::ZERO);
+    if let Some(t) = &material.transmission {
+        // KHR_materials_transmission: factor x R; KHR_materials_volume acts only
+        // together with transmission.
+        transmission = t.factor * look(&t.texture).map_or(1.0, |v| v.x);
+        if let Some(v) = &material.volume {
+            volume = true;
+            sigma_t = v.sigma_t();
+        }
+    }
     SurfaceParams {
         base_color,
         metallic,
@@ -152,6 +179,10 @@ pub fn evaluate(
         clearcoat_normal_ts,
         sheen_color,
         sheen_roughness,
+        transmission,
+        volume,
+        ior: material.ior,
+        sigma_t,
     }
 }
 

@@ -7,7 +7,8 @@
 //! shadow rays. Material extensions: [`dielectric`] (`KHR_materials_ior`,
 //! `KHR_materials_specular`), [`spec_gloss`] (`KHR_materials_pbrSpecularGlossiness`
 //! converted to metallic-roughness), [`sheen`] (`KHR_materials_sheen`), [`clearcoat`]
-//! (`KHR_materials_clearcoat`), composed over the base by [`layers`];
+//! (`KHR_materials_clearcoat`), composed over the base by [`layers`], [`transmission`]
+//! (`KHR_materials_transmission`, thin-walled or refracting with `KHR_materials_volume`);
 //! `KHR_materials_unlit` skips the BRDF.
 
 pub mod brdf;
@@ -21,6 +22,7 @@ pub mod normal_map;
 pub mod sheen;
 pub mod spec_gloss;
 pub mod specular_aa;
+pub mod transmission;
 
 pub use brdf::MetalRoughBrdf;
 pub use lights::{incident, Incident, Lighting};

@@ -28,6 +28,14 @@ pub(crate) const SUPPORTED: &[(&str, &str)] = &[
         "a Charlie sheen layer (Estevez & Kulla 2017) with albedo scaling is layered over the base",
     ),
     (
+        "KHR_materials_transmission",
+        "a GGX transmission lobe (thin-walled, or refracting with KHR_materials_volume) replaces that share of the diffuse; traced by --integrator path, followed as a smooth ray by direct",
+    ),
+    (
+        "KHR_materials_volume",
+        "closed meshes refract by their ior (Walter et al. 2007) and absorb by Beer-Lambert over the distance travelled inside (thicknessTexture, a rasterizer's stand-in for that distance, is not read)",
+    ),
+    (
         "KHR_materials_pbrSpecularGlossiness",
         "converted to metallic-roughness per shading point (Khronos convert-between-workflows)",
     ),
@@ -48,10 +56,9 @@ pub(crate) const SUPPORTED: &[(&str, &str)] = &[
 /// What is drawn instead, for extensions that are known but not implemented.
 fn ignored_note(name: &str) -> &'static str {
     match name {
-        "KHR_materials_transmission" | "KHR_materials_diffuse_transmission" => {
-            "surfaces are rendered opaque (no light passes through them)"
+        "KHR_materials_diffuse_transmission" => {
+            "surfaces are rendered opaque (no light passes through them diffusely)"
         }
-        "KHR_materials_volume" => "no refraction or Beer-Lambert attenuation inside volumes",
         "KHR_materials_iridescence" | "KHR_materials_anisotropy" | "KHR_materials_dispersion" => {
             "the base metallic-roughness material is shaded without this layer"
         }
@@ -142,7 +149,7 @@ mod tests {
 
     #[test]
     fn strict_loading_refuses_an_ignored_extension() {
-        let root = root_with(&["KHR_materials_transmission"]);
+        let root = root_with(&["KHR_materials_diffuse_transmission"]);
         let mut diag = Diag::new("t.gltf", true);
         assert!(classify(&root, &mut diag).is_err());
     }

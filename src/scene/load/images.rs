@@ -246,7 +246,7 @@ fn channels_read(materials: &[Material], keys: usize) -> Vec<ChannelMask> {
         mark(&m.emissive_texture, ChannelMask::RGB);
         // Extensions: KHR_materials_specular strength A, colour RGB; the
         // specular-glossiness texture RGB + A; clearcoat R, its roughness G, its
-        // normal map RGB; sheen colour RGB, sheen roughness A.
+        // normal map RGB; sheen colour RGB, sheen roughness A; transmission R.
         mark(&m.specular.texture, ChannelMask::A);
         mark(&m.specular.color_texture, ChannelMask::RGB);
         if let Some(sg) = &m.specular_glossiness {
@@ -260,6 +260,10 @@ fn channels_read(materials: &[Material], keys: usize) -> Vec<ChannelMask> {
         if let Some(s) = &m.sheen {
             mark(&s.color_texture, ChannelMask::RGB);
             mark(&s.roughness_texture, ChannelMask::A);
+        }
+        // KHR_materials_transmission: R.
+        if let Some(t) = &m.transmission {
+            mark(&t.texture, ChannelMask::R);
         }
     }
     used

@@ -3,11 +3,14 @@
 //! `KHR_materials_pbrSpecularGlossiness` (whose diffuse texture takes the base colour
 //! slot; the conversion to metallic-roughness happens per point in
 //! `shading::spec_gloss`), `KHR_materials_clearcoat` and `KHR_materials_sheen` (their
-//! layers are evaluated in `shading::clearcoat` and `shading::sheen`).
+//! layers are evaluated in `shading::clearcoat` and `shading::sheen`),
+//! `KHR_materials_transmission` and `KHR_materials_volume` (`shading::transmission`).
 
 use super::error::{Diag, SceneError};
 use super::materials::{number, numbers, Slot};
-use crate::scene::{Clearcoat, Material, Sheen, SpecularGlossiness, TextureRef};
+use crate::scene::{
+    Clearcoat, Material, Sheen, SpecularGlossiness, TextureRef, Transmission, Volume,
+};
 use glam::{Vec3, Vec4};
 use serde_json::{Map, Value};
 
@@ -119,6 +122,37 @@ pub(super) fn apply(
         };
         // Spec: "If sheenColorFactor is zero, the whole sheen layer is disabled."
         material.sheen = (color_factor.max_element() > 0.0).then_some(sheen);
+    }
+    if let Some(v) = ext.get("KHR_materials_transmission") {
+        let p = format!("{path}.extensions.KHR_materials_transmission");
+        let factor = number(v, "transmissionFactor", 0.0, &p, diag)?;
+        let texture = texture(v, "transmissionTexture", false, &p, slot_ref, diag)?;
+        // The texture's R multiplies the factor: a zero factor transmits nothing.
+        material.transmission = (factor > 0.0).then_some(Transmission { factor, texture });
+    }
+    if let Some(v) = ext.get("KHR_materials_volume") {
+        let p = format!("{path}.extensions.KHR_materials_volume");
+        let thickness_factor = number(v, "thicknessFactor", 0.0, &p, diag)?;
+        let attenuation_distance = number(v, "attenuationDistance", f32::INFINITY, &p, diag)?;
+        if attenuation_distance <= 0.0 {
+            return Err(diag.json(
+                format!("{p}.attenuationDistance"),
+                format!("{attenuation_distance} is not > 0"),
+            ));
+        }
+        let volume = Volume {
+            thickness_factor,
+            attenuation_color: Vec3::from_array(numbers(
+                v,
+                "attenuationColor",
+                [1.0; 3],
+                &p,
+                diag,
+            )?),
+            attenuation_distance,
+        };
+        // Spec: "If the value is 0 the material is thin-walled."
+        material.volume = (thickness_factor > 0.0).then_some(volume);
     }
     Ok(())
 }
