@@ -31,6 +31,7 @@
 use super::albedo::specular_terms;
 use super::clearcoat::ClearcoatLobe;
 use super::sheen::SheenLobe;
+use super::transmission::TransmissionLobe;
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -58,6 +59,9 @@ pub struct MetalRoughBrdf {
     pub sheen: Option<SheenLobe>,
     /// `KHR_materials_clearcoat` layer over everything, if any.
     pub clearcoat: Option<ClearcoatLobe>,
+    /// `KHR_materials_transmission` lobe of the base ([`super::transmission`]), if any
+    /// (its diffuse share is then already taken out of `c_diff`).
+    pub transmission: Option<TransmissionLobe>,
 }
 
 impl MetalRoughBrdf {
@@ -75,6 +79,7 @@ impl MetalRoughBrdf {
             specular: true,
             sheen: None,
             clearcoat: None,
+            transmission: None,
         }
     }
 
@@ -90,6 +95,7 @@ impl MetalRoughBrdf {
             specular: false,
             sheen: None,
             clearcoat: None,
+            transmission: None,
         }
     }
 
@@ -110,8 +116,7 @@ impl MetalRoughBrdf {
             return Vec3::ZERO;
         }
         let n_h = n.dot(h).max(0.0);
-        let v_h = v.dot(h).abs();
-        let f = self.f0 + (self.f90 - self.f0) * (1.0 - v_h).powi(5);
+        let f = self.schlick(v.dot(h).abs());
         let diffuse = (Vec3::ONE - f) * self.c_diff * self.diffuse_energy(n_v);
         diffuse / PI + f * ggx_dv(self.alpha, n_h, n_l, n_v)
     }
