@@ -517,8 +517,8 @@ pub(crate) mod tests {
         // GGX microfacets lose energy: a thin wall is one GGX lobe (reflected, or
         // mirrored through the wall), so each of its two walls keeps what a white rough
         // metal sphere of the same roughness keeps (measured on the same sphere). Never
-        // above 1 on average; single pixels scatter more where the lobe choice is uneven
-        // (grazing, F near 1 at the silhouette of glass).
+        // above 1, and no pixel far above: glass draws reflection or refraction per
+        // microfacet with the odds of its F, so smooth glass samples weigh exactly 1.
         let (metal, _) = furnace(1.0, 0.5, false);
         let volume = crate::scene::Volume {
             thickness_factor: 1.0,
@@ -528,12 +528,11 @@ pub(crate) mod tests {
         for (name, rough, vol, lo, max_px) in [
             ("thin smooth", 0.0, None, 0.98, 1.08),
             ("thin rough", 0.5, None, metal * metal - 0.02, 1.08),
-            ("glass smooth", 0.0, Some(volume.clone()), 0.97, 1.5),
+            ("glass smooth", 0.0, Some(volume.clone()), 0.97, 1.03),
             // Rough glass: each boundary is a single-scattering GGX interface of albedo
             // 0.80-0.99 (shading::transmission's quadrature), and rays reflected inside
-            // meet several; past the critical angle the rarely drawn refraction through
-            // tilted microfacets makes single pixels noisy.
-            ("glass rough", 0.5, Some(volume.clone()), 0.7, 3.0),
+            // meet several.
+            ("glass rough", 0.5, Some(volume.clone()), 0.7, 1.08),
         ] {
             let material = Material {
                 base_color_factor: Vec4::ONE,

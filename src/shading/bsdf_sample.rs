@@ -29,7 +29,13 @@
 //! `T = Y(tint (1 - F(n.v)))` (clamped to `[0.1, 0.9]`, so it is drawn even where the
 //! macro normal reflects totally), then specular or diffuse as above. Its density lives below the surface
 //! (`n.l < 0`), the others' above, so `pdf(l)` is `(1 - p_c) p_t pdf_t(l)` below and the
-//! reflection mixture times `1 - p_t` above. Materials without transmission skip all of
+//! reflection mixture times `1 - p_t` above. A refracting boundary (with
+//! `KHR_materials_volume`) instead draws its reflection and refraction together: with
+//! probability `p_g = (Y(F) + T) / (Y(F) + T + Y(c_diff (1 - F)))` one visible normal
+//! `h`, then reflection with the odds `Y(F(v.h)) / (Y(F(v.h)) + Y(tint (1 - F(v.h))))`
+//! of that microfacet, else refraction ([`MetalRoughBrdf::sample_interface`]); a lobe
+//! probability fixed before `h` is known would weigh rare refractions past the macro
+//! normal's critical angle up to tenfold. Materials without transmission skip all of
 //! it.
 
 use super::brdf::MetalRoughBrdf;
@@ -196,6 +202,9 @@ impl MetalRoughBrdf {
         if n_v <= 0.0 {
             return 0.0;
         }
+        if self.refracts() {
+            return self.refracting_pdf(n, v, l);
+        }
         if n_l <= 0.0 {
             // Below the surface only the transmission lobe draws (the coat reflects).
             if self.transmission.is_none() || n_l == 0.0 {
@@ -219,6 +228,41 @@ impl MetalRoughBrdf {
         }
     }
 
+    /// Probability of drawing a refracting boundary's interface (reflection and
+    /// refraction together) rather than its diffuse lobe, at view cosine `n_v`.
+    fn interface_probability(&self, n_v: f32) -> f32 {
+        let (s, d) = self.base_weights(n_v);
+        let g = s + self.scaled_transmission_weight(n_v);
+        if d <= 0.0 {
+            return 1.0;
+        }
+        if g <= 0.0 {
+            return 0.0;
+        }
+        (g / (g + d)).clamp(0.1, 0.9)
+    }
+
+    /// [`Self::pdf`] of a refracting boundary: coat, interface, diffuse.
+    fn refracting_pdf(&self, n: Vec3, v: Vec3, l: Vec3) -> f32 {
+        let (n_v, n_l) = (n.dot(v), n.dot(l));
+        if n_l == 0.0 {
+            return 0.0;
+        }
+        let pg = self.interface_probability(n_v);
+        let mut base = pg * self.interface_pdf(Y, n, v, l);
+        if n_l > 0.0 {
+            base += (1.0 - pg) * n_l / PI;
+        }
+        match &self.clearcoat {
+            None => base,
+            Some(c) => {
+                let pc = self.coat_probability(v);
+                let coat = if n_l > 0.0 { pc * ggx_pdf(c.alpha, c.normal, v, l) } else { 0.0 };
+                coat + (1.0 - pc) * base
+            }
+        }
+    }
+
     /// Draws an incoming direction for unit normal `n` and view `v` from three uniform
     /// numbers (`lobe` picks the lobe, `r` the direction in it); `None` when the draw
     /// falls on the wrong side for its lobe (a reflection below the surface, a
@@ -237,6 +281,14 @@ impl MetalRoughBrdf {
                 // The base's lobes, with `lobe` rescaled to [0, 1) past the coat's share
                 // and then past the transmission's.
                 let mut lobe = if pc > 0.0 { (lobe - pc) / (1.0 - pc) } else { lobe };
+                if self.refracts() {
+                    let pg = self.interface_probability(n_v);
+                    if lobe < pg {
+                        let l = self.sample_interface(Y, n, v, lobe / pg, r)?;
+                        return self.weighted(n, v, l, n.dot(l).abs());
+                    }
+                    lobe = 1.0;
+                }
                 let pt = self.transmission_probability(n_v);
                 if lobe < pt {
                     let l = self.sample_transmission(n, v, r)?;

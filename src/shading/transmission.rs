@@ -210,6 +210,78 @@ impl MetalRoughBrdf {
         (n.dot(l) < 0.0).then_some(l)
     }
 
+    /// Whether this point refracts (a volume boundary): its specular reflection and
+    /// refraction are then drawn together, from one visible normal
+    /// ([`Self::sample_interface`]).
+    pub(crate) fn refracts(&self) -> bool {
+        self.transmission.as_ref().is_some_and(|t| t.refractive)
+    }
+
+    /// Probability that a draw at microfacet cosine `|v.h|` reflects rather than
+    /// refracts: the luminance share of `F` in `F + tint (1 - F)` (1 under total
+    /// internal reflection, where `F = F90`).
+    fn reflect_share(&self, y: Vec3, cos_vh: f32) -> f32 {
+        let Some(t) = &self.transmission else { return 1.0 };
+        let f = self.schlick(cos_vh);
+        let (fr, ft) = (f.dot(y), (t.tint * (Vec3::ONE - f)).dot(y));
+        if fr + ft > 0.0 {
+            fr / (fr + ft)
+        } else {
+            1.0
+        }
+    }
+
+    /// Density of `l` under [`Self::sample_interface`]: the visible normal's density
+    /// through the reflection (`1 / (4 v.h)`) or refraction (Walter eq. 17) Jacobian,
+    /// times the chance of that branch at that microfacet.
+    pub(crate) fn interface_pdf(&self, y: Vec3, n: Vec3, v: Vec3, l: Vec3) -> f32 {
+        let n_l = n.dot(l);
+        if n_l > 0.0 {
+            let h = (v + l).normalize_or_zero();
+            if h == Vec3::ZERO {
+                return 0.0;
+            }
+            self.reflect_share(y, v.dot(h).abs()) * ggx_pdf(self.alpha, n, v, l)
+        } else {
+            let Some(h) = self.transmission.as_ref().and_then(|t| t.half_vector(n, v, l)) else {
+                return 0.0;
+            };
+            (1.0 - self.reflect_share(y, v.dot(h))) * self.transmission_pdf(n, v, l)
+        }
+    }
+
+    /// One visible normal `h` (Heitz 2018) of a refracting boundary, then reflection
+    /// about it with probability [`Self::reflect_share`] at `v.h` (uniform `u` decides),
+    /// else Snell refraction (PBRT v4's rough dielectric strategy, which makes a smooth
+    /// boundary's sample weight exactly its albedo instead of `F / p` or `(1 - F) / p`
+    /// for a lobe probability `p` chosen before the microfacet is known).
+    pub(crate) fn sample_interface(
+        &self,
+        y: Vec3,
+        n: Vec3,
+        v: Vec3,
+        u: f32,
+        r: Vec2,
+    ) -> Option<Vec3> {
+        let t = self.transmission.as_ref()?;
+        let h = sample_vndf_world(self.alpha, n, v, r);
+        let cos_i = v.dot(h);
+        if cos_i <= 0.0 {
+            return None;
+        }
+        if u < self.reflect_share(y, cos_i) {
+            let l = (h * (2.0 * cos_i) - v).normalize_or_zero();
+            return (n.dot(l) > 0.0).then_some(l);
+        }
+        let inv = 1.0 / t.eta;
+        let sin2_t = inv * inv * (1.0 - cos_i * cos_i).max(0.0);
+        if sin2_t >= 1.0 {
+            return None;
+        }
+        let l = (-v * inv + h * (inv * cos_i - (1.0 - sin2_t).sqrt())).normalize_or_zero();
+        (n.dot(l) < 0.0).then_some(l)
+    }
+
     /// The smooth (roughness 0) transmitted direction of view `v` and the weight it
     /// carries, `tint (1 - F(n.v))` under the layers: `-v` thin-walled, Snell's
     /// refraction about `n` at a volume boundary; `None` without transmission or under
