@@ -117,6 +117,19 @@ impl TransmissionLobe {
 }
 
 /// Smith's `Lambda` for GGX at `cos = |n.w|` (Heitz 2014, eq. 72).
+/// Snell's law: the refraction of `-v` about the unit normal `h` (on `v`'s side) into a
+/// medium of relative index `eta`; `None` under total internal reflection (PBRT v3,
+/// `Refract`).
+fn refract(v: Vec3, h: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = v.dot(h);
+    let inv = 1.0 / eta;
+    let sin2_t = inv * inv * (1.0 - cos_i * cos_i).max(0.0);
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    Some((-v * inv + h * (inv * cos_i - (1.0 - sin2_t).sqrt())).normalize_or_zero())
+}
+
 fn lambda(alpha: f32, cos: f32) -> f32 {
     let c2 = (cos * cos).max(1e-12);
     let tan2 = (1.0 - c2) / c2;
@@ -196,14 +209,7 @@ impl MetalRoughBrdf {
         let t = self.transmission.as_ref()?;
         let l = if t.refractive {
             let h = sample_vndf_world(self.alpha, n, v, r);
-            let cos_i = v.dot(h);
-            let inv = 1.0 / t.eta;
-            let sin2_t = inv * inv * (1.0 - cos_i * cos_i).max(0.0);
-            if sin2_t >= 1.0 {
-                return None;
-            }
-            // Snell: the refraction of -v about h (PBRT v3, `Refract`).
-            (-v * inv + h * (inv * cos_i - (1.0 - sin2_t).sqrt())).normalize_or_zero()
+            refract(v, h, t.eta)?
         } else {
             TransmissionLobe::mirrored(n, sample_ggx(self.thin_alpha(t), n, v, r))
         };
@@ -292,16 +298,7 @@ impl MetalRoughBrdf {
         if n_v <= 0.0 {
             return None;
         }
-        let dir = if t.refractive {
-            let inv = 1.0 / t.eta;
-            let sin2_t = inv * inv * (1.0 - n_v * n_v).max(0.0);
-            if sin2_t >= 1.0 {
-                return None;
-            }
-            (-v * inv + n * (inv * n_v - (1.0 - sin2_t).sqrt())).normalize_or_zero()
-        } else {
-            -v
-        };
+        let dir = if t.refractive { refract(v, n, t.eta)? } else { -v };
         let weight = t.tint * (Vec3::ONE - self.schlick(n_v)) * self.layers_pass(n, v);
         (dir != Vec3::ZERO).then_some((dir, weight))
     }
