@@ -216,10 +216,12 @@ impl RayHitPacket16 {
     pub fn load_block(&mut self, block: &RayBlock) {
         let ray = &mut self.rayhit.ray;
         let pad = &RayBlock::INACTIVE;
-        // Branch-free (`&`, not `&&`; selects, not branches), so the loop vectorises.
+        // Branch-free (`&`, not `&&`; selects, not branches), so the loops vectorise:
+        // the lane mask first, then one select per array, indexing in place.
+        let mut ok = [false; 16];
         for l in 0..16 {
             let finite = f32::is_finite;
-            let ok = finite(block.org_x[l])
+            ok[l] = finite(block.org_x[l])
                 & finite(block.org_y[l])
                 & finite(block.org_z[l])
                 & finite(block.dir_x[l])
@@ -227,17 +229,21 @@ impl RayHitPacket16 {
                 & finite(block.dir_z[l])
                 & (block.tnear[l] >= 0.0)
                 & (block.tnear[l] <= block.tfar[l]);
-            self.valid.0[l] = -i32::from(ok);
-            let pick = |v: [f32; 16], p: [f32; 16]| if ok { v[l] } else { p[l] };
-            ray.org_x[l] = pick(block.org_x, pad.org_x);
-            ray.org_y[l] = pick(block.org_y, pad.org_y);
-            ray.org_z[l] = pick(block.org_z, pad.org_z);
-            ray.dir_x[l] = pick(block.dir_x, pad.dir_x);
-            ray.dir_y[l] = pick(block.dir_y, pad.dir_y);
-            ray.dir_z[l] = pick(block.dir_z, pad.dir_z);
-            ray.tnear[l] = pick(block.tnear, pad.tnear);
-            ray.tfar[l] = pick(block.tfar, pad.tfar);
+            self.valid.0[l] = -i32::from(ok[l]);
         }
+        let select = |dst: &mut [f32; 16], v: &[f32; 16], p: &[f32; 16]| {
+            for l in 0..16 {
+                dst[l] = if ok[l] { v[l] } else { p[l] };
+            }
+        };
+        select(&mut ray.org_x, &block.org_x, &pad.org_x);
+        select(&mut ray.org_y, &block.org_y, &pad.org_y);
+        select(&mut ray.org_z, &block.org_z, &pad.org_z);
+        select(&mut ray.dir_x, &block.dir_x, &pad.dir_x);
+        select(&mut ray.dir_y, &block.dir_y, &pad.dir_y);
+        select(&mut ray.dir_z, &block.dir_z, &pad.dir_z);
+        select(&mut ray.tnear, &block.tnear, &pad.tnear);
+        select(&mut ray.tfar, &block.tfar, &pad.tfar);
         self.rayhit.hit.geomID = [compat::INVALID_GEOMETRY_ID; 16];
     }
 
