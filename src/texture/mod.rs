@@ -4,7 +4,8 @@
 //! Layout: [`wrap`] (glTF wrap modes on texel indices), [`sat`] (exact summed-area
 //! tables and O(1) wrapped box queries), [`level`] (an image level as `f32` texels),
 //! [`mip_chain`] (the pyramid and its level convention), [`filter`] (nearest, bilinear,
-//! trilinear, EWA and SAT behind one [`filter::Filter`] trait), and `prepared`
+//! trilinear, EWA and SAT behind one [`filter::Filter`] trait), [`moments`] (a normal
+//! map's slope moments for LEAN mapping, in summed-area tables), and `prepared`
 //! ([`PreparedTexture`]: builds what one [`FilterKind`] needs, expands channels).
 //!
 //! Conventions: glTF UV (0,0) is the top-left corner of the image; texel `(i, j)` covers
@@ -13,6 +14,7 @@
 pub mod filter;
 pub mod level;
 pub mod mip_chain;
+pub mod moments;
 mod prepared;
 pub mod sat;
 pub mod wrap;
@@ -130,10 +132,18 @@ impl ChannelMask {
     pub const METAL_ROUGH: Self = Self(6);
     /// Every channel.
     pub const ALL: Self = Self(15);
+    /// Not a channel: the texture is a normal map whose slope moments are read
+    /// ([`moments`], LEAN mapping); the SAT filter builds their tables too.
+    pub const SLOPE_MOMENTS: Self = Self(16);
 
     /// Both sets.
     pub const fn union(self, other: Self) -> Self {
         Self(self.0 | other.0)
+    }
+
+    /// `self` without the values of `other`.
+    pub const fn without(self, other: Self) -> Self {
+        Self(self.0 & !other.0)
     }
 
     /// Whether every value of `other` is in `self`.
@@ -164,7 +174,7 @@ impl ChannelMask {
 }
 
 impl Default for ChannelMask {
-    /// Every channel: a texture nobody described is read in full.
+    /// Every channel: a texture nobody described is read in full (no slope moments).
     fn default() -> Self {
         Self::ALL
     }
@@ -203,4 +213,19 @@ pub enum FilterKind {
     Sat,
     /// Elliptical weighted average (pbrt-v4's parameters), the quality anchor.
     Ewa,
+}
+
+#[cfg(test)]
+mod channel_mask_tests {
+    use super::ChannelMask;
+
+    #[test]
+    fn without_removes_only_the_given_values() {
+        let m = ChannelMask::RGB.union(ChannelMask::SLOPE_MOMENTS);
+        let w = m.without(ChannelMask::SLOPE_MOMENTS);
+        assert_eq!(w, ChannelMask::RGB);
+        assert!(!w.contains(ChannelMask::SLOPE_MOMENTS));
+        assert_eq!(ChannelMask::ALL.without(ChannelMask::A), ChannelMask::RGB);
+        assert_eq!(ChannelMask::RGB.without(ChannelMask::SLOPE_MOMENTS), ChannelMask::RGB);
+    }
 }

@@ -7,8 +7,9 @@ use super::filter::{
 };
 use super::level::TexelLevel;
 use super::mip_chain::MipChain;
+use super::moments::{SlopeMoments, SlopeStats};
 use super::sat::SummedAreaTable;
-use super::{FilterKind, Texture};
+use super::{ChannelMask, FilterKind, Texture};
 use crate::footprint::UvFootprint;
 use glam::Vec4;
 use std::sync::Arc;
@@ -25,13 +26,17 @@ pub struct PreparedTexture {
     channels: u8,
     kind: FilterKind,
     filter: Box<dyn Filter>,
+    /// A normal map's slope moments (SAT filter, [`ChannelMask::SLOPE_MOMENTS`]).
+    moments: Option<SlopeMoments>,
 }
 
 impl PreparedTexture {
     /// Builds whatever `kind` needs for `texture`, and nothing else: a summed-area table
     /// of the channels the scene reads ([`Texture::channels_used`]) for
     /// [`FilterKind::Sat`] (which also serves magnification), a mip chain for
-    /// trilinear and EWA, an `f32` copy of the image for nearest and bilinear.
+    /// trilinear and EWA, an `f32` copy of the image for nearest and bilinear. A SAT
+    /// of a texture marked [`ChannelMask::SLOPE_MOMENTS`] gets its slope-moment tables
+    /// as well ([`SlopeMoments`]).
     pub fn new(texture: Arc<Texture>, kind: FilterKind) -> Self {
         let image = &texture.image;
         let (ws, wt) = (texture.sampler.wrap_s, texture.sampler.wrap_t);
@@ -49,7 +54,32 @@ impl PreparedTexture {
                 Box::new(SatFilter::new(sat, ws, wt))
             }
         };
-        Self { width: image.width, height: image.height, channels: image.channels, kind, filter }
+        let moments = (kind == FilterKind::Sat
+            && texture.channels_used.contains(ChannelMask::SLOPE_MOMENTS))
+        .then(|| SlopeMoments::new(image, ws, wt))
+        .flatten();
+        Self {
+            width: image.width,
+            height: image.height,
+            channels: image.channels,
+            kind,
+            filter,
+            moments,
+        }
+    }
+
+    /// The slope statistics of a normal map over `footprint` (LEAN mapping,
+    /// [`super::moments`]), when its moment tables were built; `cache` as in
+    /// [`PreparedTexture::sample_cached`] (the normal map's own lookup of the same
+    /// footprint leaves its boxes there).
+    pub fn slope_stats_cached(
+        &self,
+        footprint: &UvFootprint,
+        cache: &mut LookupCache,
+    ) -> Option<SlopeStats> {
+        let m = self.moments.as_ref()?;
+        let fp = TexelFootprint::from_uv(footprint, self.width, self.height);
+        Some(m.stats(&fp, cache))
     }
 
     /// The filtered RGBA value over `footprint` (channels expanded: 1 -> LLL1,
@@ -79,9 +109,9 @@ impl PreparedTexture {
         (self.width, self.height)
     }
 
-    /// Bytes of the filter's data structure per texel.
+    /// Bytes of the filter's data structure per texel (slope-moment tables included).
     pub fn bytes_per_texel(&self) -> f64 {
-        self.filter.bytes_per_texel()
+        self.filter.bytes_per_texel() + self.moments.as_ref().map_or(0.0, |m| m.bytes_per_texel())
     }
 }
 
