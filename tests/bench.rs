@@ -422,6 +422,10 @@ fn path_render_rows_measure_paths_with_their_bounces() {
     assert_eq!(names, [("nearest", "direct"), ("sat", "direct"), ("sat", "path")], "{rows:#?}");
     let (direct, path) = (&rows[1], &rows[2]);
     assert!(path.mbundles_per_s > 0.0 && path.mrays_per_s > 0.0, "{path:?}");
+    // Paths: none under the direct shader of the default rig (no sampled light); under
+    // `path` at least one bounce ray each, and fewer paths than rays.
+    assert_eq!(direct.mpaths_per_s, 0.0, "{direct:?}");
+    assert!(path.mpaths_per_s > 0.0 && path.mpaths_per_s < path.mrays_per_s, "{path:?}");
     // Sky samples and bounces: more rays per pixel than the direct shader's.
     assert!(path.rays_per_bundle > direct.rays_per_bundle + 0.5, "{direct:?} {path:?}");
     let table = Report::new("m".into(), "c".into(), vec![report]).table();

@@ -12,9 +12,10 @@
 //!
 //! Rows carry their integrator. Path-integrator rows (`--integrator path` at one sample
 //! per pixel, default depth, the default rig's sky becoming a sampled environment) are
-//! rendered with the default filter only ([`path_filter`]): there a "bundle" is one
-//! pixel's camera path, so `mbundles_per_s` is M paths/s and `mrays_per_s` counts
-//! camera, bounce and shadow rays.
+//! rendered with the default filter only ([`path_filter`]). `mpaths_per_s` counts the
+//! paths the tracer traced (one per shaded surface layer of a sample: a pixel, or each
+//! leaf and corner of a refined one; the batched tracer of
+//! [`crate::integrator::batch`]) and `mrays_per_s` camera, bounce and shadow rays.
 
 use super::backend::{BuiltAccel, EMBREE_C};
 use super::report::{Breakdown, RenderRow, Row};
@@ -199,6 +200,7 @@ impl RenderBench<'_> {
                     mrays_per_s: (stats.camera_rays + stats.shadow_rays) as f64 / secs / 1e6,
                     rays_per_bundle: (stats.camera_rays + stats.shadow_rays) as f64
                         / stats.bundles.max(1) as f64,
+                    mpaths_per_s: stats.paths as f64 / secs / 1e6,
                     runs: t.runs,
                     median_s: t.median,
                     spread: t.spread(),

@@ -67,6 +67,9 @@ pub struct RenderRow {
     pub mrays_per_s: f64,
     /// Rays traced per bundle (camera incl. refinement and bounces, + shadow).
     pub rays_per_bundle: f64,
+    /// Million paths traced per second (one per shaded surface layer of a sample, so
+    /// refined pixels count each leaf; 0 without sampled light).
+    pub mpaths_per_s: f64,
     /// Timed runs.
     pub runs: usize,
     /// Median seconds per render (tracing and shading; texture preparation excluded).
@@ -251,8 +254,8 @@ impl Report {
             if !s.render_rows.is_empty() {
                 let _ = writeln!(
                     out,
-                    "  render (default settings; path: Mbundle/s = M paths/s; shares of thread time from one profiled render)\n  {:<8} {:<9} {:<6} {:>3} {:>10} {:>7} {:>8} {:>10} {:>7} {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
-                    "backend", "filter", "integr", "thr", "Mbundle/s", "ray/px", "Mray/s", "median ms", "spread", "vs trace",
+                    "  render (default settings; Mpath/s: paths traced, one per shaded layer and leaf; Mray/s: camera + bounce + shadow; shares of thread time from one profiled render)\n  {:<8} {:<9} {:<6} {:>3} {:>10} {:>8} {:>7} {:>8} {:>10} {:>7} {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
+                    "backend", "filter", "integr", "thr", "Mbundle/s", "Mpath/s", "ray/px", "Mray/s", "median ms", "spread", "vs trace",
                     "trace", "footprint", "filter", "shade", "film", "other"
                 );
                 for r in &s.render_rows {
@@ -261,12 +264,13 @@ impl Report {
                     let pct = |v: f64| format!("{:.1}%", 100.0 * v);
                     let _ = writeln!(
                         out,
-                        "  {:<8} {:<9} {:<6} {:>3} {:>10.3} {:>7.2} {:>8.3} {:>10.2} {:>6.1}% {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
+                        "  {:<8} {:<9} {:<6} {:>3} {:>10.3} {:>8.3} {:>7.2} {:>8.3} {:>10.2} {:>6.1}% {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
                         r.backend,
                         r.filter,
                         r.integrator,
                         r.threads,
                         r.mbundles_per_s,
+                        r.mpaths_per_s,
                         r.rays_per_bundle,
                         r.mrays_per_s,
                         1e3 * r.median_s,

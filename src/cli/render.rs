@@ -15,14 +15,14 @@ use satrender::film::assemble::farm_tile;
 use satrender::film::exr::{write_exr, ExrCompression, ExrOptions};
 use satrender::film::preview::write_png;
 use satrender::film::{check_output_path, Aov};
-use satrender::integrator::{IntegratorKind, DEFAULT_MAX_DEPTH};
+use satrender::integrator::{IntegratorKind, DEFAULT_MAX_DEPTH, DEFAULT_PATH_BATCH};
 use satrender::raster::PixelRect;
 use satrender::render::{
     build_accel, thread_pool, AaMode, Backend, Background, RenderLimits, RenderSettings, Renderer,
     TraceMode, MAX_AA_DEPTH,
 };
 use satrender::scene::{self, LoadOptions, Mesh, Scene};
-use satrender::texture::FilterKind;
+use satrender::texture::{ChannelMask, FilterKind};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -183,6 +183,10 @@ pub struct RenderArgs {
     /// Most bounces of the path integrator.
     #[arg(long, default_value_t = DEFAULT_MAX_DEPTH, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub max_depth: u32,
+    /// Paths a worker advances together, their rays traced in sorted 16-wide packets
+    /// (the image does not depend on it; 1: one path at a time).
+    #[arg(long, default_value_t = DEFAULT_PATH_BATCH, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=65536))]
+    pub path_batch: usize,
     /// Shade non-metals as pure Lambertian reflectors of their base colour (reference
     /// mode for the white furnace and the Mitsuba cross-check; not glTF).
     #[arg(long)]
@@ -191,6 +195,10 @@ pub struct RenderArgs {
     /// comparing sampling strategies; noisier).
     #[arg(long)]
     pub no_env_sampling: bool,
+    /// Do not regularise paths: lobes after a bounce keep their roughness, so caustics
+    /// stay sharp and converge slowly (fireflies). See the README's "Lighting".
+    #[arg(long)]
+    pub no_regularize: bool,
     /// Bundle tracing strategy (same image either way).
     #[arg(long, value_enum, default_value_t = TraceMode::SharedCorners)]
     pub trace: TraceMode,
@@ -628,8 +636,10 @@ fn render_loaded(
         }),
         integrator: args.integrator,
         max_depth: args.max_depth,
+        path_batch: args.path_batch,
         lambertian_dielectrics: args.lambertian_dielectrics,
         env_sampling: !args.no_env_sampling,
+        regularize: !args.no_regularize,
         specular_aa: !args.no_specular_aa,
         // The film keeps AOVs only when some are written.
         aovs: !aovs.is_empty(),
@@ -657,7 +667,15 @@ fn render_loaded(
         let t_tex = Instant::now();
         // The textures move into the renderer: each decoded image is freed once its
         // table is built (the render reads only the prepared textures).
-        let textures = std::mem::take(&mut scene.textures);
+        let mut textures = std::mem::take(&mut scene.textures);
+        if !settings.specular_aa {
+            // Slope moments serve only LEAN's specular antialiasing: without it their
+            // tables (20 bytes per normal-map texel) are not built (textures still
+            // shared with a later frame keep their mask; they are built as before).
+            for t in textures.iter_mut().filter_map(std::sync::Arc::get_mut) {
+                t.channels_used = t.channels_used.without(ChannelMask::SLOPE_MOMENTS);
+            }
+        }
         let mut renderer = Renderer::with_textures(&scene, accel.as_ref(), filter, textures);
         renderer.set_environment(env.take(), settings.integrator);
         say(

@@ -10,9 +10,14 @@
 //! ([`cone`]) so textures seen after the first bounce are SAT-filtered too.
 //!
 //! Pieces: [`emitters`] (area lights by power), [`surface`] (a hit turned into a
-//! shading point with its cone footprint), [`path`] (the estimator).
+//! shading point with its cone footprint), [`regularize`] (no lobe after a bounce
+//! narrower than the path so far: caustic fireflies traded for a small bias),
+//! [`path`] (the estimator, step by step), [`batch`] (paths advanced together, their
+//! rays traced in sorted packets).
 
 // The estimator's parts: renderer internals (hidden from the docs).
+#[doc(hidden)]
+pub mod batch;
 #[doc(hidden)]
 pub mod cone;
 #[doc(hidden)]
@@ -20,8 +25,12 @@ pub mod emitters;
 #[doc(hidden)]
 pub mod path;
 #[doc(hidden)]
+pub mod regularize;
+#[doc(hidden)]
 pub mod surface;
 
+#[cfg(test)]
+mod batch_tests;
 #[cfg(test)]
 mod render_tests;
 #[cfg(test)]
@@ -29,6 +38,8 @@ mod transmission_tests;
 
 pub use emitters::Emitters;
 // The renderer's handles on the estimator (hidden from the docs).
+#[doc(hidden)]
+pub use batch::{PathBatch, PathRequest, DEFAULT_PATH_BATCH};
 #[doc(hidden)]
 pub use cone::RayCone;
 #[doc(hidden)]

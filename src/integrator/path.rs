@@ -23,6 +23,7 @@
 
 use super::cone::RayCone;
 use super::emitters::Emitters;
+use super::regularize;
 use super::surface::{coat_normal, evaluate_hit, material_of, ShadingPoint};
 use super::IntegratorKind;
 use crate::accel::Accel;
@@ -38,7 +39,7 @@ use crate::texture::PreparedTexture;
 use glam::Vec3;
 
 /// Most surfaces a ray passes (cut-outs, blends, culled back faces) before giving up.
-const MAX_LAYERS: usize = 16;
+pub(crate) const MAX_LAYERS: usize = 16;
 
 /// Most transmissions `direct` follows before the surface it lights (a glass
 /// sphere's two boundaries, twice).
@@ -83,11 +84,91 @@ pub struct Tracer<'a> {
     /// Shade non-metals as Lambertian with their base colour (the white-furnace and
     /// cross-check reference, not a glTF material; see [`super::surface::brdf_for`]).
     pub lambertian: bool,
+    /// Widen lobes after a bounce to the path's blur ([`super::regularize`]).
+    pub regularize: bool,
+    /// Most paths advanced together ([`super::batch`]); results do not depend on it
+    /// (1: one path at a time, the oracle of the batching tests).
+    pub batch: usize,
 }
 
 /// Offset scale for ray origins: a few float ulps at the point's magnitude.
 fn offset_scale(p: Vec3) -> f32 {
     2e-5 * (1.0 + p.abs().max_element())
+}
+
+/// A ray past a hit at `t` along the same line (relative offset).
+fn past(ray: &Ray, t: f32) -> Ray {
+    Ray { tnear: t + t.abs().max(1e-6) * 1e-5, ..*ray }
+}
+
+/// One shadow ray's share of a vertex's next-event estimate: `factor (pre V / div)`
+/// once its visibility `V` is known (the expression the estimate sums, in order).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowTerm {
+    /// `f L` (BRDF times incident radiance or irradiance).
+    pub factor: Vec3,
+    /// `cos theta` times the MIS weight (punctual lights: `cos theta`).
+    pub pre: f32,
+    /// The light sample's pdf (punctual lights: 1).
+    pub div: f32,
+}
+
+impl ShadowTerm {
+    /// The contribution with visibility `vis`.
+    pub fn value(&self, vis: f32) -> Vec3 {
+        self.factor * (self.pre * vis / self.div)
+    }
+}
+
+/// What a shadow ray's hit decides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShadowStep {
+    /// The visibility is known.
+    Done(f32),
+    /// The ray passed a cut-out or blend: trace this continuation.
+    Continue(Ray),
+}
+
+/// What a bounce ray's hit decides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BounceStep {
+    /// The ray passed a surface (cut-out, blend drawn absent, culled face): trace this.
+    Continue(Ray),
+    /// The path continues from the hit (a new vertex).
+    Vertex,
+    /// The path is finished.
+    Finished,
+}
+
+/// A BSDF sample in flight: its direction, pdf, the throughput and cone after it.
+#[derive(Clone, Copy, Debug)]
+struct Bounce {
+    l: Vec3,
+    pdf: f32,
+    below: bool,
+    beta: Vec3,
+    cone: RayCone,
+    /// Surfaces the ray has met so far (each traced once).
+    layers: u32,
+}
+
+/// One path between the steps of [`Tracer`]: its vertex, throughput, sum, sampler.
+#[derive(Clone, Copy, Debug)]
+pub struct PathState {
+    x: ShadingPoint,
+    v: Vec3,
+    cone: RayCone,
+    /// The path's own sample sequence (draws happen in path order, whatever the batch).
+    pub sampler: PixelSampler,
+    beta: Vec3,
+    /// Radiance gathered so far.
+    pub sum: Vec3,
+    depth: u32,
+    free_transmissions: u32,
+    bounce: Option<Bounce>,
+    /// The path's blur: the GGX alpha no later lobe is narrower than
+    /// ([`super::regularize`]).
+    blur: f32,
 }
 
 impl Tracer<'_> {
@@ -102,61 +183,35 @@ impl Tracer<'_> {
         self.env.map_or(0.0, |e| e.pdf(d))
     }
 
-    /// Fraction of light passing from `org` along unit `dir` over `(0, tfar)`: cut-outs
-    /// pass, blends let `1 - alpha` through, everything else blocks.
-    fn visibility(&self, org: Vec3, dir: Vec3, tfar: f32, c: &mut PathCounters) -> f32 {
-        if !self.shadows {
-            return 1.0;
+    /// A path leaving surface point `x` towards unit `v`, with `cone` the ray cone
+    /// arriving at it and `sampler` positioned at the path's first dimension.
+    pub fn start(
+        &self,
+        x: ShadingPoint,
+        v: Vec3,
+        cone: RayCone,
+        sampler: PixelSampler,
+    ) -> PathState {
+        PathState {
+            x,
+            v,
+            cone,
+            sampler,
+            beta: Vec3::ONE,
+            sum: Vec3::ZERO,
+            depth: 0,
+            free_transmissions: 0,
+            bounce: None,
+            blur: 0.0,
         }
-        let mut ray = Ray::segment(org, dir, 0.0, tfar);
-        c.shadow_rays += 1;
-        if !self.has_alpha {
-            return if self.accel.occluded(&ray) { 0.0 } else { 1.0 };
-        }
-        let mut trans = 1.0;
-        for _ in 0..MAX_LAYERS {
-            let Some(hit) = self.accel.intersect(&ray) else { return trans };
-            let Some((mesh, m)) = material_of(self.scene, self.default_material, hit.inst_id)
-            else {
-                return 0.0;
-            };
-            if m.alpha_mode == AlphaMode::Opaque {
-                return 0.0;
-            }
-            let Some(sp) = interpolate(&mesh, &hit) else { return 0.0 };
-            let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
-            let mut a = m.base_color_factor.w * sp.color.w;
-            if let Some(t) = &m.base_color_texture {
-                if let (Some(fp), Some(tex)) =
-                    (fps.get(t.tex_coord).copied().flatten(), self.textures.get(t.texture))
-                {
-                    a *= tex.sample(&fp.transformed(&t.transform)).w;
-                }
-            }
-            let cover = match m.alpha_mode {
-                AlphaMode::Mask => f32::from(u8::from(a >= m.alpha_cutoff)),
-                _ => a.clamp(0.0, 1.0),
-            };
-            trans *= 1.0 - cover;
-            if trans < 1e-3 {
-                return 0.0;
-            }
-            ray.tnear = hit.t + hit.t.abs().max(1e-6) * 1e-5;
-            c.shadow_rays += 1;
-        }
-        0.0
     }
 
-    /// Next-event estimation at `x` seen from `v`: punctual lights, one environment
-    /// sample and one emitter sample, each MIS-weighted against the BSDF.
-    fn direct(
-        &self,
-        x: &ShadingPoint,
-        v: Vec3,
-        s: &mut PixelSampler,
-        c: &mut PathCounters,
-    ) -> Vec3 {
-        let mut sum = Vec3::ZERO;
+    /// Step 1 at a vertex, next-event estimation: punctual lights, one environment
+    /// sample and one emitter sample, each MIS-weighted against the BSDF. Calls
+    /// `shadow(ray, term)` for every light sample that needs a visibility, in the order
+    /// the estimate sums them.
+    pub fn next_event(&self, p: &mut PathState, mut shadow: impl FnMut(Ray, ShadowTerm)) {
+        let (x, v, s) = (&p.x, p.v, &mut p.sampler);
         let eps = offset_scale(x.position);
         let org = x.position + x.ng * eps;
         for light in self.lights {
@@ -172,7 +227,8 @@ impl Tracer<'_> {
             }
             let tfar =
                 if inc.distance.is_finite() { inc.distance * (1.0 - 1e-4) } else { f32::INFINITY };
-            sum += f * inc.irradiance * (n_l * self.visibility(org, l, tfar, c));
+            let term = ShadowTerm { factor: f * inc.irradiance, pre: n_l, div: 1.0 };
+            shadow(Ray::segment(org, l, 0.0, tfar), term);
         }
         if let Some(env) = self.env.filter(|_| self.env_sampling) {
             let r = s.next_2d();
@@ -183,8 +239,9 @@ impl Tracer<'_> {
                     let f = x.brdf.eval(x.n, v, l);
                     if f != Vec3::ZERO {
                         let w = self.mis(es.pdf, x.brdf.pdf(x.n, v, l));
-                        let vis = self.visibility(org, l, f32::INFINITY, c);
-                        sum += f * es.radiance * (n_l * w * vis / es.pdf);
+                        let term =
+                            ShadowTerm { factor: f * es.radiance, pre: n_l * w, div: es.pdf };
+                        shadow(Ray::segment(org, l, 0.0, f32::INFINITY), term);
                     }
                 }
             }
@@ -205,13 +262,164 @@ impl Tracer<'_> {
                         let pdf = e.pdf_area * dist2 / cos_l.abs();
                         let f = x.brdf.eval(x.n, v, l);
                         let w = self.mis(pdf, x.brdf.pdf(x.n, v, l));
-                        let vis = self.visibility(org, l, dist * (1.0 - 1e-3), c);
-                        sum += f * le * (n_l * w * vis / pdf);
+                        let term = ShadowTerm { factor: f * le, pre: n_l * w, div: pdf };
+                        shadow(Ray::segment(org, l, 0.0, dist * (1.0 - 1e-3)), term);
                     }
                 }
             }
         }
-        sum
+    }
+
+    /// Whether shadow rays must look at what they hit (cut-outs and blends pass
+    /// light); false: any hit blocks, so an occlusion query answers.
+    pub fn shadows_see_surfaces(&self) -> bool {
+        self.has_alpha
+    }
+
+    /// A shadow ray `ray` (visibility `trans` so far) met `hit`: cut-outs pass, blends
+    /// let `1 - alpha` through (into `trans`), everything else blocks.
+    pub fn shadow_hit(&self, ray: &Ray, hit: Option<Hit>, trans: &mut f32) -> ShadowStep {
+        let Some(hit) = hit else { return ShadowStep::Done(*trans) };
+        let Some((mesh, m)) = material_of(self.scene, self.default_material, hit.inst_id) else {
+            return ShadowStep::Done(0.0);
+        };
+        if m.alpha_mode == AlphaMode::Opaque {
+            return ShadowStep::Done(0.0);
+        }
+        let Some(sp) = interpolate(&mesh, &hit) else { return ShadowStep::Done(0.0) };
+        let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
+        let mut a = m.base_color_factor.w * sp.color.w;
+        if let Some(t) = &m.base_color_texture {
+            if let (Some(fp), Some(tex)) =
+                (fps.get(t.tex_coord).copied().flatten(), self.textures.get(t.texture))
+            {
+                a *= tex.sample(&fp.transformed(&t.transform)).w;
+            }
+        }
+        let cover = match m.alpha_mode {
+            AlphaMode::Mask => f32::from(u8::from(a >= m.alpha_cutoff)),
+            _ => a.clamp(0.0, 1.0),
+        };
+        *trans *= 1.0 - cover;
+        if *trans < 1e-3 {
+            return ShadowStep::Done(0.0);
+        }
+        ShadowStep::Continue(past(ray, hit.t))
+    }
+
+    /// Step 2 at a vertex: a BSDF sample. Returns the bounce ray, or `None` when the
+    /// path ends once its shadow rays are in.
+    pub fn sample_bounce(&self, p: &mut PathState) -> Option<Ray> {
+        p.bounce = None;
+        let x = &p.x;
+        let lobe = p.sampler.next_2d();
+        let r = p.sampler.next_2d();
+        let bs = x.brdf.sample(x.n, p.v, lobe.x, r)?;
+        // Transmitted (below the shading normal): the geometric side must agree.
+        let below = x.n.dot(bs.l) < 0.0;
+        let g_l = x.ng.dot(bs.l);
+        if g_l == 0.0 || (g_l < 0.0) != below {
+            return None;
+        }
+        let beta = p.beta * bs.weight;
+        if beta.max_element() <= 0.0 {
+            return None;
+        }
+        p.blur = regularize::accumulate(p.blur, bs.pdf);
+        let cone = p.cone.scatter(x.curvature, x.brdf.alpha);
+        let side = if below { -x.ng } else { x.ng };
+        let org = x.position + side * offset_scale(x.position);
+        p.bounce = Some(Bounce { l: bs.l, pdf: bs.pdf, below, beta, cone, layers: 0 });
+        Some(Ray::new(org, bs.l))
+    }
+
+    /// Step 3 at a vertex: the next-event estimate `direct` (the shadow terms summed in
+    /// order) joins the sum with the throughput that reached the vertex; the BSDF
+    /// sample's throughput takes over.
+    pub fn add_direct(&self, p: &mut PathState, direct: Vec3) {
+        p.sum += p.beta * direct;
+        if let Some(b) = &p.bounce {
+            p.beta = b.beta;
+        }
+    }
+
+    /// Step 4: the bounce ray `ray` of the BSDF sample met `hit` (`None`: nothing).
+    pub fn bounce_hit(&self, p: &mut PathState, ray: &Ray, hit: Option<Hit>) -> BounceStep {
+        let Some(mut b) = p.bounce else { return BounceStep::Finished };
+        b.layers += 1;
+        p.bounce = Some(b);
+        let mut next = None;
+        if let Some(hit) = hit {
+            let at = b.cone.travel(hit.t);
+            match evaluate_hit(self.scene, self.default_material, self.textures, &hit, b.l, at) {
+                Some(eh) if !eh.passes(|| p.sampler.next_1d()) => next = Some((hit, eh, at)),
+                // Passed: trace on, up to MAX_LAYERS surfaces, then treat it as escaped.
+                _ if (b.layers as usize) < MAX_LAYERS => {
+                    return BounceStep::Continue(past(ray, hit.t))
+                }
+                _ => {}
+            }
+        }
+        // The segment inside a volume is attenuated (Beer-Lambert) over its length.
+        let inside = p.x.interior.filter(|i| i.contains(b.l));
+        // MIS weight of a light this sample finds: next-event estimation covers only
+        // the viewer's side, so a transmitted direction is found by this sample alone.
+        let weight = |p_light: f32| if b.below { 1.0 } else { self.mis(b.pdf, p_light) };
+        let Some((hit, eh, at)) = next else {
+            if let Some(env) = self.env {
+                if let Some(i) = inside {
+                    p.beta *= i.transmittance(f32::INFINITY);
+                }
+                p.sum += p.beta * env.radiance(b.l) * weight(self.env_pdf(b.l));
+            }
+            return BounceStep::Finished;
+        };
+        if let Some(i) = inside {
+            p.beta *= i.transmittance(hit.t);
+        }
+        let le = eh.emission(b.l);
+        if le != Vec3::ZERO {
+            let cos_l = eh.sp.ng.dot(-b.l).abs();
+            let p_area = self.emitters.pdf_area(hit.inst_id, hit.prim_id);
+            let p_light = if cos_l > 1e-6 { p_area * hit.t * hit.t / cos_l } else { 0.0 };
+            p.sum += p.beta * le * weight(p_light);
+        }
+        let max_depth = match self.kind {
+            IntegratorKind::Direct => 1,
+            IntegratorKind::Path => self.max_depth.max(1),
+        };
+        // `direct` sees through transmissive surfaces: a transmission does not
+        // count as its one bounce (up to MAX_DIRECT_TRANSMISSIONS of them).
+        if b.below
+            && self.kind == IntegratorKind::Direct
+            && p.free_transmissions < MAX_DIRECT_TRANSMISSIONS
+        {
+            p.free_transmissions += 1;
+        } else {
+            p.depth += 1;
+            if p.depth >= max_depth {
+                return BounceStep::Finished;
+            }
+            if p.depth >= 3 {
+                let q = p.beta.max_element().min(0.95);
+                if p.sampler.next_1d() >= q {
+                    return BounceStep::Finished;
+                }
+                p.beta /= q;
+            }
+        }
+        if p.beta.max_element() <= 0.0 {
+            return BounceStep::Finished;
+        }
+        let mut eh = eh;
+        if self.regularize {
+            regularize::widen(&mut eh.params, p.blur);
+        }
+        p.x = eh.shading_point(b.l, self.lambertian);
+        p.v = -b.l;
+        p.cone = at;
+        p.bounce = None;
+        BounceStep::Vertex
     }
 
     /// Emitted radiance of triangle `prim` of instance `inst` at barycentrics `bary`
@@ -241,117 +449,6 @@ impl Tracer<'_> {
             Some(self.textures.get(t.texture)?.sample(&fp.transformed(&t.transform)))
         });
         coated_emission(&params, coat_normal(&sp, m, &params, toward, front), toward)
-    }
-
-    /// Light reflected towards unit `v` by the surface point `x` (its own emission
-    /// excluded), with `cone` the ray cone arriving at it.
-    pub fn reflected(
-        &self,
-        x: &ShadingPoint,
-        v: Vec3,
-        cone: RayCone,
-        s: &mut PixelSampler,
-        c: &mut PathCounters,
-    ) -> Vec3 {
-        let max_depth = match self.kind {
-            IntegratorKind::Direct => 1,
-            IntegratorKind::Path => self.max_depth.max(1),
-        };
-        let mut sum = Vec3::ZERO;
-        let mut beta = Vec3::ONE;
-        let mut x = *x;
-        let mut v = v;
-        let mut cone = cone;
-        let (mut depth, mut free_transmissions) = (0u32, 0u32);
-        loop {
-            sum += beta * self.direct(&x, v, s, c);
-            let lobe = s.next_2d();
-            let r = s.next_2d();
-            let Some(bs) = x.brdf.sample(x.n, v, lobe.x, r) else { break };
-            // Transmitted (below the shading normal): the geometric side must agree.
-            let below = x.n.dot(bs.l) < 0.0;
-            let g_l = x.ng.dot(bs.l);
-            if g_l == 0.0 || (g_l < 0.0) != below {
-                break;
-            }
-            beta *= bs.weight;
-            if beta.max_element() <= 0.0 {
-                break;
-            }
-            cone = cone.scatter(x.curvature, x.brdf.alpha);
-            let side = if below { -x.ng } else { x.ng };
-            let org = x.position + side * offset_scale(x.position);
-            let mut ray = Ray::new(org, bs.l);
-            let mut next = None;
-            for _ in 0..MAX_LAYERS {
-                c.bounce_rays += 1;
-                let Some(hit) = self.accel.intersect(&ray) else { break };
-                let at = cone.travel(hit.t);
-                let Some(eh) =
-                    evaluate_hit(self.scene, self.default_material, self.textures, &hit, bs.l, at)
-                else {
-                    ray.tnear = hit.t + hit.t.abs().max(1e-6) * 1e-5;
-                    continue;
-                };
-                if eh.passes(|| s.next_1d()) {
-                    ray.tnear = hit.t + hit.t.abs().max(1e-6) * 1e-5;
-                    continue;
-                }
-                next = Some((hit, eh, at));
-                break;
-            }
-            // The segment inside a volume is attenuated (Beer-Lambert) over its length.
-            let inside = x.interior.filter(|i| i.contains(bs.l));
-            // MIS weight of a light this sample finds: next-event estimation covers only
-            // the viewer's side, so a transmitted direction is found by this sample alone.
-            let weight = |p_light: f32| if below { 1.0 } else { self.mis(bs.pdf, p_light) };
-            let Some((hit, eh, at)) = next else {
-                if let Some(env) = self.env {
-                    if let Some(i) = inside {
-                        beta *= i.transmittance(f32::INFINITY);
-                    }
-                    sum += beta * env.radiance(bs.l) * weight(self.env_pdf(bs.l));
-                }
-                break;
-            };
-            if let Some(i) = inside {
-                beta *= i.transmittance(hit.t);
-            }
-            let le = eh.emission(bs.l);
-            if le != Vec3::ZERO {
-                let cos_l = eh.sp.ng.dot(-bs.l).abs();
-                let p_area = self.emitters.pdf_area(hit.inst_id, hit.prim_id);
-                let p_light = if cos_l > 1e-6 { p_area * hit.t * hit.t / cos_l } else { 0.0 };
-                sum += beta * le * weight(p_light);
-            }
-            // `direct` sees through transmissive surfaces: a transmission does not
-            // count as its one bounce (up to MAX_DIRECT_TRANSMISSIONS of them).
-            if below
-                && self.kind == IntegratorKind::Direct
-                && free_transmissions < MAX_DIRECT_TRANSMISSIONS
-            {
-                free_transmissions += 1;
-            } else {
-                depth += 1;
-                if depth >= max_depth {
-                    break;
-                }
-                if depth >= 3 {
-                    let q = beta.max_element().min(0.95);
-                    if s.next_1d() >= q {
-                        break;
-                    }
-                    beta /= q;
-                }
-            }
-            if beta.max_element() <= 0.0 {
-                break;
-            }
-            x = eh.shading_point(bs.l, self.lambertian);
-            v = -bs.l;
-            cone = at;
-        }
-        sum
     }
 }
 
@@ -417,6 +514,11 @@ pub(crate) mod tests {
     /// Mean and largest pixel of a sphere of `material` in a uniform radiance-1
     /// environment.
     fn furnace_with(material: Material, lambertian: bool) -> (f32, f32) {
+        furnace_run(material, lambertian, true)
+    }
+
+    /// [`furnace_with`], with path regularisation on or off.
+    fn furnace_run(material: Material, lambertian: bool, regularize: bool) -> (f32, f32) {
         let mut scene = Scene::default();
         let (metallic, roughness) = (material.metallic_factor, material.roughness_factor);
         scene.materials.push(material);
@@ -438,10 +540,13 @@ pub(crate) mod tests {
             has_alpha: false,
             default_material: &default_material,
             env_sampling: true,
+            regularize,
             lambertian,
+            batch: super::super::DEFAULT_PATH_BATCH,
         };
-        let mut c = PathCounters::default();
-        let (mut sum, mut n, mut max) = (0.0f64, 0u32, 0.0f32);
+        // Every pixel's 64 paths queued, traced together, then averaged.
+        let mut batch = super::super::PathBatch::default();
+        let mut pixels = Vec::new();
         let eye = Vec3::new(0.0, 0.0, 4.0);
         for py in 0..12u32 {
             for px in 0..12u32 {
@@ -452,18 +557,25 @@ pub(crate) mod tests {
                 let eh = evaluate_hit(&scene, &default_material, &[], &hit, dir, cone).unwrap();
                 let x = eh.shading_point(dir, lambertian);
                 let mut s = PixelSampler::new(1, px, py);
-                let mut pixel = 0.0;
+                pixels.push(batch.len());
                 for i in 0..64 {
                     s.start(i);
-                    pixel += tracer
-                        .reflected(&x, -dir, cone, &mut s, &mut c)
-                        .dot(Vec3::splat(1.0 / 3.0));
+                    let sampler = Some(s);
+                    batch.push(super::super::PathRequest { x, v: -dir, cone, sampler });
                 }
-                pixel /= 64.0;
-                max = max.max(pixel);
-                sum += f64::from(pixel);
-                n += 1;
             }
+        }
+        let c = batch.run(&tracer);
+        let (mut sum, mut n, mut max) = (0.0f64, 0u32, 0.0f32);
+        for &first in &pixels {
+            let mut pixel = 0.0;
+            for i in first..first + 64 {
+                pixel += batch.result(i).dot(Vec3::splat(1.0 / 3.0));
+            }
+            pixel /= 64.0;
+            max = max.max(pixel);
+            sum += f64::from(pixel);
+            n += 1;
         }
         assert!(n > 80 && c.bounce_rays > 0 && c.shadow_rays > 0);
         let mean = (sum / f64::from(n)) as f32;
@@ -543,10 +655,19 @@ pub(crate) mod tests {
                 volume: vol,
                 ..Material::default()
             };
-            let (mean, max) = furnace_with(material, false);
-            eprintln!("transmissive furnace {name}: mean {mean}, max {max} (rough metal {metal})");
+            // The energy accounting above holds for the plain estimator; regularisation
+            // widens the far wall's lobe to the first crossing's blur (at most alpha
+            // 0.5), which loses a little more and must not gain either.
+            let (mean, max) = furnace_run(material.clone(), false, false);
+            let (reg, reg_max) = furnace_run(material, false, true);
+            eprintln!(
+                "transmissive furnace {name}: mean {mean}, max {max}, regularised {reg} / \
+                 {reg_max} (rough metal {metal})"
+            );
             assert!((lo..=1.01).contains(&mean), "{name}: {mean} (lower bound {lo})");
             assert!(max < max_px, "{name}: {max}");
+            assert!((mean - 0.06..=1.01).contains(&reg), "{name}: regularised {reg}");
+            assert!(reg_max < max_px, "{name}: regularised {reg_max}");
         }
     }
 

@@ -70,14 +70,7 @@ fn patch_at_plus_x_is_seen_looking_along_plus_x_and_in_a_mirror() {
 
     // A mirror sphere seen along -Z from (0, 0, 4): +X is reflected where the normal
     // bisects the view and +X, n = (1, 0, 1) / sqrt 2, right of centre.
-    let mut scene = Scene::default();
-    scene.materials.push(Material {
-        base_color_factor: Vec4::ONE,
-        metallic_factor: 1.0,
-        roughness_factor: 0.0,
-        ..Material::default()
-    });
-    scene.meshes.push(uv_sphere(Vec3::ZERO, 1.0, 64, 128, 0));
+    let scene = mirror_sphere(64, 128);
     let (n, tan) = (65u32, 0.3f32);
     let cam = Camera::new(
         CameraModel::Perspective { tan_half_fov_y: tan },
@@ -176,4 +169,111 @@ fn white_furnace_image_and_exact_background() {
             assert!((0.90..=1.02).contains(&mean), "{mean}");
         }
     }
+}
+
+/// A perfect mirror (white metal, roughness 0) unit sphere at the origin, material 0.
+fn mirror_sphere(stacks: u32, slices: u32) -> Scene {
+    let mut scene = Scene::default();
+    scene.materials.push(Material {
+        base_color_factor: Vec4::ONE,
+        metallic_factor: 1.0,
+        roughness_factor: 0.0,
+        ..Material::default()
+    });
+    scene.meshes.push(uv_sphere(Vec3::ZERO, 1.0, stacks, slices, 0));
+    scene
+}
+
+/// A diffuse floor (y = -1) under a mirror sphere, lit by the bright +X patch: the
+/// floor's caustic (floor -> sphere -> patch) is found only by BSDF samples.
+fn caustic_scene() -> Scene {
+    let mut scene = mirror_sphere(32, 64);
+    scene.materials.push(Material {
+        base_color_factor: Vec4::new(0.8, 0.8, 0.8, 1.0),
+        metallic_factor: 0.0,
+        roughness_factor: 1.0,
+        ..Material::default()
+    });
+    let s = 6.0;
+    scene.meshes.push(crate::scene::Mesh {
+        name: "floor".into(),
+        positions: vec![
+            Vec3::new(-s, -1.0, -s),
+            Vec3::new(s, -1.0, -s),
+            Vec3::new(s, -1.0, s),
+            Vec3::new(-s, -1.0, s),
+        ],
+        normals: vec![Vec3::Y; 4],
+        indices: vec![[0, 2, 1], [0, 3, 2]],
+        material: 1,
+        ..crate::scene::Mesh::default()
+    });
+    scene
+}
+
+#[test]
+fn regularisation_tames_caustics_and_leaves_the_camera_view_alone() {
+    // A camera above and in front, looking down at the sphere and the floor.
+    let cam = Camera::new(
+        CameraModel::Perspective { tan_half_fov_y: 0.6 },
+        Mat4::from_translation(Vec3::new(0.0, 3.0, 5.0)) * Mat4::from_rotation_x(-0.61),
+        24,
+        24,
+        0.01,
+        f32::INFINITY,
+    );
+    let settings = |regularize: bool, seed: u64, spp: u32| RenderSettings {
+        spp,
+        seed,
+        integrator: IntegratorKind::Path,
+        background: Background::Env,
+        regularize,
+        ..RenderSettings::default()
+    };
+    // The sphere alone: every path is camera -> sphere -> sky, nothing after a bounce
+    // to widen, so the image is bit-identical either way.
+    let mut alone = caustic_scene();
+    alone.meshes.truncate(1);
+    let on = render(&alone, &cam, patch_env(), &settings(true, 3, 4));
+    let off = render(&alone, &cam, patch_env(), &settings(false, 3, 4));
+    assert_eq!(on, off);
+
+    // Pixels that do not see the sphere (its coverage is 0 with a transparent sky).
+    let cover = render(
+        &alone,
+        &cam,
+        patch_env(),
+        &RenderSettings { background: Background::Transparent, ..settings(true, 3, 1) },
+    );
+    let floor: Vec<usize> = (0..cover.len()).filter(|&k| cover[k].w == 0.0).collect();
+    assert!(floor.len() > 200, "{}", floor.len());
+    // On those floor pixels: at 4 spp (6 seeds pooled, i.e. 24 samples per pixel) the
+    // regularised estimate is already close to where it converges, the plain one
+    // misses the caustic's rare samples and is far from its own limit; the price is a
+    // bias on the caustic (measured -10% of the floor's light in this extreme case: a
+    // perfect mirror turned into a rough one after the diffuse floor).
+    let scene = caustic_scene();
+    let floor_total = |img: &[Vec4]| floor.iter().map(|&k| f64::from(img[k].x)).sum::<f64>();
+    let low = |regularize: bool| {
+        (0..6)
+            .map(|seed| {
+                floor_total(&render(&scene, &cam, patch_env(), &settings(regularize, seed, 4)))
+            })
+            .sum::<f64>()
+            / 6.0
+    };
+    let limit = |regularize: bool| {
+        floor_total(&render(&scene, &cam, patch_env(), &settings(regularize, 99, 256)))
+    };
+    let (low_off, lim_off) = (low(false), limit(false));
+    let (low_on, lim_on) = (low(true), limit(true));
+    let (err_off, err_on) = ((low_off / lim_off - 1.0).abs(), (low_on / lim_on - 1.0).abs());
+    eprintln!(
+        "floor light: plain 4 spp {low_off:.2} vs 256 spp {lim_off:.2}, \
+         regularised {low_on:.2} vs {lim_on:.2}"
+    );
+    // Measured: regularised 7% off its limit, plain 38%; bias -10%.
+    assert!(err_on < 0.1, "regularised 4 spp off its limit by {err_on}");
+    assert!(err_on < err_off / 3.0, "{err_on} vs {err_off}");
+    assert!((lim_on / lim_off - 1.0).abs() < 0.15, "bias {lim_on} vs {lim_off}");
 }

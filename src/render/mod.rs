@@ -11,6 +11,8 @@ pub mod background;
 #[doc(hidden)] // Also used by `bench`, and by tests/bench.rs.
 pub mod layout;
 pub mod limits;
+#[doc(hidden)]
+pub mod pending;
 pub mod profile;
 #[doc(hidden)]
 pub mod refine;
@@ -41,9 +43,11 @@ use crate::scene::{AlphaMode, Material, Scene};
 use crate::shading::Lighting;
 use crate::texture::{FilterKind, PreparedTexture};
 use glam::Vec3;
+use pending::{PendingSample, PendingSamples};
 use rayon::prelude::*;
 use refine::Refiner;
 use shade::{SampleValue, ShadeContext, ShadeCounters};
+use std::cell::RefCell;
 use std::sync::Mutex;
 use std::time::Instant;
 use trace::TracedTile;
@@ -115,9 +119,15 @@ pub struct RenderSettings {
     pub lambertian_dielectrics: bool,
     /// Importance-sample the environment (with MIS); false: BSDF sampling only.
     pub env_sampling: bool,
+    /// Path regularisation ([`crate::integrator::regularize`]): lobes after a bounce
+    /// are no narrower than the path so far.
+    pub regularize: bool,
     /// Keep the AOVs in the film (false: the beauty only, 16 instead of 64 bytes a
     /// pixel; what `satrender render` does when it writes no AOV).
     pub aovs: bool,
+    /// Paths advanced together per worker ([`crate::integrator::batch`]); results do
+    /// not depend on it (1: one path at a time).
+    pub path_batch: usize,
     /// Tile edge in pixels.
     pub tile_size: u32,
     /// Worker threads (`None`: one per core).
@@ -141,7 +151,9 @@ impl Default for RenderSettings {
             max_depth: crate::integrator::DEFAULT_MAX_DEPTH,
             lambertian_dielectrics: false,
             env_sampling: true,
+            regularize: true,
             aovs: true,
+            path_batch: crate::integrator::DEFAULT_PATH_BATCH,
             tile_size: 16,
             threads: None,
             limits: RenderLimits::default(),
@@ -175,6 +187,9 @@ pub struct RenderStats {
     pub shadow_rays: u64,
     /// Samples whose radiance was NaN or infinite (replaced by zero).
     pub nonfinite: u64,
+    /// Paths the tracer traced (one per shaded surface layer of a sample; 0 without
+    /// sampled light).
+    pub paths: u64,
     /// Time per stage, summed over threads (zero unless [`Renderer::set_profiling`]).
     pub times: StageTimes,
 }
@@ -183,6 +198,11 @@ impl RenderStats {
     /// Bundles per second.
     pub fn bundles_per_second(&self) -> f64 {
         self.bundles as f64 / self.seconds.max(1e-9)
+    }
+
+    /// Paths per second.
+    pub fn paths_per_second(&self) -> f64 {
+        self.paths as f64 / self.seconds.max(1e-12)
     }
 
     /// All rays (camera + shadow) per second.
@@ -335,7 +355,9 @@ impl<'a> Renderer<'a> {
             has_alpha,
             default_material: &self.default_material,
             env_sampling: settings.env_sampling,
+            regularize: settings.regularize,
             lambertian: settings.lambertian_dielectrics,
+            batch: settings.path_batch,
         });
         let shadows_see_surfaces = self
             .scene
@@ -379,8 +401,9 @@ impl<'a> Renderer<'a> {
             RenderStats::default(),
         ));
         tiles.par_iter().for_each(|&rect| {
-            let (pixels, mut totals) =
-                render_tile(&ctx, camera, rect, layout, settings, centres_only);
+            let (pixels, mut totals) = with_tile_samples(|b| {
+                render_tile(&ctx, camera, rect, layout, settings, centres_only, b)
+            });
             {
                 let clock = profile::start(ctx.profile);
                 let mut guard = shared.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
@@ -403,6 +426,7 @@ impl<'a> Renderer<'a> {
                 stats.probe_shadow_rays += totals.probe_shadow_rays;
                 stats.shadow_rays += totals.counters.shadow_rays;
                 stats.nonfinite += totals.nonfinite;
+                stats.paths += totals.paths;
                 profile::lap(clock, &mut totals.counters.times.film_ns);
                 stats.times.add(&totals.counters.times);
             }
@@ -427,9 +451,70 @@ struct TileTotals {
     edge_reasons: [u64; 6],
     counters: ShadeCounters,
     nonfinite: u64,
+    paths: u64,
 }
 
-/// Renders one tile: its pixels in row order and its counters.
+/// A worker's buffers for a tile's samples, reused from tile to tile.
+#[derive(Default)]
+struct TileSamples {
+    /// The samples' terms and paths.
+    pending: PendingSamples,
+    /// Every sample of the tile with its weight, pixel by pixel.
+    samples: Vec<(PendingSample, f32)>,
+    /// Per pixel (row order): its first sample, sample count and bundle count.
+    pixels: Vec<(usize, usize, u32)>,
+    /// One pixel's resolved samples.
+    values: Vec<(SampleValue, f32)>,
+}
+
+impl TileSamples {
+    fn clear(&mut self) {
+        self.pending.clear();
+        self.samples.clear();
+        self.pixels.clear();
+    }
+
+    /// Ends a pixel whose samples are the last `n` pushed, from `bundles` bundles.
+    fn end_pixel(&mut self, n: usize, bundles: u32) {
+        self.pixels.push((self.samples.len() - n, n, bundles));
+    }
+}
+
+thread_local! {
+    /// Each render worker's tile sample buffers.
+    static TILE_SAMPLES: RefCell<TileSamples> = RefCell::new(TileSamples::default());
+}
+
+/// Runs `f` with this worker's tile buffers (a fresh set if they are in use further
+/// up the stack, which rendering never does today).
+fn with_tile_samples<R>(f: impl FnOnce(&mut TileSamples) -> R) -> R {
+    with_worker_buffer(&TILE_SAMPLES, f)
+}
+
+/// Runs `f` with the worker-thread buffer in `key`, or with a fresh default one when
+/// it is already borrowed further up the stack (nested use must not panic). The one
+/// mechanism behind the per-worker buffers that rendering reuses from call to call.
+pub(crate) fn with_worker_buffer<T: Default, R>(
+    key: &'static std::thread::LocalKey<RefCell<T>>,
+    f: impl FnOnce(&mut T) -> R,
+) -> R {
+    key.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut b) => f(&mut b),
+        Err(_) => f(&mut T::default()),
+    })
+}
+
+/// Most samples a supersampled tile shades (queueing their paths) before it traces
+/// them and resolves its pixels so far: 4096 keeps a worker's buffers at a few MB
+/// whatever `--spp` is (holding a whole 16x16 tile at 1024 spp took ~64 MB per worker),
+/// while a batch still holds many more paths than the tracer's packets need. Results
+/// do not depend on it (paths are independent of their batch).
+const FLUSH_SAMPLES: usize = 4096;
+
+/// Renders one tile with the worker's buffers `b`: its pixels in row order and its
+/// counters. Every sample of the tile is shaded first (its paths queued), then the
+/// tile's paths are traced together ([`crate::integrator::batch`]), then the pixels
+/// are resolved; supersampled tiles do so every [`FLUSH_SAMPLES`] samples.
 fn render_tile(
     ctx: &ShadeContext<'_>,
     camera: &Camera,
@@ -437,9 +522,11 @@ fn render_tile(
     layout: SampleLayout,
     settings: &RenderSettings,
     centres_only: bool,
+    b: &mut TileSamples,
 ) -> (Vec<FilmPixel>, TileTotals) {
     let mut totals = TileTotals::default();
     let mut out = Vec::with_capacity(rect.area() as usize);
+    b.clear();
     if layout.spp() == 1 {
         let clock = profile::start(ctx.profile);
         let tile = TracedTile::trace(camera, ctx.accel, rect, settings.trace);
@@ -462,21 +549,24 @@ fn render_tile(
                         totals.edge_reasons[reason as usize] += 1;
                         edges.push((x, y));
                         // Filled in below, once the tile's refinement rays are traced.
-                        out.push(FilmPixel::default());
+                        b.end_pixel(0, 0);
                         continue;
                     }
                 }
                 let mut sampler = PixelSampler::new(settings.seed, x, y);
-                let v = ctx.shade(&rays, &hits, spread, &mut sampler, &mut totals.counters);
-                let mut sample = [(v, 1.0)];
-                out.push(resolve(&mut sample, 1, &mut totals.nonfinite));
+                let counters = &mut totals.counters;
+                let v = ctx.shade(&rays, &hits, spread, &mut sampler, counters, &mut b.pending);
+                b.samples.push((v, 1.0));
+                b.end_pixel(1, 1);
             }
         }
         if let Some(r) = refiner.as_mut() {
-            let leaves = r.refine(&edges, &mut totals.counters);
-            for (&(x, y), (mut samples, cells)) in edges.iter().zip(leaves) {
+            let leaves = r.refine(&edges, &mut totals.counters, &mut b.pending);
+            for (&(x, y), (samples, cells)) in edges.iter().zip(leaves) {
                 let i = ((y - rect.y0) * rect.width() + (x - rect.x0)) as usize;
-                out[i] = resolve(&mut samples, cells, &mut totals.nonfinite);
+                let first = b.samples.len();
+                b.samples.extend_from_slice(&samples);
+                b.pixels[i] = (first, samples.len(), cells);
             }
             totals.refine_rays = r.rays_traced();
             totals.probe_shadow_rays = r.probe_shadow_rays();
@@ -487,7 +577,6 @@ fn render_tile(
         }
     } else {
         let n = layout.spp() as usize;
-        let mut samples = Vec::with_capacity(n);
         let mut rays: Vec<Ray> = Vec::with_capacity(n * 5);
         let mut hits: Vec<Option<Hit>> = vec![None; n * 5];
         // Per-pixel buffers, allocated once per tile.
@@ -525,7 +614,6 @@ fn render_tile(
                     ctx.accel.intersect_packets(&rays, &mut hits, crate::accel::MAX_PACKET);
                     totals.camera_rays += rays.len() as u64;
                 }
-                samples.clear();
                 let mut sampler = PixelSampler::new(settings.seed, x, y);
                 for (i, size) in sizes.iter().enumerate() {
                     sampler.start(i as u32);
@@ -534,15 +622,45 @@ fn render_tile(
                     r.copy_from_slice(&rays[i * 5..i * 5 + 5]);
                     h.copy_from_slice(&hits[i * 5..i * 5 + 5]);
                     let spread = camera.spread(size.max_element());
-                    let v = ctx.shade(&r, &h, spread, &mut sampler, &mut totals.counters);
-                    samples.push((v, 1.0));
+                    let counters = &mut totals.counters;
+                    let v = ctx.shade(&r, &h, spread, &mut sampler, counters, &mut b.pending);
+                    b.samples.push((v, 1.0));
                 }
-                out.push(resolve(&mut samples, layout.spp(), &mut totals.nonfinite));
+                b.end_pixel(n, layout.spp());
+                if b.samples.len() >= FLUSH_SAMPLES {
+                    flush_tile(ctx, b, &mut out, &mut totals);
+                }
             }
         }
     }
+    flush_tile(ctx, b, &mut out, &mut totals);
     totals.camera_rays += totals.counters.extra_rays;
     (out, totals)
+}
+
+/// Traces the paths the samples in `b` queued, resolves `b`'s pixels into `out` (in
+/// order) and empties `b` for the pixels that follow.
+fn flush_tile(
+    ctx: &ShadeContext<'_>,
+    b: &mut TileSamples,
+    out: &mut Vec<FilmPixel>,
+    totals: &mut TileTotals,
+) {
+    if let Some(tracer) = ctx.tracer {
+        let clock = profile::start(ctx.profile);
+        let pc = b.pending.run(tracer);
+        profile::lap(clock, &mut totals.counters.times.shade_ns);
+        totals.counters.shadow_rays += pc.shadow_rays;
+        totals.counters.extra_rays += pc.bounce_rays;
+        totals.paths += b.pending.paths() as u64;
+    }
+    for &(first, len, bundles) in &b.pixels {
+        b.values.clear();
+        let pending = &b.pending;
+        b.values.extend(b.samples[first..first + len].iter().map(|(s, w)| (pending.value(s), *w)));
+        out.push(resolve(&mut b.values, bundles, &mut totals.nonfinite));
+    }
+    b.clear();
 }
 
 /// Combines a pixel's samples `(value, weight)` (weights: equal for `--spp N`, the

@@ -37,7 +37,8 @@
 //! objects instead; that needs a beam query the backends do not have. A test documents
 //! the limitation (`tests/antialias.rs`).
 
-use super::shade::{SampleValue, ShadeContext, ShadeCounters};
+use super::pending::{PendingSample, PendingSamples};
+use super::shade::{ShadeContext, ShadeCounters};
 use super::surface::{interpolate, SurfacePoint};
 use crate::accel::MAX_PACKET;
 use crate::camera::{Camera, RayBundle};
@@ -152,7 +153,7 @@ struct Point {
     lights: Option<u32>,
     /// The point shaded as a sample of its own (corners of the finest cells that still
     /// disagree), computed when first needed.
-    shaded: Option<SampleValue>,
+    shaded: Option<PendingSample>,
 }
 
 /// A square cell of the lattice: tile-local lattice coordinates of its top-left corner
@@ -219,7 +220,7 @@ pub struct Refiner<'c, 'a> {
 
 /// A refined pixel's samples `(value, weight)`, weights summing to 1, and the number
 /// of sub-pixel cells they come from.
-pub type Leaves = (Vec<(SampleValue, f32)>, u32);
+pub type Leaves = (Vec<(PendingSample, f32)>, u32);
 
 impl<'c, 'a> Refiner<'c, 'a> {
     /// A refiner for tile `rect`, refining to `depth` levels (clamped to
@@ -367,8 +368,13 @@ impl<'c, 'a> Refiner<'c, 'a> {
     }
 
     /// Refines the edge pixels `pixels` (seeded, absolute coordinates): returns each
-    /// one's shaded sub-pixels, in the order given.
-    pub fn refine(&mut self, pixels: &[(u32, u32)], counters: &mut ShadeCounters) -> Vec<Leaves> {
+    /// one's shaded sub-pixels, in the order given (their paths queued in `pending`).
+    pub fn refine(
+        &mut self,
+        pixels: &[(u32, u32)],
+        counters: &mut ShadeCounters,
+        pending: &mut PendingSamples,
+    ) -> Vec<Leaves> {
         let mut split: Vec<Cell> = pixels.iter().map(|&(x, y)| self.pixel_cell(x, y)).collect();
         let mut leaves: Vec<Vec<Cell>> = vec![Vec::new(); split.len()];
         let mut owner: Vec<usize> = (0..split.len()).collect();
@@ -397,7 +403,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             .map(|cells| {
                 let mut out = Vec::with_capacity(cells.len());
                 for c in cells {
-                    self.shade_leaf(c, &mut out, counters);
+                    self.shade_leaf(c, &mut out, counters, pending);
                 }
                 (out, cells.len() as u32)
             })
@@ -414,8 +420,9 @@ impl<'c, 'a> Refiner<'c, 'a> {
     fn shade_leaf(
         &mut self,
         c: &Cell,
-        out: &mut Vec<(SampleValue, f32)>,
+        out: &mut Vec<(PendingSample, f32)>,
         counters: &mut ShadeCounters,
+        pending: &mut PendingSamples,
     ) {
         let idx = c.points().map(|p| self.index[self.point_index(p)] as usize);
         let rays = idx.map(|i| self.points[i].ray);
@@ -426,7 +433,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
         // Sampled light (environment, paths) draws from the sequence of the leaf's
         // own raster position, so a leaf's value does not depend on visiting order.
         let mut sampler = self.leaf_sampler(rays[0].dir);
-        let centre = self.ctx.shade(&rays, &hits, spread, &mut sampler, counters);
+        let centre = self.ctx.shade(&rays, &hits, spread, &mut sampler, counters, pending);
         self.shades += 1;
         if c.size > 2 || disagree(idx.map(|i| &self.points[i])).is_none() {
             out.push((centre, area));
@@ -453,7 +460,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
                     let bundle = self.camera.sub_bundle(at, Vec2::splat(side));
                     let hit = [self.points[i].hit, None, None, None, None];
                     let mut sampler = self.leaf_sampler(bundle[0].dir);
-                    let v = self.ctx.shade(&bundle, &hit, spread, &mut sampler, counters);
+                    let v = self.ctx.shade(&bundle, &hit, spread, &mut sampler, counters, pending);
                     self.shades += 1;
                     self.points[i].shaded = Some(v);
                     v

@@ -20,6 +20,7 @@
 //!   with flipped normals and block light from either side.
 
 use super::background::Background;
+use super::pending::{PendingSample, PendingSamples};
 use super::profile::{self, StageTimes};
 use super::surface::{corner_sample, interpolate, shading_normal, SurfacePoint};
 use crate::accel::Accel;
@@ -28,12 +29,13 @@ use crate::environment::Environment;
 use crate::film::VisibleSurface;
 use crate::footprint::{from_bundle, CameraSpread, SurfaceSample, UvFootprint};
 use crate::integrator::surface::{brdf_facing, coat_normal, shading_frame, Interior};
-use crate::integrator::{PathCounters, RayCone, ShadingPoint, Tracer};
+use crate::integrator::{PathRequest, RayCone, ShadingPoint, Tracer};
 use crate::ray::{Hit, Ray};
 use crate::sampling::PixelSampler;
 use crate::scene::{AlphaMode, Material, Object, Scene};
 use crate::shading::layers::coated_emission;
 use crate::shading::{evaluate, incident, specular_aa, Lighting};
+use crate::texture::moments::SlopeStats;
 use crate::texture::{LookupCache, PreparedTexture};
 use glam::{Vec2, Vec3, Vec4};
 use std::cell::RefCell;
@@ -54,8 +56,20 @@ struct Shaded<'a> {
     sp: &'a SurfacePoint,
     params: &'a crate::shading::SurfaceParams,
     front: bool,
-    /// Roughness widened by specular antialiasing, if applied.
-    wide: Option<f32>,
+    /// Specular antialiasing's widened roughness and LEAN data, if applied.
+    wide: Option<Widening>,
+}
+
+/// What specular antialiasing found for one hit ([`specular_aa`]).
+#[derive(Clone, Copy)]
+struct Widening {
+    /// Roughness widened by the curvature and Toksvig's normal-map term.
+    toksvig: f32,
+    /// Roughness widened by the curvature alone (the LEAN lobe's base).
+    curvature: f32,
+    /// The normal map's slope statistics over the footprint, scaled by
+    /// `normalTexture.scale` (trusted footprints only, as Toksvig's length).
+    slopes: Option<SlopeStats>,
 }
 
 /// What a scene needs to be shaded; shared read-only by all threads.
@@ -87,6 +101,19 @@ pub struct ShadeContext<'a> {
     pub tracer: Option<&'a Tracer<'a>>,
     /// Time the stages into [`ShadeCounters::times`] ([`super::profile`]).
     pub profile: bool,
+}
+
+/// A layer's outgoing radiance: `color`, plus (with a tracer) what the path `path`
+/// finds (traced later with the tile's others; the sample's terms wait for it).
+struct Radiance {
+    color: Vec3,
+    path: Option<PathRequest>,
+}
+
+impl Radiance {
+    fn done(color: Vec3) -> Self {
+        Self { color, path: None }
+    }
 }
 
 /// The value of one sample.
@@ -134,10 +161,7 @@ thread_local! {
 /// Runs `f` with this thread's lookup cache (a fresh one if it is in use further up
 /// the stack, which shading never does today but a nested lookup must not panic on).
 fn with_lookup_cache<R>(f: impl FnOnce(&mut LookupCache) -> R) -> R {
-    LOOKUP_CACHE.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut cache) => f(&mut cache),
-        Err(_) => f(&mut LookupCache::default()),
-    })
+    super::with_worker_buffer(&LOOKUP_CACHE, f)
 }
 
 /// Offset scale for shadow-ray origins: a few float ulps at the point's magnitude.
@@ -259,7 +283,8 @@ impl ShadeContext<'_> {
         self.material(hit)
     }
 
-    /// Shades one bundle: `rays` and their first hits `hits`.
+    /// Shades one bundle: `rays` and their first hits `hits`. Its paths (with a
+    /// tracer) are queued in `pending`, which gives the value once they are traced.
     pub fn shade(
         &self,
         rays: &RayBundle,
@@ -267,10 +292,11 @@ impl ShadeContext<'_> {
         spread: CameraSpread,
         sampler: &mut PixelSampler,
         counters: &mut ShadeCounters,
-    ) -> SampleValue {
+        pending: &mut PendingSamples,
+    ) -> PendingSample {
         let mut rays = *rays;
         let mut hits = *hits;
-        let mut rgb = Vec3::ZERO;
+        pending.begin();
         let mut alpha = 0.0f32;
         let mut trans = 1.0f32;
         let mut visible = None;
@@ -283,9 +309,9 @@ impl ShadeContext<'_> {
                     }
                     _ => self.background.seen(self.lighting),
                 };
-                rgb += trans * bg;
+                pending.add(trans, bg);
                 alpha += trans * bg_alpha;
-                return SampleValue { rgb, alpha: alpha.min(1.0), surface: visible };
+                return pending.finish(alpha.min(1.0), visible);
             };
             let surface = self
                 .material(&hit)
@@ -303,13 +329,15 @@ impl ShadeContext<'_> {
             let clock = profile::start(self.profile);
             let fps = self.footprints(&rays, &hits, &sp, spread, material);
             let clock = profile::lap(clock, &mut counters.times.footprint_ns);
-            let params = with_lookup_cache(|cache| {
-                evaluate(material, sp.color, |t| self.lookup(&fps, t, cache))
+            let (params, slopes) = with_lookup_cache(|cache| {
+                let params = evaluate(material, sp.color, |t| self.lookup(&fps, t, cache));
+                let slopes = self.specular_aa.then(|| self.slopes(&fps, material, cache));
+                (params, slopes.flatten())
             });
             let clock = profile::lap(clock, &mut counters.times.filter_ns);
             let wide = self
                 .specular_aa
-                .then(|| self.widened_roughness(&hits, &mesh, material, &sp, &params));
+                .then(|| self.widened_roughness(&hits, &mesh, material, &sp, &params, slopes));
             let cover = self.coverage(material, params.base_color.w);
             if cover > 0.0 {
                 let dist = hit.t * rays[0].dir.length();
@@ -320,7 +348,13 @@ impl ShadeContext<'_> {
                 let at = Shaded { mesh: &mesh, material, sp: &sp, params: &params, front, wide };
                 let (color, normal) = self.radiance(&at, &rays[0], cone, 0, sampler, counters);
                 profile::lap(clock, &mut counters.times.shade_ns);
-                rgb += trans * cover * color;
+                match color.path {
+                    None => pending.add(trans * cover, color.color),
+                    Some(path) => {
+                        let path = PathRequest { sampler: Some(*sampler), ..path };
+                        pending.add_path(trans * cover, color.color, path);
+                    }
+                }
                 alpha += trans * cover;
                 if visible.is_none() {
                     let fp0 = fps[0];
@@ -335,16 +369,31 @@ impl ShadeContext<'_> {
                 }
                 trans *= 1.0 - cover;
                 if trans < 1e-3 {
-                    return SampleValue { rgb, alpha: alpha.min(1.0), surface: visible };
+                    return pending.finish(alpha.min(1.0), visible);
                 }
             }
             self.advance(&mut rays, &mut hits, hit, counters);
         }
-        SampleValue { rgb, alpha: alpha.min(1.0), surface: visible }
+        pending.finish(alpha.min(1.0), visible)
+    }
+
+    /// The base normal map's slope statistics over its footprint (LEAN mapping), when
+    /// its moment tables exist.
+    fn slopes(
+        &self,
+        fps: &[Option<UvFootprint>; 2],
+        material: &Material,
+        cache: &mut LookupCache,
+    ) -> Option<SlopeStats> {
+        let t = material.normal_texture.as_ref()?;
+        let fp = fps.get(t.tex_coord).copied().flatten()?;
+        let tex = self.textures.get(t.texture)?;
+        tex.slope_stats_cached(&fp.transformed(&t.transform), cache)
     }
 
     /// The roughness widened by the bundle's curvature and the filtered normal map's
-    /// shortening ([`specular_aa`]).
+    /// shortening, the curvature alone, and the trusted slope statistics
+    /// ([`specular_aa`]).
     fn widened_roughness(
         &self,
         hits: &[Option<Hit>; 5],
@@ -352,7 +401,8 @@ impl ShadeContext<'_> {
         material: &Material,
         sp: &SurfacePoint,
         params: &crate::shading::SurfaceParams,
-    ) -> f32 {
+        slopes: Option<SlopeStats>,
+    ) -> Widening {
         // Corners on the centre's smooth surface: the same mesh and no crease between
         // (the refinement's crease test); the others count as missing.
         let centre_tri = mesh.indices.get(sp.prim_id as usize);
@@ -370,11 +420,16 @@ impl ShadeContext<'_> {
         // at a silhouette, seam or crease averages the map over a stretched or clipped
         // region, and widening there was measured to raise the edge error.
         let s = material.normal_scale;
-        let length = params.normal_ts.filter(|_| corners.iter().all(Option::is_some)).map(|t| {
+        let trusted = corners.iter().all(Option::is_some);
+        let length = params.normal_ts.filter(|_| trusted).map(|t| {
             let unscaled = if s != 0.0 { t * Vec3::new(1.0 / s, 1.0 / s, 1.0) } else { t };
             unscaled.length()
         });
-        specular_aa::widen_roughness(params.roughness, dn, length)
+        Widening {
+            toksvig: specular_aa::widen_roughness(params.roughness, dn, length),
+            curvature: specular_aa::widen_roughness(params.roughness, dn, None),
+            slopes: slopes.filter(|_| trusted).map(|m| m.scaled(f64::from(s))),
+        }
     }
 
     /// Moves the centre ray past `hit`, and every corner ray that hit the same mesh
@@ -424,8 +479,8 @@ impl ShadeContext<'_> {
     }
 
     /// Outgoing radiance towards the camera and the shading normal used. With a
-    /// tracer, everything but the surface's own emission comes from it (`cone`: the
-    /// ray cone arriving at the hit). Without one, a transmissive surface adds what its
+    /// tracer, everything but the surface's own emission comes from a path (`cone`: the
+    /// ray cone arriving at the hit), returned to be traced with the others. Without one, a transmissive surface adds what its
     /// smooth transmitted ray sees ([`Self::see_through`], `depth` of them so far).
     fn radiance(
         &self,
@@ -435,12 +490,13 @@ impl ShadeContext<'_> {
         depth: u32,
         sampler: &mut PixelSampler,
         counters: &mut ShadeCounters,
-    ) -> (Vec3, Vec3) {
+    ) -> (Radiance, Vec3) {
         let Shaded { mesh, material, sp, params, front, wide } = *at;
         let v = (-ray.dir).normalize_or(Vec3::Z);
         let (ng, n) = shading_frame(sp, material, params, v, front);
         let coat = coat_normal(sp, material, params, v, front);
-        let widened = wide.map(|roughness| crate::shading::SurfaceParams { roughness, ..*params });
+        let with_roughness = |roughness| crate::shading::SurfaceParams { roughness, ..*params };
+        let widened = wide.map(|w| with_roughness(w.toksvig));
         if let Some(tracer) = self.tracer {
             // Sampled light draws directions from the lobe, so the widened lobe is the
             // one sampled and evaluated (no envelope: it needs one lobe to sample).
@@ -453,19 +509,28 @@ impl ShadeContext<'_> {
                 curvature: crate::integrator::surface::hit_curvature(mesh, sp.prim_id),
                 interior: Interior::of(p, ng, front),
             };
-            let mut pc = PathCounters::default();
-            let color =
-                coated_emission(params, coat, v) + tracer.reflected(&x, v, cone, sampler, &mut pc);
-            counters.shadow_rays += pc.shadow_rays;
-            counters.extra_rays += pc.bounce_rays;
-            return (color, n);
+            let path = PathRequest { x, v, cone, sampler: None };
+            return (Radiance { color: coated_emission(params, coat, v), path: Some(path) }, n);
         }
         if params.unlit {
             // KHR_materials_unlit: the base colour is the radiance.
-            return (params.base_color.truncate(), n);
+            return (Radiance::done(params.base_color.truncate()), n);
         }
         let brdf = brdf_facing(params, false, coat, front);
-        let brdf_wide = widened.as_ref().map(|p| brdf_facing(p, false, coat, front));
+        // LEAN mapping replaces Toksvig's widening where the slope moments exist and
+        // the lobe is the base alone; the curvature's envelope stays.
+        let lean = wide
+            .and_then(|w| w.slopes.map(|m| (w, m)))
+            .filter(|_| specular_aa::lean_applies(&brdf));
+        let tangent = material.normal_texture.as_ref().and_then(|t| sp.tangent_for(t.tex_coord));
+        let lean_lobe = lean.zip(tangent).and_then(|((_, m), tangent)| {
+            let big_n = if front { sp.n } else { -sp.n };
+            specular_aa::LeanLobe::new(&m, big_n, tangent, n)
+        });
+        let brdf_wide = match lean {
+            Some((w, _)) => Some(brdf_facing(&with_roughness(w.curvature), false, coat, front)),
+            None => widened.as_ref().map(|p| brdf_facing(p, false, coat, front)),
+        };
         let mut color = coated_emission(params, coat, v)
             + self.lighting.ambient * params.occlusion * brdf.ambient(n, v);
         let eps = offset_scale(sp.position);
@@ -479,7 +544,7 @@ impl ShadeContext<'_> {
             // Specular antialiasing: the lower envelope of the lobe and its widened
             // version (the widening bounds a highlight's peak, but its isotropic tails
             // overestimate scratched or sloped normals).
-            let f = specular_aa::envelope(&brdf, brdf_wide.as_ref(), n, v, l);
+            let f = specular_aa::envelope(&brdf, brdf_wide.as_ref(), lean_lobe.as_ref(), n, v, l);
             if f == Vec3::ZERO {
                 continue;
             }
@@ -501,6 +566,6 @@ impl ShadeContext<'_> {
             let from = Frame { position: sp.position, ng, n, v, interior };
             color += self.see_through(&brdf, &from, cone, depth, sampler, counters);
         }
-        (color, n)
+        (Radiance::done(color), n)
     }
 }

@@ -95,7 +95,9 @@ impl ShadeContext<'_> {
                 front: eh.front,
                 wide: None,
             };
+            // No tracer here (it would have taken the layer's light): always final.
             let (color, _) = self.radiance(&shaded, &ray, at, depth + 1, sampler, counters);
+            let color = color.color;
             let att = inside.map_or(Vec3::ONE, |i| i.transmittance(hit.t));
             return weight * att * color;
         }
