@@ -10,6 +10,10 @@
 # therefore the root of the mean squared error over SEEDS independent renders (seeds
 # 10, 11, ...), against a reference of a different seed (1).
 #
+# Path regularisation (on by default, src/integrator/regularize.rs) is what makes the
+# caustic part of that tail converge; EXTRA="--no-regularize" measures without it (every
+# render, the reference too, gets EXTRA).
+#
 # usage: scripts/convergence.sh [SIZE] [REF_SPP] [SEEDS]   (defaults 192, 4096 and 4)
 # Needs a release build (cargo build --release) and ../shared; about 5 minutes on 2 cores.
 set -euo pipefail
@@ -24,7 +28,8 @@ for f in "$model" "$env" "$bin"; do
     [ -e "$f" ] || { echo "skipped: $f not present"; exit 0; }
 done
 out=$(mktemp -d)
-common=("$model" --env "$env" --integrator path --width "$size" --height "$size" -q)
+read -r -a extra <<<"${EXTRA:-}"
+common=("$model" --env "$env" --integrator path --width "$size" --height "$size" -q "${extra[@]}")
 rmse() { "$bin" diff "$1" "$2" --json | sed -n 's/^  "rmse": \([^,]*\),/\1/p'; }
 echo "reference: $ref_spp spp (seed 1) ..."
 "$bin" render "${common[@]}" --spp "$ref_spp" --seed 1 -o "$out/ref.exr"

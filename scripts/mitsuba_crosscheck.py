@@ -6,7 +6,8 @@ conductor sphere (GGX alpha 0.16, Fresnel 1: glTF metal with base colour 1, roug
 0.4; Mitsuba roughconductor with material 'none'), lit only by an equirectangular
 environment map from ../shared/envmaps (courtyard.exr by default), seen by the same
 pinhole camera. satrender shades the dielectric sphere as Lambertian
-(--lambertian-dielectrics) since Mitsuba's 'diffuse' has no specular layer.
+(--lambertian-dielectrics) since Mitsuba's 'diffuse' has no specular layer, and
+without path regularisation (--no-regularize), which Mitsuba's 'path' does not do.
 
 Mitsuba's envmap looks up u = atan2(x, -z) / 2pi (mod 1): the map centre is behind
 its -Z, half a turn from satrender's u = 0.5 + atan2(x, -z) / 2pi, so the Mitsuba
@@ -69,7 +70,7 @@ def main():
     ours = os.path.join(tmp, "satrender.exr")
     cmd = [a.bin, "render", gltf, "-o", ours, "--width", str(a.size), "--height", str(a.size),
            "--env", env, "--integrator", "path", "--max-depth", "16", "--spp", str(a.spp),
-           "--lambertian-dielectrics", "--background", "env", "-q"]
+           "--lambertian-dielectrics", "--background", "env", "--no-regularize", "-q"]
     subprocess.run(cmd, check=True)
     scene = mi.load_dict({
         "type": "scene",
