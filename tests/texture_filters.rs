@@ -12,7 +12,8 @@ use satrender::texture::level::TexelLevel;
 use satrender::texture::mip_chain::MipChain;
 use satrender::texture::sat::SummedAreaTable;
 use satrender::texture::{
-    ColorSpace, FilterKind, PreparedTexture, Sampler, TexelImage, Texels, Texture, WrapMode,
+    ChannelMask, ColorSpace, FilterKind, PreparedTexture, Sampler, TexelImage, Texels, Texture,
+    WrapMode,
 };
 use std::sync::Arc;
 
@@ -31,7 +32,7 @@ fn texture(image: TexelImage, ws: WrapMode, wt: WrapMode) -> Arc<Texture> {
         image,
         sampler: Sampler { wrap_s: ws, wrap_t: wt, mag_filter: None, min_filter: None },
         source_color_space: ColorSpace::Linear,
-        channels_used: satrender::texture::ChannelMask::ALL,
+        channels_used: ChannelMask::ALL,
     })
 }
 
@@ -596,4 +597,71 @@ fn degenerate_footprints_stay_finite() {
             assert!(v.is_finite() && (-1e-6..=1.0 + 1e-6).contains(&v), "{corners:?}: {v}");
         }
     }
+}
+
+/// A base normal map ([`ChannelMask::NORMAL_MAP`]) of 8-bit texels from `f`.
+fn normal_map(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 3]) -> Arc<Texture> {
+    let mut d = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            d.extend_from_slice(&f(x, y));
+        }
+    }
+    let img = TexelImage { width: w, height: h, channels: 3, texels: Texels::U8(d) };
+    let mut t = Arc::unwrap_or_clone(texture(img, WrapMode::Repeat, WrapMode::Repeat));
+    t.channels_used = ChannelMask::NORMAL_MAP;
+    Arc::new(t)
+}
+
+#[test]
+fn normal_maps_with_moments_give_the_mean_slope_normal_without_an_rgb_table() {
+    let fp = footprint(Vec2::new(0.4, 0.6), Vec2::new(0.3, 0.05), Vec2::new(-0.02, 0.2));
+    // A constant tilted map: the moments' normal is the texel's (to the 16-bit slope
+    // step), at unit length, like the RGB table's average.
+    let tilted = normal_map(16, 16, |_, _| [192, 100, 222]);
+    let with = PreparedTexture::with_moments(tilted.clone(), FilterKind::Sat, true);
+    let without = PreparedTexture::with_moments(tilted.clone(), FilterKind::Sat, false);
+    let (a, b) = (with.sample(&fp), without.sample(&fp));
+    let decode = |v: Vec4| v.truncate() * 2.0 - glam::Vec3::ONE;
+    assert!((decode(a).normalize() - decode(b).normalize()).length() < 1e-4, "{a} vs {b}");
+    assert!((decode(a).length() - 1.0).abs() < 1e-5, "{a}");
+    assert_eq!(a.w, 1.0);
+    // Moments instead of the RGB table: 20 bytes a texel (4 + 1 channels), not 12 + 20.
+    let cells = 17.0 * 17.0 / 256.0;
+    assert!((with.bytes_per_texel() - 20.0 * cells).abs() < 1e-9, "{}", with.bytes_per_texel());
+    assert!((without.bytes_per_texel() - 12.0 * cells).abs() < 1e-9);
+    // Other filters ignore the moments and read the RGB image.
+    let nearest = PreparedTexture::with_moments(tilted, FilterKind::Nearest, true);
+    assert!((nearest.sample(&fp) - b).abs().max_element() < 0.01);
+    // Columns alternating between slopes +d and -d: the mean normal is +Z, shortened to
+    // the length of the mean unit normal, 1 / sqrt(1 + d^2) (Toksvig sees the spread).
+    let n = glam::Vec3::new(0.3, 0.0, 1.0).normalize();
+    let enc = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
+    let bumpy =
+        normal_map(16, 4, |x, _| [if x % 2 == 0 { enc(n.x) } else { enc(-n.x) }, 128, enc(n.z)]);
+    let p = PreparedTexture::new(bumpy.clone(), FilterKind::Sat);
+    let whole = footprint(Vec2::splat(0.5), Vec2::X, Vec2::Y);
+    let v = decode(p.sample(&whole));
+    let d = f64::from(n.x / n.z);
+    let expected = (1.0 / (1.0 + d * d)).sqrt() as f32;
+    // (G = 128 decodes to a slope of -1/255, not 0.)
+    assert!(v.x.abs() < 1e-3 && (v.y - 1.0 / 255.0).abs() < 1e-3, "{v}");
+    assert!((v.length() - expected).abs() < 5e-3, "{v}: {} vs {expected}", v.length());
+    // The cached lookup (shared with the LEAN statistics) gives the same value.
+    let mut cache = satrender::texture::filter::LookupCache::default();
+    let st = p.slope_stats_cached(&whole, &mut cache).expect("moments");
+    assert_eq!(p.sample_cached(&whole, &mut cache), p.sample(&whole));
+    assert!((st.mean.x).abs() < 1e-3, "{st:?}");
+}
+
+#[test]
+fn a_normal_map_also_read_as_colour_keeps_its_rgb_table() {
+    let mut t = Arc::unwrap_or_clone(normal_map(8, 8, |x, _| [(x * 30) as u8, 128, 250]));
+    t.channels_used = ChannelMask::NORMAL_MAP.union(ChannelMask::RGB);
+    let t = Arc::new(t);
+    let fp = footprint(Vec2::new(0.3, 0.3), Vec2::new(0.2, 0.0), Vec2::new(0.0, 0.2));
+    let with = PreparedTexture::with_moments(t.clone(), FilterKind::Sat, true);
+    let without = PreparedTexture::with_moments(t, FilterKind::Sat, false);
+    assert_eq!(with.sample(&fp), without.sample(&fp));
+    assert!(with.bytes_per_texel() > without.bytes_per_texel());
 }

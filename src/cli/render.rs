@@ -22,7 +22,7 @@ use satrender::render::{
     TraceMode, MAX_AA_DEPTH,
 };
 use satrender::scene::{self, LoadOptions, Mesh, Scene};
-use satrender::texture::{ChannelMask, FilterKind};
+use satrender::texture::FilterKind;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -667,16 +667,9 @@ fn render_loaded(
         let t_tex = Instant::now();
         // The textures move into the renderer: each decoded image is freed once its
         // table is built (the render reads only the prepared textures).
-        let mut textures = std::mem::take(&mut scene.textures);
-        if !settings.specular_aa {
-            // Slope moments serve only LEAN's specular antialiasing: without it their
-            // tables (20 bytes per normal-map texel) are not built (textures still
-            // shared with a later frame keep their mask; they are built as before).
-            for t in textures.iter_mut().filter_map(std::sync::Arc::get_mut) {
-                t.channels_used = t.channels_used.without(ChannelMask::SLOPE_MOMENTS);
-            }
-        }
-        let mut renderer = Renderer::with_textures(&scene, accel.as_ref(), filter, textures);
+        let textures = std::mem::take(&mut scene.textures);
+        let mut renderer =
+            Renderer::with_textures(&scene, accel.as_ref(), filter, textures, settings.specular_aa);
         renderer.set_environment(env.take(), settings.integrator);
         say(
             1,

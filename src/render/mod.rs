@@ -242,7 +242,7 @@ pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RenderEr
 impl<'a> Renderer<'a> {
     /// Prepares every texture of `scene` for `filter` (in parallel on the current pool).
     pub fn new(scene: &'a Scene, accel: &'a dyn Accel, filter: FilterKind) -> Self {
-        Self::with_textures(scene, accel, filter, scene.textures.clone())
+        Self::with_textures(scene, accel, filter, scene.textures.clone(), true)
     }
 
     /// As [`Renderer::new`], preparing `textures` (the scene's, in the scene's order)
@@ -250,13 +250,22 @@ impl<'a> Renderer<'a> {
     /// scene (`std::mem::take(&mut scene.textures)`) frees each decoded image as soon as
     /// its table or mip chain is built, so the images and the tables never coexist
     /// (DamagedHelmet: 88 MB of images). Nothing in a render reads `scene.textures`.
+    ///
+    /// `specular_aa`: whether renders will use specular antialiasing
+    /// ([`RenderSettings::specular_aa`]). With it, base normal maps keep LEAN mapping's
+    /// slope moments, which also give their filtered normal
+    /// ([`PreparedTexture::with_moments`]); without it they keep an RGB table (8 bytes
+    /// a texel less) and render as before LEAN. Renders with specular antialiasing on
+    /// textures prepared without moments fall back to Toksvig's widening.
     pub fn with_textures(
         scene: &'a Scene,
         accel: &'a dyn Accel,
         filter: FilterKind,
         textures: Vec<std::sync::Arc<crate::texture::Texture>>,
+        specular_aa: bool,
     ) -> Self {
-        let textures = textures.into_par_iter().map(|t| PreparedTexture::new(t, filter)).collect();
+        let prepare = |t| PreparedTexture::with_moments(t, filter, specular_aa);
+        let textures = textures.into_par_iter().map(prepare).collect();
         Self {
             scene,
             accel,

@@ -132,9 +132,11 @@ impl ChannelMask {
     pub const METAL_ROUGH: Self = Self(6);
     /// Every channel.
     pub const ALL: Self = Self(15);
-    /// Not a channel: the texture is a normal map whose slope moments are read
-    /// ([`moments`], LEAN mapping); the SAT filter builds their tables too.
-    pub const SLOPE_MOMENTS: Self = Self(16);
+    /// The RGB values, read as the base tangent-space normal map: a SAT-filtered
+    /// texture can answer them from its slope moments ([`moments`], which LEAN mapping
+    /// reads too) instead of an RGB table; without moment tables it stands for
+    /// [`ChannelMask::RGB`].
+    pub const NORMAL_MAP: Self = Self(16);
 
     /// Both sets.
     pub const fn union(self, other: Self) -> Self {
@@ -155,13 +157,14 @@ impl ChannelMask {
     /// ascending order, and how many there are. Expansion ([`expand`]): grey feeds R, G
     /// and B, grey-alpha's second channel is A, RGB images have no A.
     pub fn source_channels(self, channels: u8) -> ([usize; 4], usize) {
-        let rgb = self.0 & 7 != 0;
-        let alpha = self.contains(Self::A);
+        let this = if self.contains(Self::NORMAL_MAP) { self.union(Self::RGB) } else { self };
+        let rgb = this.0 & 7 != 0;
+        let alpha = this.contains(Self::A);
         let wanted: [bool; 4] = match channels {
             0 | 1 => [rgb, false, false, false],
             2 => [rgb, alpha, false, false],
-            3 => [self.contains(Self::R), self.contains(Self::G), self.contains(Self::B), false],
-            _ => std::array::from_fn(|k| self.0 & (1 << k) != 0),
+            3 => [this.contains(Self::R), this.contains(Self::G), this.contains(Self::B), false],
+            _ => std::array::from_fn(|k| this.0 & (1 << k) != 0),
         };
         let mut out = [0usize; 4];
         let mut n = 0;
@@ -174,7 +177,7 @@ impl ChannelMask {
 }
 
 impl Default for ChannelMask {
-    /// Every channel: a texture nobody described is read in full (no slope moments).
+    /// Every channel: a texture nobody described is read in full (not as a normal map).
     fn default() -> Self {
         Self::ALL
     }
@@ -221,11 +224,21 @@ mod channel_mask_tests {
 
     #[test]
     fn without_removes_only_the_given_values() {
-        let m = ChannelMask::RGB.union(ChannelMask::SLOPE_MOMENTS);
-        let w = m.without(ChannelMask::SLOPE_MOMENTS);
-        assert_eq!(w, ChannelMask::RGB);
-        assert!(!w.contains(ChannelMask::SLOPE_MOMENTS));
+        let m = ChannelMask::A.union(ChannelMask::NORMAL_MAP);
+        let w = m.without(ChannelMask::NORMAL_MAP);
+        assert_eq!(w, ChannelMask::A);
+        assert!(!w.contains(ChannelMask::NORMAL_MAP));
         assert_eq!(ChannelMask::ALL.without(ChannelMask::A), ChannelMask::RGB);
-        assert_eq!(ChannelMask::RGB.without(ChannelMask::SLOPE_MOMENTS), ChannelMask::RGB);
+        assert_eq!(ChannelMask::RGB.without(ChannelMask::NORMAL_MAP), ChannelMask::RGB);
+    }
+
+    #[test]
+    fn a_normal_map_reads_the_rgb_channels() {
+        let n = ChannelMask::NORMAL_MAP;
+        for channels in 1..=4 {
+            assert_eq!(n.source_channels(channels), ChannelMask::RGB.source_channels(channels));
+        }
+        assert_eq!(n.union(ChannelMask::A).source_channels(4), ([0, 1, 2, 3], 4));
+        assert_eq!(n.without(n).source_channels(3).1, 0);
     }
 }

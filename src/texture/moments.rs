@@ -12,8 +12,9 @@
 //! not depend on the decoded normal's length, so 8-bit maps need no renormalisation.
 //!
 //! Storage: five wrapping `u32` channels (a four-channel table of `x, y, x^2, y^2` and
-//! a one-channel table of `x y`) of 16-bit fixed-point values, 20 bytes per texel on top
-//! of the map's own table. Slopes are clamped to length [`MAX_SLOPE`] (63 degrees from
+//! a one-channel table of `x y`) of 16-bit fixed-point values, 20 bytes per texel, which
+//! replace the map's RGB table: the mean slope also gives the filtered normal
+//! ([`SlopeStats::encoded_normal`], `PreparedTexture::with_moments`). Slopes are clamped to length [`MAX_SLOPE`] (63 degrees from
 //! the macro normal), which bounds the fixed-point range; zero is exact in every channel
 //! (a flat map's moments are exactly 0). Rounding each texel's value to 16 bits moves a
 //! variance by at most [`SlopeStats::quantisation_slack`], which
@@ -110,13 +111,40 @@ impl SlopeStats {
     }
 }
 
+impl SlopeStats {
+    /// The filtered normal these statistics describe, encoded as a normal map's RGB
+    /// (`(n + 1) / 2`): the direction of the mean slope, `normalize(-b_x, -b_y, 1)`
+    /// (LEAN's mean normal, Olano and Baker 2010, section 3), at the length an average
+    /// of the footprint's unit normals would have, `sqrt((1 + |b|^2) / (1 + E[x^2] +
+    /// E[y^2]))` (variances after [`SlopeStats::covariance`]'s slack), so Toksvig's
+    /// widening still sees the spread where LEAN's lobe does not apply. The length is
+    /// exact for a constant map (1) and for slopes of one length spread evenly around
+    /// a zero mean (`1 / sqrt(1 + r^2)`, the mean unit normal's length), and to second
+    /// order for small spreads.
+    pub fn encoded_normal(&self) -> Vec3 {
+        let b = self.mean;
+        let [sxx, syy, _] = self.covariance();
+        let m2 = 1.0 + b.length_squared();
+        let length = (m2 / (m2 + sxx + syy)).sqrt();
+        let n = glam::DVec3::new(-b.x, -b.y, 1.0).normalize() * length;
+        let n = if n.is_finite() { n } else { glam::DVec3::Z };
+        (n * 0.5 + glam::DVec3::splat(0.5)).as_vec3()
+    }
+}
+
 /// The slope-moment tables of one normal map, filtered like its [`SatFilter`].
 pub struct SlopeMoments {
     /// `x, y, x^2, y^2`.
     first: SatFilter,
     /// `x y`.
     cross: SatFilter,
+    /// Unique per set of tables (process-wide), the key of [`LookupCache`]'s memo: an
+    /// address could be reused by the next frame's tables.
+    id: u64,
 }
+
+/// Source of [`SlopeMoments::id`].
+static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// The five fixed-point codes of one texel's slopes (module notes).
 fn codes(s: DVec2) -> [u16; 5] {
@@ -159,12 +187,25 @@ impl SlopeMoments {
         Some(Self {
             first: SatFilter::new(first, wrap_s, wrap_t),
             cross: SatFilter::new(cross, wrap_s, wrap_t),
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         })
     }
 
-    /// The footprint's slope statistics (`cache`: the boxes of the normal map's own
-    /// lookup of the same footprint, reused).
+    /// The footprint's slope statistics (`cache`: the boxes of the other lookups of the
+    /// same footprint, reused; a second call for the same footprint, as the filtered
+    /// normal and LEAN's lobe make, returns the first's result).
     pub fn stats(&self, fp: &TexelFootprint, cache: &mut LookupCache) -> SlopeStats {
+        if let Some((id, key, st)) = cache.slopes {
+            if id == self.id && key == *fp {
+                return st;
+            }
+        }
+        let st = self.compute(fp, cache);
+        cache.slopes = Some((self.id, *fp, st));
+        st
+    }
+
+    fn compute(&self, fp: &TexelFootprint, cache: &mut LookupCache) -> SlopeStats {
         let f = self.first.filter_cached(fp, cache).map(f64::from);
         let c = f64::from(self.cross.filter_cached(fp, cache)[0]);
         let signed = |v: f64| (v * FULL - HALF) / HALF * MAX_SLOPE;

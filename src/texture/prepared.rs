@@ -25,39 +25,65 @@ pub struct PreparedTexture {
     height: u32,
     channels: u8,
     kind: FilterKind,
-    filter: Box<dyn Filter>,
-    /// A normal map's slope moments (SAT filter, [`ChannelMask::SLOPE_MOMENTS`]).
+    /// The filter over the image's channels; `None` for a normal map whose every value
+    /// comes from its slope moments.
+    filter: Option<Box<dyn Filter>>,
+    /// A base normal map's slope moments (SAT filter, [`ChannelMask::NORMAL_MAP`]).
     moments: Option<SlopeMoments>,
+    /// Whether the RGB values are the normal of the slope moments
+    /// ([`SlopeStats::encoded_normal`]) rather than the table's.
+    normal_from_moments: bool,
 }
 
 impl PreparedTexture {
+    /// [`PreparedTexture::with_moments`] with slope moments for base normal maps.
+    pub fn new(texture: Arc<Texture>, kind: FilterKind) -> Self {
+        Self::with_moments(texture, kind, true)
+    }
+
     /// Builds whatever `kind` needs for `texture`, and nothing else: a summed-area table
     /// of the channels the scene reads ([`Texture::channels_used`]) for
     /// [`FilterKind::Sat`] (which also serves magnification), a mip chain for
-    /// trilinear and EWA, an `f32` copy of the image for nearest and bilinear. A SAT
-    /// of a texture marked [`ChannelMask::SLOPE_MOMENTS`] gets its slope-moment tables
-    /// as well ([`SlopeMoments`]).
-    pub fn new(texture: Arc<Texture>, kind: FilterKind) -> Self {
+    /// trilinear and EWA, an `f32` copy of the image for nearest and bilinear.
+    ///
+    /// With `slope_moments`, a SAT of a base normal map ([`ChannelMask::NORMAL_MAP`])
+    /// keeps its slope moments instead of an RGB table ([`SlopeMoments`], 20 instead of
+    /// 12 bytes a texel where LEAN mapping needs both): its RGB lookups return the
+    /// moments' filtered normal ([`SlopeStats::encoded_normal`]). An image that is also
+    /// read as colour keeps its RGB table for those lookups.
+    pub fn with_moments(texture: Arc<Texture>, kind: FilterKind, slope_moments: bool) -> Self {
         let image = &texture.image;
         let (ws, wt) = (texture.sampler.wrap_s, texture.sampler.wrap_t);
-        let filter: Box<dyn Filter> = match kind {
+        let used = texture.channels_used;
+        let moments =
+            (kind == FilterKind::Sat && slope_moments && used.contains(ChannelMask::NORMAL_MAP))
+                .then(|| SlopeMoments::new(image, ws, wt))
+                .flatten();
+        // With moments, the normal map's RGB needs no table unless read otherwise too.
+        let table_mask =
+            if moments.is_some() { used.without(ChannelMask::NORMAL_MAP) } else { used };
+        let normal_from_moments = moments.is_some() && !table_mask.contains(ChannelMask::RGB);
+        let filter: Option<Box<dyn Filter>> = match kind {
             FilterKind::Nearest => {
-                Box::new(NearestFilter::new(TexelLevel::from_image(image), ws, wt))
+                Some(Box::new(NearestFilter::new(TexelLevel::from_image(image), ws, wt)))
             }
             FilterKind::Bilinear => {
-                Box::new(BilinearFilter::new(TexelLevel::from_image(image), ws, wt))
+                Some(Box::new(BilinearFilter::new(TexelLevel::from_image(image), ws, wt)))
             }
-            FilterKind::Trilinear => Box::new(TrilinearFilter::new(MipChain::new(image), ws, wt)),
-            FilterKind::Ewa => Box::new(EwaFilter::new(MipChain::new(image), ws, wt)),
+            FilterKind::Trilinear => {
+                Some(Box::new(TrilinearFilter::new(MipChain::new(image), ws, wt)))
+            }
+            FilterKind::Ewa => Some(Box::new(EwaFilter::new(MipChain::new(image), ws, wt))),
+            FilterKind::Sat
+                if normal_from_moments && table_mask.source_channels(image.channels).1 == 0 =>
+            {
+                None
+            }
             FilterKind::Sat => {
-                let sat = SummedAreaTable::with_channels(image, texture.channels_used);
-                Box::new(SatFilter::new(sat, ws, wt))
+                let sat = SummedAreaTable::with_channels(image, table_mask);
+                Some(Box::new(SatFilter::new(sat, ws, wt)))
             }
         };
-        let moments = (kind == FilterKind::Sat
-            && texture.channels_used.contains(ChannelMask::SLOPE_MOMENTS))
-        .then(|| SlopeMoments::new(image, ws, wt))
-        .flatten();
         Self {
             width: image.width,
             height: image.height,
@@ -65,13 +91,14 @@ impl PreparedTexture {
             kind,
             filter,
             moments,
+            normal_from_moments,
         }
     }
 
     /// The slope statistics of a normal map over `footprint` (LEAN mapping,
     /// [`super::moments`]), when its moment tables were built; `cache` as in
     /// [`PreparedTexture::sample_cached`] (the normal map's own lookup of the same
-    /// footprint leaves its boxes there).
+    /// footprint leaves its boxes and its statistics there).
     pub fn slope_stats_cached(
         &self,
         footprint: &UvFootprint,
@@ -87,7 +114,8 @@ impl PreparedTexture {
     /// `KHR_texture_transform` ([`UvFootprint::transformed`]).
     pub fn sample(&self, footprint: &UvFootprint) -> Vec4 {
         let fp = TexelFootprint::from_uv(footprint, self.width, self.height);
-        expand(self.filter.filter(&fp), self.channels)
+        let v = self.filter.as_ref().map_or(Vec4::W, |f| expand(f.filter(&fp), self.channels));
+        self.with_moment_normal(v, &fp, &mut LookupCache::default())
     }
 
     /// [`PreparedTexture::sample`] for one of several lookups of the same footprint
@@ -96,7 +124,20 @@ impl PreparedTexture {
     /// sizes and UV transforms), else replaced. The same value as `sample`.
     pub fn sample_cached(&self, footprint: &UvFootprint, cache: &mut LookupCache) -> Vec4 {
         let fp = TexelFootprint::from_uv(footprint, self.width, self.height);
-        expand(self.filter.filter_cached(&fp, cache), self.channels)
+        let v = match &self.filter {
+            Some(f) => expand(f.filter_cached(&fp, cache), self.channels),
+            None => Vec4::W,
+        };
+        self.with_moment_normal(v, &fp, cache)
+    }
+
+    /// `v` with its RGB replaced by the slope moments' normal where that is the
+    /// texture's RGB ([`PreparedTexture::with_moments`]).
+    fn with_moment_normal(&self, v: Vec4, fp: &TexelFootprint, cache: &mut LookupCache) -> Vec4 {
+        match (&self.moments, self.normal_from_moments) {
+            (Some(m), true) => m.stats(fp, cache).encoded_normal().extend(v.w),
+            _ => v,
+        }
     }
 
     /// The filter this texture was prepared for.
@@ -111,7 +152,8 @@ impl PreparedTexture {
 
     /// Bytes of the filter's data structure per texel (slope-moment tables included).
     pub fn bytes_per_texel(&self) -> f64 {
-        self.filter.bytes_per_texel() + self.moments.as_ref().map_or(0.0, |m| m.bytes_per_texel())
+        let table = self.filter.as_ref().map_or(0.0, |f| f.bytes_per_texel());
+        table + self.moments.as_ref().map_or(0.0, |m| m.bytes_per_texel())
     }
 }
 

@@ -241,8 +241,9 @@ fn channels_read(materials: &[Material], keys: usize) -> Vec<ChannelMask> {
             if m.alpha_mode == AlphaMode::Opaque { ChannelMask::NONE } else { ChannelMask::A };
         mark(&m.base_color_texture, ChannelMask::RGB.union(alpha));
         mark(&m.metallic_roughness_texture, ChannelMask::METAL_ROUGH);
-        // The base normal map's slope moments feed LEAN mapping (shading::specular_aa).
-        mark(&m.normal_texture, ChannelMask::RGB.union(ChannelMask::SLOPE_MOMENTS));
+        // Read as a normal map: its slope moments give the filtered normal and feed
+        // LEAN mapping (texture::moments, shading::specular_aa).
+        mark(&m.normal_texture, ChannelMask::NORMAL_MAP);
         mark(&m.occlusion_texture, ChannelMask::R);
         mark(&m.emissive_texture, ChannelMask::RGB);
         // Extensions: KHR_materials_specular strength A, colour RGB; the

@@ -223,6 +223,9 @@ pub fn texel_boxes(
 pub struct LookupCache {
     key: Option<(TexelFootprint, usize)>,
     set: BoxSet,
+    /// The last slope statistics computed: the normal map's own lookup and LEAN's read
+    /// the same footprint ([`crate::texture::moments::SlopeMoments::stats`]).
+    pub(crate) slopes: Option<(u64, TexelFootprint, crate::texture::moments::SlopeStats)>,
 }
 
 /// Box filtering with a [`SummedAreaTable`]: anisotropic (several boxes along the major
