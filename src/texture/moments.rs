@@ -23,7 +23,7 @@
 
 use super::filter::{Filter, LookupCache, SatFilter, TexelFootprint};
 use super::sat::SummedAreaTable;
-use super::{ChannelMask, TexelImage, Texels, WrapMode};
+use super::{TexelImage, Texels, WrapMode};
 use glam::{DVec2, Vec3};
 
 /// Largest slope length stored (`tan 63.4` degrees); steeper texels are clamped along
@@ -41,12 +41,14 @@ const FULL: f64 = 65535.0;
 pub fn texel_slopes(n: Vec3) -> DVec2 {
     let n = n.as_dvec3();
     let t = DVec2::new(-n.x, -n.y);
-    let len = t.length();
-    if len == 0.0 || !len.is_finite() {
+    // Squared lengths: the square root (the build's bottleneck, run for every texel of
+    // every normal map) is needed only when the slope is clamped.
+    let len2 = t.length_squared();
+    if len2 == 0.0 || !len2.is_finite() {
         return DVec2::ZERO;
     }
-    if n.z * MAX_SLOPE <= len {
-        return t / len * MAX_SLOPE;
+    if n.z <= 0.0 || (n.z * MAX_SLOPE) * (n.z * MAX_SLOPE) <= len2 {
+        return t / len2.sqrt() * MAX_SLOPE;
     }
     t / n.z
 }
@@ -148,10 +150,33 @@ static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new
 
 /// The five fixed-point codes of one texel's slopes (module notes).
 fn codes(s: DVec2) -> [u16; 5] {
-    let signed = |v: f64| (HALF + (v / MAX_SLOPE) * HALF).round().clamp(0.0, FULL) as u16;
-    let square = |v: f64| ((v / (MAX_SLOPE * MAX_SLOPE)) * FULL).round().clamp(0.0, FULL) as u16;
-    let cross = (HALF + s.x * s.y / (MAX_SLOPE * MAX_SLOPE) * HALF).round().clamp(0.0, FULL);
-    [signed(s.x), signed(s.y), square(s.x * s.x), square(s.y * s.y), cross as u16]
+    // Round to nearest by truncating `v + 0.5` after the clamp (all operands are then
+    // non-negative; NaN becomes 0 either way): `f64::round` is a libm call on baseline
+    // x86-64, and the codes are computed twice per table build (module notes).
+    let code = |v: f64| (v.clamp(0.0, FULL) + 0.5) as u16;
+    let signed = |v: f64| code(HALF + (v / MAX_SLOPE) * HALF);
+    let square = |v: f64| code((v / (MAX_SLOPE * MAX_SLOPE)) * FULL);
+    let cross = code(HALF + s.x * s.y / (MAX_SLOPE * MAX_SLOPE) * HALF);
+    [signed(s.x), signed(s.y), square(s.x * s.x), square(s.y * s.y), cross]
+}
+
+/// The codes of the texels from index `start` of `data` (`cs` channels each) into `out`
+/// (five per texel); texels past a short buffer are flat.
+fn code_row<S: Copy>(
+    data: &[S],
+    start: usize,
+    cs: usize,
+    out: &mut [u16],
+    unit: impl Fn(S) -> f32,
+) {
+    for (i, codes_out) in out.chunks_exact_mut(5).enumerate() {
+        let k = start + i * cs;
+        let t = match data.get(k..k + 3) {
+            Some(t) => Vec3::new(unit(t[0]), unit(t[1]), unit(t[2])),
+            None => Vec3::new(0.5, 0.5, 1.0),
+        };
+        codes_out.copy_from_slice(&codes(texel_slopes(t * 2.0 - Vec3::ONE)));
+    }
 }
 
 impl SlopeMoments {
@@ -163,27 +188,24 @@ impl SlopeMoments {
         if cs < 3 {
             return None;
         }
-        let n = image.width as usize * image.height as usize;
-        let value = |k: usize| -> f32 {
+        let w = image.width as usize;
+        // The five codes of row `j`, computed where the build reads them: no 16-bit code
+        // image of the whole map (42 MB for 2048 x 2048) is ever held.
+        let fill = |j: usize, row: &mut [u16]| {
+            let start = j * w * cs;
             match &image.texels {
-                Texels::U8(d) => d.get(k).map_or(0.5, |&v| f32::from(v) / 255.0),
-                Texels::U16(d) => d.get(k).map_or(0.5, |&v| f32::from(v) / 65535.0),
-                Texels::F32(d) => d.get(k).copied().unwrap_or(0.5),
+                Texels::U8(d) => code_row(d, start, cs, row, |v| f32::from(v) / 255.0),
+                Texels::U16(d) => code_row(d, start, cs, row, |v| f32::from(v) / 65535.0),
+                Texels::F32(d) => code_row(d, start, cs, row, |v| v),
             }
         };
-        let mut four = Vec::with_capacity(4 * n);
-        let mut one = Vec::with_capacity(n);
-        for t in 0..n {
-            let v =
-                Vec3::new(value(t * cs), value(t * cs + 1), value(t * cs + 2)) * 2.0 - Vec3::ONE;
-            let [x, y, xx, yy, xy] = codes(texel_slopes(v));
-            four.extend_from_slice(&[x, y, xx, yy]);
-            one.push(xy);
-        }
         let (width, height) = (image.width, image.height);
-        let img = |channels, texels| TexelImage { width, height, channels, texels };
-        let first = SummedAreaTable::with_channels(&img(4, Texels::U16(four)), ChannelMask::ALL);
-        let cross = SummedAreaTable::with_channels(&img(1, Texels::U16(one)), ChannelMask::R);
+        // Computed rows are built in one band each (no carry pass computing them twice),
+        // so the two tables are built side by side.
+        let (first, cross) = rayon::join(
+            || SummedAreaTable::from_u16_rows(width, height, 5, &[0, 1, 2, 3], fill),
+            || SummedAreaTable::from_u16_rows(width, height, 5, &[4], fill),
+        );
         Some(Self {
             first: SatFilter::new(first, wrap_s, wrap_t),
             cross: SatFilter::new(cross, wrap_s, wrap_t),

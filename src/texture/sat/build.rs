@@ -59,10 +59,39 @@ impl Source<f64> for f32 {
     }
 }
 
+/// The source rows of a build: borrowed from a decoded image, or computed row by row
+/// (the slope-moment codes of a normal map, `texture::moments`), so that no second
+/// full-size image exists while the table is built.
+pub(super) trait Rows<S>: Sync {
+    /// Whether rows are computed on every read: the build then runs in one band, as
+    /// the carry pass would compute every row twice.
+    const COMPUTED: bool = false;
+    /// Row `j` (`len` values): a slice of the image, or written into `scratch`.
+    fn row<'r>(&'r self, j: usize, len: usize, scratch: &'r mut Vec<S>) -> &'r [S];
+}
+
+impl<S: Copy + Sync> Rows<S> for &[S] {
+    fn row<'r>(&'r self, j: usize, len: usize, _scratch: &'r mut Vec<S>) -> &'r [S] {
+        &self[j * len..(j + 1) * len]
+    }
+}
+
+/// Rows computed on demand: `fill(j, row)` writes row `j`.
+pub(super) struct Computed<F>(pub F);
+
+impl<S: Copy + Default + Sync, F: Fn(usize, &mut [S]) + Sync> Rows<S> for Computed<F> {
+    const COMPUTED: bool = true;
+    fn row<'r>(&'r self, j: usize, len: usize, scratch: &'r mut Vec<S>) -> &'r [S] {
+        scratch.resize(len, S::default());
+        (self.0)(j, scratch);
+        scratch
+    }
+}
+
 /// Source texels of a `w x h` image with `cs` interleaved channels, of which the table
 /// keeps channels `sel` (in that order).
-pub(super) struct Layout<'a, S> {
-    pub data: &'a [S],
+pub(super) struct Layout<'a, R> {
+    pub rows: R,
     pub w: usize,
     pub h: usize,
     pub cs: usize,
@@ -111,16 +140,17 @@ fn accumulate_row<T: Cell, S: Source<T>, const C: usize>(
 /// increment): column sums over the rows, then one prefix along the row. Column sums
 /// have no dependency from texel to texel, so this pass is much cheaper than
 /// [`accumulate_row`] on every row.
-fn band_total<'a, T: Cell, S: Source<T> + 'a, const C: usize>(
-    rows: impl Iterator<Item = usize>,
-    row: impl Fn(usize) -> &'a [S],
-    w: usize,
-    cs: usize,
+fn band_total<T: Cell, S: Source<T>, R: Rows<S>, const C: usize>(
+    rows: std::ops::Range<usize>,
+    src: &Layout<'_, R>,
     sel: &[usize; C],
 ) -> Vec<T> {
+    let (w, cs) = (src.w, src.cs);
+    let mut scratch = Vec::new();
     let mut columns = vec![T::default(); w * C];
     for j in rows {
-        for (sum, texel) in columns.chunks_exact_mut(C).zip(row(j).chunks_exact(cs)) {
+        let row = src.rows.row(j, w * cs, &mut scratch);
+        for (sum, texel) in columns.chunks_exact_mut(C).zip(row.chunks_exact(cs)) {
             for k in 0..C {
                 sum[k] = sum[k].add(texel[sel[k]].cell());
             }
@@ -141,17 +171,17 @@ pub(super) const PAD: usize = 3;
 
 /// The exclusive `(w + 1) x (h + 1)` table of `src`, `C` channels per cell, followed by
 /// [`PAD`] zero cells.
-pub(super) fn build<T: Cell, S: Source<T>, const C: usize>(src: &Layout<'_, S>) -> CellStore<T> {
+pub(super) fn build<T: Cell, S: Source<T>, R: Rows<S>, const C: usize>(
+    src: &Layout<'_, R>,
+) -> CellStore<T> {
     let sel: [usize; C] = std::array::from_fn(|k| src.sel[k]);
     let (w, h, cs) = (src.w, src.h, src.cs);
     let stride = (w + 1) * C;
-    let row_len = w * cs;
-    let row = |j: usize| &src.data[j * row_len..(j + 1) * row_len];
     let cells = stride * (h + 1);
     let mut s = CellStore::<T>::zeroed(cells + PAD);
     // One band per thread would leave threads idle behind a slow one; one thread needs
-    // no carries at all.
-    let threads = rayon::current_num_threads();
+    // no carries at all (nor do computed rows, [`Rows::COMPUTED`]).
+    let threads = if R::COMPUTED { 1 } else { rayon::current_num_threads() };
     let bands = if threads <= 1 { 1 } else { (threads * 4).min(h / MIN_BAND_ROWS).max(1) };
     let band_rows = h.div_ceil(bands);
     // Pass 1: each band's own last table row (all but the last band's), from column
@@ -160,7 +190,7 @@ pub(super) fn build<T: Cell, S: Source<T>, const C: usize>(src: &Layout<'_, S>) 
         .into_par_iter()
         .map(|b| {
             let rows = b * band_rows..((b + 1) * band_rows).min(h);
-            band_total::<T, S, C>(rows, &row, w, cs, &sel)
+            band_total::<T, S, R, C>(rows, src, &sel)
         })
         .collect();
     // Carries: the table row above each band.
@@ -180,9 +210,11 @@ pub(super) fn build<T: Cell, S: Source<T>, const C: usize>(src: &Layout<'_, S>) 
             let mut prev: &[T] = carry;
             let mut rest = band;
             let mut j = b * band_rows;
+            let mut scratch = Vec::new();
             while !rest.is_empty() {
                 let (cur, tail) = std::mem::take(&mut rest).split_at_mut(stride);
-                accumulate_row::<T, S, C>(prev, cur, row(j), cs, &sel);
+                let row = src.rows.row(j, w * cs, &mut scratch);
+                accumulate_row::<T, S, C>(prev, cur, row, cs, &sel);
                 prev = cur;
                 rest = tail;
                 j += 1;

@@ -40,7 +40,7 @@ mod store;
 mod terms;
 
 use super::{ChannelMask, TexelImage, Texels, WrapMode};
-use build::{Cell, Layout, Source};
+use build::{Cell, Computed, Layout, Rows, Source};
 use cuts::{Cuts, Prefix};
 use store::CellStore;
 use terms::AxisTerms;
@@ -155,13 +155,13 @@ pub fn coarse_tile(max: u64, w: u32, h: u32) -> Option<u32> {
 }
 
 /// Builds the `C`-channel table of `src`.
-fn build_table<T: Cell, S: Source<T>>(src: &Layout<'_, S>, c: usize) -> CellStore<T> {
+fn build_table<T: Cell, S: Source<T>, R: Rows<S>>(src: &Layout<'_, R>, c: usize) -> CellStore<T> {
     match c {
         0 => CellStore::zeroed(0),
-        1 => build::build::<T, S, 1>(src),
-        2 => build::build::<T, S, 2>(src),
-        3 => build::build::<T, S, 3>(src),
-        _ => build::build::<T, S, 4>(src),
+        1 => build::build::<T, S, R, 1>(src),
+        2 => build::build::<T, S, R, 2>(src),
+        3 => build::build::<T, S, R, 3>(src),
+        _ => build::build::<T, S, R, 4>(src),
     }
 }
 
@@ -194,26 +194,66 @@ impl SummedAreaTable {
         let (wu, hu) = (w as usize, h as usize);
         let n = wu * hu * cs;
         let sel = &source[..channels];
-        let (scale, max, table) = match &image.texels {
+        match &image.texels {
             Texels::U8(d) => {
-                let data = padded(d, n);
-                let s = build_table(&Layout { data: &data, w: wu, h: hu, cs, sel }, channels);
-                (1.0 / 255.0, 255, s)
+                let table = build_table(
+                    &Layout { rows: &padded(d, n)[..], w: wu, h: hu, cs, sel },
+                    channels,
+                );
+                Self::integer(w, h, source, channels, 255, table)
             }
             Texels::U16(d) => {
-                let data = padded(d, n);
-                let s = build_table(&Layout { data: &data, w: wu, h: hu, cs, sel }, channels);
-                (1.0 / 65535.0, 65535, s)
+                let table = build_table(
+                    &Layout { rows: &padded(d, n)[..], w: wu, h: hu, cs, sel },
+                    channels,
+                );
+                Self::integer(w, h, source, channels, 65535, table)
             }
             Texels::F32(d) => {
-                let data = padded(d, n);
-                let s = build_table(&Layout { data: &data, w: wu, h: hu, cs, sel }, channels);
+                let table = build_table(
+                    &Layout { rows: &padded(d, n)[..], w: wu, h: hu, cs, sel },
+                    channels,
+                );
                 let mut t = Self::empty(w, h, source, channels, 1.0, u64::MAX);
-                t.table = Table::F64(s);
-                return t;
+                t.table = Table::F64(table);
+                t
             }
-        };
-        let mut t = Self::empty(w, h, source, channels, scale, (TWO_32 as u64 - 1) / max);
+        }
+    }
+
+    /// The table of a `w x h` image of 16-bit texels with `cs` interleaved channels that
+    /// exists only row by row: `fill(j, row)` writes row `j` (`w * cs` values). The table
+    /// keeps channels `sel` (at most 4, in that order) and query results hold them in
+    /// that order. Used for data derived from an image (slope moments) so that no second
+    /// full-size image is held while the table is built.
+    pub fn from_u16_rows(
+        w: u32,
+        h: u32,
+        cs: usize,
+        sel: &[usize],
+        fill: impl Fn(usize, &mut [u16]) + Sync,
+    ) -> Self {
+        let (w, h) = (w.max(1), h.max(1));
+        let sel = &sel[..sel.len().min(4)];
+        let channels = sel.len();
+        let rows = Computed(fill);
+        let layout = Layout { rows, w: w as usize, h: h as usize, cs, sel };
+        let table = build_table::<u32, u16, _>(&layout, channels);
+        Self::integer(w, h, [0, 1, 2, 3], channels, 65535, table)
+    }
+
+    /// A wrapping-`u32` table of integer texels of at most `max`, with its coarse exact
+    /// table when prefixes can exceed `2^32`.
+    fn integer(
+        w: u32,
+        h: u32,
+        source: [usize; 4],
+        channels: usize,
+        max: u64,
+        table: CellStore<u32>,
+    ) -> Self {
+        let direct_area = (TWO_32 as u64 - 1) / max;
+        let mut t = Self::empty(w, h, source, channels, 1.0 / max as f64, direct_area);
         let coarse = coarse_tile(max, w, h).map(|tile| t.coarse_table(&table, tile));
         t.table = Table::U32 { s: table, coarse };
         t

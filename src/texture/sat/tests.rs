@@ -130,3 +130,46 @@ fn no_channels_means_no_table() {
     let v = s.box_average(0.0, 0.0, 1.0, 1.0, WrapMode::Repeat, WrapMode::Repeat);
     assert_eq!(v, [0.0; 4]);
 }
+
+#[test]
+fn computed_rows_build_the_table_of_the_stored_image() {
+    // 16-bit data large enough for a coarse table (65535 * 127 * 513 < 2^32 needs one at
+    // 256 x 257), five interleaved channels of which a table keeps some, in stored order;
+    // one thread and three (computed rows are built in one band either way).
+    let (w, h, cs) = (256usize, 257usize, 5usize);
+    let value = |k: usize| ((k * 7919) % 65536) as u16;
+    let d: Vec<u16> = (0..w * h * cs).map(value).collect();
+    let fill = |j: usize, row: &mut [u16]| {
+        for (i, v) in row.iter_mut().enumerate() {
+            *v = value(j * w * cs + i);
+        }
+    };
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        for sel in [vec![4], vec![0, 1, 2, 3], vec![3, 1]] {
+            let sat =
+                pool.install(|| SummedAreaTable::from_u16_rows(w as u32, h as u32, cs, &sel, fill));
+            assert_eq!((sat.channels(), sat.coarse_tile()), (sel.len(), Some(128)));
+            let s = u32_cells(&sat);
+            for (stored, &k) in sel.iter().enumerate() {
+                let want = reference(&d, w, h, cs, k);
+                for (cell, want) in want.iter().enumerate() {
+                    let got = s[cell * sel.len() + stored];
+                    assert_eq!(got, *want as u32, "{threads} threads, cell {cell} channel {k}");
+                }
+                // A box over the whole image needs the coarse table: its average is the
+                // exact mean of the channel, in stored order in the result.
+                let a = sat.box_average(
+                    0.0,
+                    0.0,
+                    w as f64,
+                    h as f64,
+                    WrapMode::Repeat,
+                    WrapMode::Repeat,
+                );
+                let mean = want[want.len() - 1] as f64 / (w * h) as f64 / 65535.0;
+                assert!((a[stored] - mean).abs() < 1e-12, "channel {k}: {} vs {mean}", a[stored]);
+            }
+        }
+    }
+}
