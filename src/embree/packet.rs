@@ -216,12 +216,15 @@ impl RayHitPacket16 {
     pub fn load_block(&mut self, block: &RayBlock) {
         let ray = &mut self.rayhit.ray;
         let pad = &RayBlock::INACTIVE;
-        // Branch-free (`&`, not `&&`; selects, not branches), so the loops vectorise:
-        // the lane mask first, then one select per array, indexing in place.
-        let mut ok = [false; 16];
+        // Branch-free and in 32-bit lanes, so both loops vectorise: the lane mask first
+        // (all ones or zero per lane, as Embree's valid mask), then one bitwise select
+        // per array. A `bool` mask made LLVM select per lane with byte shuffles and
+        // address moves: the block path ran at 0.76 of the C baseline.
+        let mut mask = [0u32; 16];
         for l in 0..16 {
-            let finite = f32::is_finite;
-            ok[l] = finite(block.org_x[l])
+            // `x - x == 0` exactly when `x` is finite (NaN and infinities give NaN).
+            let finite = |x: f32| x - x == 0.0;
+            let ok = finite(block.org_x[l])
                 & finite(block.org_y[l])
                 & finite(block.org_z[l])
                 & finite(block.dir_x[l])
@@ -229,11 +232,13 @@ impl RayHitPacket16 {
                 & finite(block.dir_z[l])
                 & (block.tnear[l] >= 0.0)
                 & (block.tnear[l] <= block.tfar[l]);
-            self.valid.0[l] = -i32::from(ok[l]);
+            mask[l] = 0u32.wrapping_sub(u32::from(ok));
         }
+        self.valid.0 = mask.map(|m| m as i32);
         let select = |dst: &mut [f32; 16], v: &[f32; 16], p: &[f32; 16]| {
             for l in 0..16 {
-                dst[l] = if ok[l] { v[l] } else { p[l] };
+                let (v, p) = (v[l].to_bits(), p[l].to_bits());
+                dst[l] = f32::from_bits((v & mask[l]) | (p & !mask[l]));
             }
         };
         select(&mut ray.org_x, &block.org_x, &pad.org_x);
