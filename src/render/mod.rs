@@ -27,6 +27,7 @@ pub use backend::{build_accel, Backend};
 pub use background::Background;
 pub use limits::{LimitError, RenderLimits};
 pub use profile::StageTimes;
+use refine::RefineBuffers;
 pub use refine::{AaMode, MAX_AA_DEPTH};
 pub use trace::TraceMode;
 
@@ -474,6 +475,8 @@ struct TileSamples {
     pixels: Vec<(usize, usize, u32)>,
     /// One pixel's resolved samples.
     values: Vec<(SampleValue, f32)>,
+    /// The adaptive refiner's lattice.
+    refine: RefineBuffers,
 }
 
 impl TileSamples {
@@ -546,8 +549,10 @@ fn render_tile(
             AaMode::Adaptive { depth } => depth,
             AaMode::Off => 0,
         };
-        let mut refiner =
-            (depth > 0).then(|| Refiner::new(ctx, camera, rect, depth, settings.seed));
+        let mut refiner = (depth > 0).then(|| {
+            let buffers = std::mem::take(&mut b.refine);
+            Refiner::new(ctx, camera, rect, depth, settings.seed, buffers)
+        });
         let mut edges = Vec::new();
         for y in rect.y0..rect.y1 {
             for x in rect.x0..rect.x1 {
@@ -570,12 +575,10 @@ fn render_tile(
             }
         }
         if let Some(r) = refiner.as_mut() {
-            let leaves = r.refine(&edges, &mut totals.counters, &mut b.pending);
-            for (&(x, y), (samples, cells)) in edges.iter().zip(leaves) {
+            let refined = r.refine(&edges, &mut totals.counters, &mut b.pending, &mut b.samples);
+            for (&(x, y), range) in edges.iter().zip(refined) {
                 let i = ((y - rect.y0) * rect.width() + (x - rect.x0)) as usize;
-                let first = b.samples.len();
-                b.samples.extend_from_slice(&samples);
-                b.pixels[i] = (first, samples.len(), cells);
+                b.pixels[i] = range;
             }
             totals.refine_rays = r.rays_traced();
             totals.probe_shadow_rays = r.probe_shadow_rays();
@@ -583,6 +586,9 @@ fn render_tile(
             totals.refined_pixels = edges.len() as u64;
             totals.refine_shades = r.shades();
             totals.camera_rays += r.rays_traced();
+        }
+        if let Some(r) = refiner {
+            b.refine = r.into_buffers();
         }
     } else {
         let n = layout.spp() as usize;

@@ -207,8 +207,8 @@ pub struct Refiner<'c, 'a> {
     scale: u32,
     /// Lattice points per row, `width * scale + 1`.
     stride: u32,
-    index: Vec<u32>,
-    points: Vec<Point>,
+    /// The lattice index and points, kept by the worker from tile to tile.
+    buffers: RefineBuffers,
     rays_traced: u64,
     /// Samples shaded for refined pixels (leaves and quincunx corners).
     shades: u64,
@@ -218,36 +218,51 @@ pub struct Refiner<'c, 'a> {
     seed: u64,
 }
 
-/// A refined pixel's samples `(value, weight)`, weights summing to 1, and the number
-/// of sub-pixel cells they come from.
-pub type Leaves = (Vec<(PendingSample, f32)>, u32);
+/// A refiner's lattice (the index of every point of the tile's finest lattice, and the
+/// points traced so far), handed from tile to tile by a worker so that a tile allocates
+/// nothing for it once the buffers have grown (a fresh `Vec` per tile grew by doubling:
+/// ~6 MB a worker of freed blocks on a scene with many edges).
+#[derive(Default)]
+pub struct RefineBuffers {
+    index: Vec<u32>,
+    points: Vec<Point>,
+}
 
 impl<'c, 'a> Refiner<'c, 'a> {
     /// A refiner for tile `rect`, refining to `depth` levels (clamped to
-    /// [`MAX_AA_DEPTH`]); `seed` is the render's sample seed.
+    /// [`MAX_AA_DEPTH`]); `seed` is the render's sample seed; `buffers` are reused
+    /// (cleared here; [`Refiner::into_buffers`] gives them back).
     pub fn new(
         ctx: &'c ShadeContext<'a>,
         camera: &'c Camera,
         rect: PixelRect,
         depth: u32,
         seed: u64,
+        mut buffers: RefineBuffers,
     ) -> Self {
         let scale = 2u32 << depth.min(MAX_AA_DEPTH);
         let stride = rect.width() * scale + 1;
         let rows = rect.height() * scale + 1;
+        buffers.index.clear();
+        buffers.index.resize(stride as usize * rows as usize, ABSENT);
+        buffers.points.clear();
         Self {
             ctx,
             camera,
             rect,
             scale,
             stride,
-            index: vec![ABSENT; stride as usize * rows as usize],
-            points: Vec::new(),
+            buffers,
             rays_traced: 0,
             shades: 0,
             probes: ShadeCounters::default(),
             seed,
         }
+    }
+
+    /// The lattice buffers, for the next tile's refiner.
+    pub fn into_buffers(self) -> RefineBuffers {
+        self.buffers
     }
 
     /// Camera rays traced for refinement so far (each lattice point at most once).
@@ -281,10 +296,10 @@ impl<'c, 'a> Refiner<'c, 'a> {
 
     fn insert(&mut self, at: (u32, u32), ray: Ray, hit: Option<Hit>) {
         let i = self.point_index(at);
-        if self.index[i] == ABSENT {
-            self.index[i] = self.points.len() as u32;
+        if self.buffers.index[i] == ABSENT {
+            self.buffers.index[i] = self.buffers.points.len() as u32;
             let p = self.describe(ray, hit);
-            self.points.push(p);
+            self.buffers.points.push(p);
         }
     }
 
@@ -313,12 +328,12 @@ impl<'c, 'a> Refiner<'c, 'a> {
     }
 
     fn cell_disagrees(&mut self, cell: &Cell) -> Option<EdgeReason> {
-        let idx = cell.points().map(|p| self.index[self.point_index(p)] as usize);
-        if let Some(reason) = disagree(idx.map(|i| &self.points[i])) {
+        let idx = cell.points().map(|p| self.buffers.index[self.point_index(p)] as usize);
+        if let Some(reason) = disagree(idx.map(|i| &self.buffers.points[i])) {
             return Some(reason);
         }
         // Shadow edges: only when every corner saw the same lit surface.
-        if self.points[idx[0]].hit.is_none()
+        if self.buffers.points[idx[0]].hit.is_none()
             || self.ctx.lighting.lights.is_empty()
             || !self.ctx.shadows
         {
@@ -326,13 +341,13 @@ impl<'c, 'a> Refiner<'c, 'a> {
         }
         let mut first = None;
         for &i in &idx[1..] {
-            let p = &self.points[i];
+            let p = &self.buffers.points[i];
             let Some(hit) = p.hit else { continue };
             let mask = match p.lights {
                 Some(m) => m,
                 None => {
                     let m = self.ctx.light_mask(&p.ray, &hit, &mut self.probes);
-                    self.points[i].lights = Some(m);
+                    self.buffers.points[i].lights = Some(m);
                     m
                 }
             };
@@ -348,9 +363,9 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let mut fresh = Vec::new();
         for &p in wanted {
             let i = self.point_index(p);
-            if self.index[i] == ABSENT {
+            if self.buffers.index[i] == ABSENT {
                 // Reserve the slot so a point wanted twice is traced once.
-                self.index[i] = ABSENT - 1;
+                self.buffers.index[i] = ABSENT - 1;
                 fresh.push(p);
             }
         }
@@ -361,20 +376,25 @@ impl<'c, 'a> Refiner<'c, 'a> {
         self.rays_traced += rays.len() as u64;
         for (k, &at) in fresh.iter().enumerate() {
             let i = self.point_index(at);
-            self.index[i] = self.points.len() as u32;
+            self.buffers.index[i] = self.buffers.points.len() as u32;
             let p = self.describe(rays[k], hits[k]);
-            self.points.push(p);
+            self.buffers.points.push(p);
         }
     }
 
-    /// Refines the edge pixels `pixels` (seeded, absolute coordinates): returns each
-    /// one's shaded sub-pixels, in the order given (their paths queued in `pending`).
+    /// Refines the edge pixels `pixels` (seeded, absolute coordinates): appends each
+    /// one's shaded sub-pixels to `samples` (their paths queued in `pending`) and
+    /// returns, in the order given, where they start, how many there are and how many
+    /// sub-pixel cells they come from. Appending to the tile's own sample buffer (not a
+    /// `Vec` per pixel) keeps refinement free of allocations once the worker's buffers
+    /// have grown.
     pub fn refine(
         &mut self,
         pixels: &[(u32, u32)],
         counters: &mut ShadeCounters,
         pending: &mut PendingSamples,
-    ) -> Vec<Leaves> {
+        samples: &mut Vec<(PendingSample, f32)>,
+    ) -> Vec<(usize, usize, u32)> {
         let mut split: Vec<Cell> = pixels.iter().map(|&(x, y)| self.pixel_cell(x, y)).collect();
         let mut leaves: Vec<Vec<Cell>> = vec![Vec::new(); split.len()];
         let mut owner: Vec<usize> = (0..split.len()).collect();
@@ -401,11 +421,11 @@ impl<'c, 'a> Refiner<'c, 'a> {
         leaves
             .iter()
             .map(|cells| {
-                let mut out = Vec::with_capacity(cells.len());
+                let first = samples.len();
                 for c in cells {
-                    self.shade_leaf(c, &mut out, counters, pending);
+                    self.shade_leaf(c, samples, counters, pending);
                 }
-                (out, cells.len() as u32)
+                (first, samples.len() - first, cells.len() as u32)
             })
             .collect()
     }
@@ -424,9 +444,9 @@ impl<'c, 'a> Refiner<'c, 'a> {
         counters: &mut ShadeCounters,
         pending: &mut PendingSamples,
     ) {
-        let idx = c.points().map(|p| self.index[self.point_index(p)] as usize);
-        let rays = idx.map(|i| self.points[i].ray);
-        let hits = idx.map(|i| self.points[i].hit);
+        let idx = c.points().map(|p| self.buffers.index[self.point_index(p)] as usize);
+        let rays = idx.map(|i| self.buffers.points[i].ray);
+        let hits = idx.map(|i| self.buffers.points[i].hit);
         let side = c.size as f32 / self.scale as f32;
         let spread = self.camera.spread(side);
         let area = side * side;
@@ -435,7 +455,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let mut sampler = self.leaf_sampler(rays[0].dir);
         let centre = self.ctx.shade(&rays, &hits, spread, &mut sampler, counters, pending);
         self.shades += 1;
-        if c.size > 2 || disagree(idx.map(|i| &self.points[i])).is_none() {
+        if c.size > 2 || disagree(idx.map(|i| &self.buffers.points[i])).is_none() {
             out.push((centre, area));
             return;
         }
@@ -444,11 +464,11 @@ impl<'c, 'a> Refiner<'c, 'a> {
             // A corner on the centre's own smooth surface would shade to almost the
             // centre's value at 1/16 of a pixel away: reuse it. Only corners across
             // the edge (background, another surface) are shaded on their own.
-            if pair_disagrees(&self.points[idx[0]], &self.points[i]).is_none() {
+            if pair_disagrees(&self.buffers.points[idx[0]], &self.buffers.points[i]).is_none() {
                 out.push((centre, 0.125 * area));
                 continue;
             }
-            let v = match self.points[i].shaded {
+            let v = match self.buffers.points[i].shaded {
                 Some(v) => v,
                 None => {
                     // A bundle of the leaf's size centred on the corner; its own corner
@@ -458,11 +478,11 @@ impl<'c, 'a> Refiner<'c, 'a> {
                     let (x, y) = c.points()[k];
                     let at = self.raster(x, y);
                     let bundle = self.camera.sub_bundle(at, Vec2::splat(side));
-                    let hit = [self.points[i].hit, None, None, None, None];
+                    let hit = [self.buffers.points[i].hit, None, None, None, None];
                     let mut sampler = self.leaf_sampler(bundle[0].dir);
                     let v = self.ctx.shade(&bundle, &hit, spread, &mut sampler, counters, pending);
                     self.shades += 1;
-                    self.points[i].shaded = Some(v);
+                    self.buffers.points[i].shaded = Some(v);
                     v
                 }
             };
