@@ -222,8 +222,9 @@ impl RayHitPacket16 {
         // address moves: the block path ran at 0.76 of the C baseline.
         let mut mask = [0u32; 16];
         for l in 0..16 {
-            // `x - x == 0` exactly when `x` is finite (NaN and infinities give NaN).
-            let finite = |x: f32| x - x == 0.0;
+            // Finite exactly when the exponent bits are not all ones (NaN, infinities):
+            // an integer test per lane, where `f32::is_finite` is not vectorised here.
+            let finite = |x: f32| x.to_bits() & 0x7f80_0000 != 0x7f80_0000;
             let ok = finite(block.org_x[l])
                 & finite(block.org_y[l])
                 & finite(block.org_z[l])
