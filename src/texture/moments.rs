@@ -148,34 +148,62 @@ pub struct SlopeMoments {
 /// Source of [`SlopeMoments::id`].
 static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
-/// The five fixed-point codes of one texel's slopes (module notes).
-fn codes(s: DVec2) -> [u16; 5] {
-    // Round to nearest by truncating `v + 0.5` after the clamp (all operands are then
-    // non-negative; NaN becomes 0 either way): `f64::round` is a libm call on baseline
-    // x86-64, and the codes are computed twice per table build (module notes).
-    let code = |v: f64| (v.clamp(0.0, FULL) + 0.5) as u16;
-    let signed = |v: f64| code(HALF + (v / MAX_SLOPE) * HALF);
-    let square = |v: f64| code((v / (MAX_SLOPE * MAX_SLOPE)) * FULL);
-    let cross = code(HALF + s.x * s.y / (MAX_SLOPE * MAX_SLOPE) * HALF);
-    [signed(s.x), signed(s.y), square(s.x * s.x), square(s.y * s.y), cross]
+/// The fixed-point code of `v` in `[0, FULL]`, rounded to nearest: truncating `v + 0.5`
+/// after the clamp (all operands are then non-negative; NaN becomes 0 either way), as
+/// `f64::round` is a libm call on baseline x86-64.
+fn code(v: f64) -> u16 {
+    (v.clamp(0.0, FULL) + 0.5) as u16
 }
 
-/// The codes of the texels from index `start` of `data` (`cs` channels each) into `out`
-/// (five per texel); texels past a short buffer are flat.
-fn code_row<S: Copy>(
+/// The codes of the first table, `x, y, x^2, y^2`, of one texel's slopes (module notes).
+fn first_codes(s: DVec2) -> [u16; 4] {
+    let signed = |v: f64| code(HALF + (v / MAX_SLOPE) * HALF);
+    let square = |v: f64| code((v / (MAX_SLOPE * MAX_SLOPE)) * FULL);
+    [signed(s.x), signed(s.y), square(s.x * s.x), square(s.y * s.y)]
+}
+
+/// The code of the cross table, `x y`, of one texel's slopes.
+fn cross_code(s: DVec2) -> [u16; 1] {
+    [code(HALF + s.x * s.y / (MAX_SLOPE * MAX_SLOPE) * HALF)]
+}
+
+/// The `N` codes `encode` gives each texel from index `start` of `data` (`cs` channels
+/// each, `unit` turning a channel into `[0, 1]`) into `out`; texels past a short
+/// buffer are flat.
+fn code_row<S: Copy, const N: usize>(
     data: &[S],
     start: usize,
     cs: usize,
     out: &mut [u16],
     unit: impl Fn(S) -> f32,
+    encode: impl Fn(DVec2) -> [u16; N],
 ) {
-    for (i, codes_out) in out.chunks_exact_mut(5).enumerate() {
+    for (i, codes_out) in out.chunks_exact_mut(N).enumerate() {
         let k = start + i * cs;
         let t = match data.get(k..k + 3) {
             Some(t) => Vec3::new(unit(t[0]), unit(t[1]), unit(t[2])),
             None => Vec3::new(0.5, 0.5, 1.0),
         };
-        codes_out.copy_from_slice(&codes(texel_slopes(t * 2.0 - Vec3::ONE)));
+        codes_out.copy_from_slice(&encode(texel_slopes(t * 2.0 - Vec3::ONE)));
+    }
+}
+
+/// Row `j` of `image`'s codes (`encode`'s `N` per texel), computed where a table build
+/// reads it: no 16-bit code image of the whole map (42 MB for 2048 x 2048) is held.
+fn code_rows<'a, const N: usize>(
+    image: &'a TexelImage,
+    unit8: &'a [f32; 256],
+    encode: fn(DVec2) -> [u16; N],
+) -> impl Fn(usize, &mut [u16]) + Sync + 'a {
+    let cs = usize::from(image.channels);
+    let w = image.width as usize;
+    move |j, row| {
+        let start = j * w * cs;
+        match &image.texels {
+            Texels::U8(d) => code_row(d, start, cs, row, |v| unit8[usize::from(v)], encode),
+            Texels::U16(d) => code_row(d, start, cs, row, |v| f32::from(v) / 65535.0, encode),
+            Texels::F32(d) => code_row(d, start, cs, row, |v| v, encode),
+        }
     }
 }
 
@@ -188,23 +216,20 @@ impl SlopeMoments {
         if cs < 3 {
             return None;
         }
-        let w = image.width as usize;
-        // The five codes of row `j`, computed where the build reads them: no 16-bit code
-        // image of the whole map (42 MB for 2048 x 2048) is ever held.
-        let fill = |j: usize, row: &mut [u16]| {
-            let start = j * w * cs;
-            match &image.texels {
-                Texels::U8(d) => code_row(d, start, cs, row, |v| f32::from(v) / 255.0),
-                Texels::U16(d) => code_row(d, start, cs, row, |v| f32::from(v) / 65535.0),
-                Texels::F32(d) => code_row(d, start, cs, row, |v| v),
-            }
-        };
+        // 8-bit channels through a table of the same quotients (no division per texel).
+        let unit8: [f32; 256] = std::array::from_fn(|v| v as f32 / 255.0);
         let (width, height) = (image.width, image.height);
         // Computed rows are built in one band each (no carry pass computing them twice),
-        // so the two tables are built side by side.
+        // so the two tables are built side by side, each computing only its own codes.
         let (first, cross) = rayon::join(
-            || SummedAreaTable::from_u16_rows(width, height, 5, &[0, 1, 2, 3], fill),
-            || SummedAreaTable::from_u16_rows(width, height, 5, &[4], fill),
+            || {
+                let rows = code_rows(image, &unit8, first_codes);
+                SummedAreaTable::from_u16_rows(width, height, 4, &[0, 1, 2, 3], rows)
+            },
+            || {
+                let rows = code_rows(image, &unit8, cross_code);
+                SummedAreaTable::from_u16_rows(width, height, 1, &[0], rows)
+            },
         );
         Some(Self {
             first: SatFilter::new(first, wrap_s, wrap_t),
