@@ -43,7 +43,7 @@ use super::surface::{interpolate, SurfacePoint};
 use crate::accel::MAX_PACKET;
 use crate::camera::{Camera, RayBundle};
 use crate::footprint::validity::corner_is_valid;
-use crate::footprint::{SurfaceSample, UvMap};
+use crate::footprint::{CenterSurface, SurfaceSample, UvMap};
 use crate::raster::PixelRect;
 use crate::ray::{Hit, Ray};
 use glam::Vec2;
@@ -142,18 +142,64 @@ impl Default for AaMode {
 struct Point {
     ray: Ray,
     hit: Option<Hit>,
-    /// Material index and interpolated surface of the hit (`None` on a miss or a hit
-    /// the scene cannot describe).
-    surface: Option<(usize, SurfacePoint)>,
+    /// What the tests read of the hit's interpolated surface (`None` on a miss or a
+    /// hit the scene cannot describe).
+    surface: Option<EdgeSurface>,
     /// Vertex indices of the hit triangle (to tell smoothly shaded neighbours, which
     /// share vertices, from creases, where vertices are split).
     triangle: [u32; 3],
     /// Lights reaching the hit ([`ShadeContext::light_mask`]), computed when first
     /// needed.
     lights: Option<u32>,
-    /// The point shaded as a sample of its own (corners of the finest cells that still
-    /// disagree), computed when first needed.
-    shaded: Option<PendingSample>,
+    /// Where in [`RefineBuffers::shaded`] the point's own sample is (corners of the
+    /// finest cells that still disagree, shaded when first needed; [`ABSENT`]: not yet).
+    /// An index rather than the sample: few points are ever shaded this way.
+    shaded: u32,
+}
+
+/// What the edge tests read of a hit's interpolated surface: its material, ids,
+/// position, normals and first UV set with its tangents. Half the size of the
+/// `SurfacePoint` it comes from, which matters because a refined tile's lattice holds
+/// up to 81 points per pixel (a 16x16 tile of edges at depth 2: ~5 MB instead of ~7).
+#[derive(Clone, Copy)]
+struct EdgeSurface {
+    material: u32,
+    geom_id: u32,
+    inst_id: u32,
+    prim_id: u32,
+    position: glam::Vec3,
+    ng: glam::Vec3,
+    n: glam::Vec3,
+    uv: Option<Vec2>,
+    dpduv: Option<(glam::Vec3, glam::Vec3)>,
+}
+
+impl EdgeSurface {
+    fn new(material: u32, sp: &SurfacePoint) -> Self {
+        Self {
+            material,
+            geom_id: sp.geom_id,
+            inst_id: sp.inst_id,
+            prim_id: sp.prim_id,
+            position: sp.position,
+            ng: sp.ng,
+            n: sp.n,
+            uv: sp.uv[0],
+            dpduv: sp.dpduv[0],
+        }
+    }
+
+    /// The surface as a footprint centre ([`SurfacePoint::center_surface`] of UV set 0).
+    fn center(&self) -> Option<CenterSurface> {
+        let (uv, (dpdu, dpdv)) = (self.uv?, self.dpduv?);
+        let sample = SurfaceSample {
+            geom_id: self.inst_id,
+            prim_id: self.prim_id,
+            position: self.position,
+            uv,
+        };
+        Some(CenterSurface { sample, normal: self.ng, dpdu, dpdv })
+    }
 }
 
 /// A square cell of the lattice: tile-local lattice coordinates of its top-left corner
@@ -226,6 +272,8 @@ pub struct Refiner<'c, 'a> {
 pub struct RefineBuffers {
     index: Vec<u32>,
     points: Vec<Point>,
+    /// Samples of points shaded on their own ([`Point::shaded`]).
+    shaded: Vec<PendingSample>,
 }
 
 impl<'c, 'a> Refiner<'c, 'a> {
@@ -246,6 +294,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
         buffers.index.clear();
         buffers.index.resize(stride as usize * rows as usize, ABSENT);
         buffers.points.clear();
+        buffers.shaded.clear();
         Self {
             ctx,
             camera,
@@ -289,9 +338,11 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let surface = hit.and_then(|h| {
             let (mesh, _) = self.ctx.mesh_material(&h)?;
             triangle = mesh.indices.get(h.prim_id as usize).copied()?;
-            interpolate(&mesh, &h).map(|sp| (mesh.material, sp))
+            // A material index past u32 (no real file) leaves the hit undescribed.
+            let material = u32::try_from(mesh.material).ok()?;
+            interpolate(&mesh, &h).map(|sp| EdgeSurface::new(material, &sp))
         });
-        Point { ray, hit, surface, triangle, lights: None, shaded: None }
+        Point { ray, hit, surface, triangle, lights: None, shaded: ABSENT }
     }
 
     fn insert(&mut self, at: (u32, u32), ray: Ray, hit: Option<Hit>) {
@@ -468,8 +519,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
                 out.push((centre, 0.125 * area));
                 continue;
             }
-            let v = match self.buffers.points[i].shaded {
-                Some(v) => v,
+            let v = match self.buffers.shaded.get(self.buffers.points[i].shaded as usize) {
+                Some(&v) => v,
                 None => {
                     // A bundle of the leaf's size centred on the corner; its own corner
                     // rays are not traced (the footprint intersects them with the
@@ -482,7 +533,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
                     let mut sampler = self.leaf_sampler(bundle[0].dir);
                     let v = self.ctx.shade(&bundle, &hit, spread, &mut sampler, counters, pending);
                     self.shades += 1;
-                    self.buffers.points[i].shaded = Some(v);
+                    self.buffers.points[i].shaded = self.buffers.shaded.len() as u32;
+                    self.buffers.shaded.push(v);
                     v
                 }
             };
@@ -529,13 +581,13 @@ fn pair_disagrees(c: &Point, p: &Point) -> Option<EdgeReason> {
     if p.hit.is_some() != c.hit.is_some() {
         return Some(EdgeReason::Silhouette);
     }
-    let Some((c_mat, c_sp)) = c.surface else {
+    let Some(c_sp) = c.surface else {
         return p.surface.is_some().then_some(EdgeReason::Object);
     };
-    let (Some((mat, sp)), Some(hit)) = (p.surface, p.hit) else {
+    let (Some(sp), Some(hit)) = (p.surface, p.hit) else {
         return Some(EdgeReason::Object);
     };
-    if mat != c_mat || sp.inst_id != c_sp.inst_id {
+    if sp.material != c_sp.material || sp.inst_id != c_sp.inst_id {
         return Some(EdgeReason::Object);
     }
     // Where the corner ray meets the centre's tangent plane (rays are
@@ -552,7 +604,7 @@ fn pair_disagrees(c: &Point, p: &Point) -> Option<EdgeReason> {
     if is_crease(c_sp.n, &c.triangle, sp.n, &p.triangle) {
         return Some(EdgeReason::Crease);
     }
-    if let (Some(cs), Some(uv)) = (c_sp.center_surface(0), sp.uv[0]) {
+    if let (Some(cs), Some(uv)) = (c_sp.center(), sp.uv) {
         let map = UvMap::new(cs.dpdu, cs.dpdv);
         let corner =
             SurfaceSample { geom_id: sp.geom_id, prim_id: sp.prim_id, position: sp.position, uv };
