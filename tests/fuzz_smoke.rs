@@ -77,7 +77,8 @@ proptest! {
 fn sat_sliver_box_stays_within_the_texel_range() {
     use satrender::texture::sat::SummedAreaTable;
     use satrender::texture::{TexelImage, Texels, WrapMode};
-    let img = TexelImage { width: 2, height: 1, channels: 1, texels: Texels::U8(vec![0, 255]) };
+    let img =
+        TexelImage { width: 2, height: 1, channels: 1, texels: Texels::U8(vec![0, 255].into()) };
     let sat = SummedAreaTable::new(&img);
     let v = sat.box_average(
         0.0,

@@ -691,7 +691,7 @@ fn texture_decoding_sampler_and_transform() {
     // sRGB 128 -> linear 0.21586 -> 14146; alpha stays linear: 128 * 257.
     assert_eq!(
         base.image.texels,
-        Texels::U16(vec![14146, 14146, 14146, 128 * 257, 65535, 65535, 65535, 65535])
+        Texels::U16(vec![14146, 14146, 14146, 128 * 257, 65535, 65535, 65535, 65535].into())
     );
     assert_eq!(
         (base.sampler.wrap_s, base.sampler.wrap_t),
@@ -700,7 +700,7 @@ fn texture_decoding_sampler_and_transform() {
     let normal = m.normal_texture.as_ref().unwrap_or_else(|| panic!("normal texture"));
     assert_eq!(
         s.textures[normal.texture].image.texels,
-        Texels::U8(vec![128, 128, 128, 128, 255, 255, 255, 255])
+        Texels::U8(vec![128, 128, 128, 128, 255, 255, 255, 255].into())
     );
     assert_eq!(normal.tex_coord, 1, "KHR_texture_transform.texCoord overrides");
     // uv' = T * R * S * uv: (1, 0) scaled to (2, 0), rotated by 90 degrees (counter-
@@ -1255,9 +1255,39 @@ fn sixteen_bit_png_in_srgb_and_linear_slots() {
     let base = &s.textures[m.base_color_texture.as_ref().map_or(99, |r| r.texture)];
     let occl = &s.textures[m.occlusion_texture.as_ref().map_or(99, |r| r.texture)];
     assert_eq!((base.image.channels, occl.image.channels), (1, 1));
-    assert_eq!(occl.image.texels, Texels::U16(vec![0, 40000]));
+    assert_eq!(occl.image.texels, Texels::U16(vec![0, 40000].into()));
     // sRGB EOTF of 40000/65535 = 0.61036 -> ((0.61036 + 0.055) / 1.055)^2.4 = 0.33077 -> 21677.
     let want = (((40000.0f64 / 65535.0 + 0.055) / 1.055).powf(2.4) * 65535.0).round() as u16;
-    assert_eq!(base.image.texels, Texels::U16(vec![0, want]));
+    assert_eq!(base.image.texels, Texels::U16(vec![0, want].into()));
     assert_eq!(want, 21677);
+}
+
+#[test]
+fn large_images_decode_to_the_same_texels_as_small_ones() {
+    // 1100 x 1000 RGB: 3.3 MB at 8 bits and 6.6 MB at 16, both past the size at which
+    // decoded texels go to mapped pages; values from a hash so rows cannot be confused.
+    let (w, h) = (1100u32, 1000u32);
+    let value = |k: u32| k.wrapping_mul(2_654_435_761) >> 7;
+    let eight: Vec<u8> = (0..w * h * 3).map(|k| value(k) as u8).collect();
+    let sixteen: Vec<u16> = (0..w * h * 3).map(|k| value(k) as u16).collect();
+    let encode = |img: image::DynamicImage| {
+        let mut png = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap_or_else(|e| panic!("{e}"));
+        png
+    };
+    let png8 = encode(image::DynamicImage::ImageRgb8(
+        image::RgbImage::from_raw(w, h, eight.clone()).unwrap_or_default(),
+    ));
+    let png16 = encode(image::DynamicImage::ImageRgb16(
+        image::ImageBuffer::from_raw(w, h, sixteen.clone()).unwrap_or_default(),
+    ));
+    for (png, want) in [(png8, Texels::U8(eight.into())), (png16, Texels::U16(sixteen.into()))] {
+        let s = load_glb(&textured_quad(&png, json!({"occlusionTexture": {"index": 0}})))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let m = &s.materials[0];
+        let occl = &s.textures[m.occlusion_texture.as_ref().map_or(99, |r| r.texture)];
+        assert_eq!((occl.image.width, occl.image.height, occl.image.channels), (w, h, 3));
+        assert!(occl.image.texels == want, "texels differ from the encoded image");
+    }
 }

@@ -66,9 +66,9 @@ proptest! {
     ) {
         let n = (w * h * 4) as usize;
         let (texels, value) = match fmt {
-            0 => (Texels::U8([51, 102, 153, 204].repeat(n / 4)), Vec4::new(0.2, 0.4, 0.6, 0.8)),
-            1 => (Texels::U16([13107, 26214, 39321, 52428].repeat(n / 4)), Vec4::new(0.2, 0.4, 0.6, 0.8)),
-            _ => (Texels::F32([2.5, 0.0, 7.0, 1.0].repeat(n / 4)), Vec4::new(2.5, 0.0, 7.0, 1.0)),
+            0 => (Texels::U8([51, 102, 153, 204].repeat(n / 4).into()), Vec4::new(0.2, 0.4, 0.6, 0.8)),
+            1 => (Texels::U16([13107, 26214, 39321, 52428].repeat(n / 4).into()), Vec4::new(0.2, 0.4, 0.6, 0.8)),
+            _ => (Texels::F32([2.5, 0.0, 7.0, 1.0].repeat(n / 4).into()), Vec4::new(2.5, 0.0, 7.0, 1.0)),
         };
         let img = TexelImage { width: w, height: h, channels: 4, texels };
         let fp = footprint(
@@ -100,7 +100,7 @@ fn channels_expand_to_rgba() {
         (4, vec![51, 102, 153, 204], Vec4::new(0.2, 0.4, 0.6, 0.8)),
     ];
     for (c, d, want) in cases {
-        let img = TexelImage { width: 1, height: 1, channels: c, texels: Texels::U8(d) };
+        let img = TexelImage { width: 1, height: 1, channels: c, texels: Texels::U8(d.into()) };
         for kind in KINDS {
             let p = PreparedTexture::new(
                 texture(img.clone(), WrapMode::Repeat, WrapMode::Repeat),
@@ -119,7 +119,7 @@ fn nearest_returns_the_texel_under_the_centre_with_top_left_origin() {
         width: 2,
         height: 2,
         channels: 1,
-        texels: Texels::F32(vec![0.0, 10.0, 20.0, 30.0]),
+        texels: Texels::F32(vec![0.0, 10.0, 20.0, 30.0].into()),
     };
     for ws in MODES {
         let p = PreparedTexture::new(texture(img.clone(), ws, ws), FilterKind::Nearest);
@@ -148,7 +148,8 @@ fn nearest_returns_the_texel_under_the_centre_with_top_left_origin() {
 
 #[test]
 fn bilinear_interpolates_between_texel_centres() {
-    let img = TexelImage { width: 2, height: 1, channels: 1, texels: Texels::F32(vec![0.0, 8.0]) };
+    let img =
+        TexelImage { width: 2, height: 1, channels: 1, texels: Texels::F32(vec![0.0, 8.0].into()) };
     let level = TexelLevel::from_image(&img);
     let c = WrapMode::ClampToEdge;
     assert_eq!(bilinear(&level, 0.5, 0.5, c, c)[0], 0.0);
@@ -166,7 +167,7 @@ fn bilinear_interpolates_between_texel_centres() {
 #[test]
 fn sat_under_magnification_equals_bilinear() {
     let d: Vec<u8> = (0..5 * 3 * 3).map(|k| (k * 53 % 256) as u8).collect();
-    let img = TexelImage { width: 5, height: 3, channels: 3, texels: Texels::U8(d) };
+    let img = TexelImage { width: 5, height: 3, channels: 3, texels: Texels::U8(d.into()) };
     for ws in MODES {
         for wt in MODES {
             let tex = texture(img.clone(), ws, wt);
@@ -230,7 +231,7 @@ fn mip_levels_follow_the_convention_and_keep_the_mean() {
     for (w, h) in [(7u32, 5u32), (16, 16), (1, 9), (6, 1)] {
         let d: Vec<f32> = (0..w * h).map(|k| ((k * 7919) % 97) as f32).collect();
         let mean = d.iter().map(|&v| f64::from(v)).sum::<f64>() / f64::from(w * h);
-        let img = TexelImage { width: w, height: h, channels: 1, texels: Texels::F32(d) };
+        let img = TexelImage { width: w, height: h, channels: 1, texels: Texels::F32(d.into()) };
         let chain = MipChain::new(&img);
         assert_eq!(chain.len() as u32, 1 + 31 - w.max(h).leading_zeros());
         for l in 0..chain.len() {
@@ -299,7 +300,7 @@ fn all_filters_agree_on_the_mean_of_a_large_footprint() {
         .flat_map(|j| (0..w).map(move |i| 1.0 + (i as f32 * 0.2).sin() * (j as f32 * 0.3).cos()))
         .collect();
     let mean = d.iter().map(|&v| f64::from(v)).sum::<f64>() / f64::from(w * h);
-    let img = TexelImage { width: w, height: h, channels: 1, texels: Texels::F32(d) };
+    let img = TexelImage { width: w, height: h, channels: 1, texels: Texels::F32(d.into()) };
     let tex = texture(img, WrapMode::Repeat, WrapMode::Repeat);
     let fp = footprint(Vec2::new(0.5, 0.5), Vec2::new(1.0, 0.0), Vec2::new(0.0, 1.0));
     let sat = PreparedTexture::new(tex.clone(), FilterKind::Sat).sample(&fp).x;
@@ -312,8 +313,12 @@ fn all_filters_agree_on_the_mean_of_a_large_footprint() {
 
 #[test]
 fn bytes_per_texel_are_reported() {
-    let img =
-        TexelImage { width: 64, height: 64, channels: 4, texels: Texels::U8(vec![7; 64 * 64 * 4]) };
+    let img = TexelImage {
+        width: 64,
+        height: 64,
+        channels: 4,
+        texels: Texels::U8(vec![7; 64 * 64 * 4].into()),
+    };
     let tex = texture(img, WrapMode::Repeat, WrapMode::Repeat);
     let b = |k| PreparedTexture::new(tex.clone(), k).bytes_per_texel();
     assert!((b(FilterKind::Sat) - 16.0 * 65.0 * 65.0 / 4096.0).abs() < 1e-9);
@@ -538,7 +543,7 @@ fn constant_texture_stays_constant_under_anisotropic_footprints() {
         width: 5,
         height: 3,
         channels: 2,
-        texels: Texels::U16([13107, 52428].repeat(15)),
+        texels: Texels::U16([13107, 52428].repeat(15).into()),
     };
     for (ws, wt) in wrap_pairs() {
         let f = sat_filter(&img, ws, wt, MAX_SLICES);
@@ -607,7 +612,7 @@ fn normal_map(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 3]) -> Arc<Texture> {
             d.extend_from_slice(&f(x, y));
         }
     }
-    let img = TexelImage { width: w, height: h, channels: 3, texels: Texels::U8(d) };
+    let img = TexelImage { width: w, height: h, channels: 3, texels: Texels::U8(d.into()) };
     let mut t = Arc::unwrap_or_clone(texture(img, WrapMode::Repeat, WrapMode::Repeat));
     t.channels_used = ChannelMask::NORMAL_MAP;
     Arc::new(t)

@@ -46,9 +46,15 @@ fn image_strategy() -> impl Strategy<Value = TexelImage> {
     (dims, 1u8..=4, 0u8..3).prop_flat_map(|((w, h), c, fmt)| {
         let n = (w * h * u32::from(c)) as usize;
         let texels = match fmt {
-            0 => proptest::collection::vec(any::<u8>(), n).prop_map(Texels::U8).boxed(),
-            1 => proptest::collection::vec(any::<u16>(), n).prop_map(Texels::U16).boxed(),
-            _ => proptest::collection::vec(0.0f32..100.0, n).prop_map(Texels::F32).boxed(),
+            0 => {
+                proptest::collection::vec(any::<u8>(), n).prop_map(|v| Texels::U8(v.into())).boxed()
+            }
+            1 => proptest::collection::vec(any::<u16>(), n)
+                .prop_map(|v| Texels::U16(v.into()))
+                .boxed(),
+            _ => proptest::collection::vec(0.0f32..100.0, n)
+                .prop_map(|v| Texels::F32(v.into()))
+                .boxed(),
         };
         texels.prop_map(move |t| TexelImage { width: w, height: h, channels: c, texels: t })
     })
@@ -115,7 +121,7 @@ fn named_edge_cases_match_brute_force() {
         width: 3,
         height: 2,
         channels: 2,
-        texels: Texels::U8(vec![0, 255, 10, 20, 30, 40, 50, 60, 70, 80, 90, 100]),
+        texels: Texels::U8(vec![0, 255, 10, 20, 30, 40, 50, 60, 70, 80, 90, 100].into()),
     };
     let sat = SummedAreaTable::new(&img);
     for b in [
@@ -134,7 +140,8 @@ fn named_edge_cases_match_brute_force() {
 fn one_texel_boxes_at_the_far_corner_of_a_4096_texture_are_exact() {
     let n = 4096u32;
     let data: Vec<u8> = (0..n * n).map(|k| (k.wrapping_mul(2_654_435_761) >> 24) as u8).collect();
-    let img = TexelImage { width: n, height: n, channels: 1, texels: Texels::U8(data.clone()) };
+    let img =
+        TexelImage { width: n, height: n, channels: 1, texels: Texels::U8(data.clone().into()) };
     let sat = SummedAreaTable::new(&img);
     assert_eq!(sat.storage(), SatStorage::U32);
     let r = WrapMode::Repeat;

@@ -67,7 +67,7 @@ impl Environment {
         }
         let intensity = if intensity.is_finite() { intensity.max(0.0) } else { 0.0 };
         let flat: Vec<f32> = texels.iter().flat_map(|t| t.to_array()).collect();
-        let image = TexelImage { width, height, channels: 3, texels: Texels::F32(flat) };
+        let image = TexelImage { width, height, channels: 3, texels: Texels::F32(flat.into()) };
         let radiance_sat = SummedAreaTable::new(&image);
         let distribution =
             if intensity > 0.0 { EnvDistribution::new(width, height, &texels) } else { None };

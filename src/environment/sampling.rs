@@ -62,7 +62,8 @@ impl EnvDistribution {
                 density.push(if l.is_finite() { l } else { 0.0 });
             }
         }
-        let image = TexelImage { width: w, height: h, channels: 1, texels: Texels::F32(density) };
+        let image =
+            TexelImage { width: w, height: h, channels: 1, texels: Texels::F32(density.into()) };
         let sat = SummedAreaTable::new(&image);
         let mut d = Self { sat, width: w, height: h, total: 0.0 };
         d.total = d.rows_before(h);

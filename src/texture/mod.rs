@@ -5,7 +5,8 @@
 //! tables and O(1) wrapped box queries), [`level`] (an image level as `f32` texels),
 //! [`mip_chain`] (the pyramid and its level convention), [`filter`] (nearest, bilinear,
 //! trilinear, EWA and SAT behind one [`filter::Filter`] trait), [`moments`] (a normal
-//! map's slope moments for LEAN mapping, in summed-area tables), and `prepared`
+//! map's slope moments for LEAN mapping, in summed-area tables), [`store`] (large
+//! texels and tables in mapped pages), and `prepared`
 //! ([`PreparedTexture`]: builds what one [`FilterKind`] needs, expands channels).
 //!
 //! Conventions: glTF UV (0,0) is the top-left corner of the image; texel `(i, j)` covers
@@ -17,22 +18,26 @@ pub mod mip_chain;
 pub mod moments;
 mod prepared;
 pub mod sat;
+pub mod store;
 pub mod wrap;
 
 pub use filter::LookupCache;
 pub use prepared::{expand, PreparedTexture};
+pub use store::Store;
 
 /// Texel storage. Values are linear; integer formats are normalised (`x / 255`,
 /// `x / 65535`). sRGB images are decoded to linear `U16` on load so the 8-bit
-/// quantisation of the encoded values is not compounded.
+/// quantisation of the encoded values is not compounded. Large images live in mapped
+/// pages ([`Store`]), so that freeing them after their tables are built returns the
+/// memory (`Store::from(vec)` keeps a vector as it is).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Texels {
     /// 8-bit linear data (normal maps, metallic-roughness, occlusion).
-    U8(Vec<u8>),
+    U8(Store<u8>),
     /// 16-bit linear data (16-bit PNGs, and sRGB images decoded to linear).
-    U16(Vec<u16>),
+    U16(Store<u16>),
     /// Floating-point linear data.
-    F32(Vec<f32>),
+    F32(Store<f32>),
 }
 
 /// A decoded image: `width * height * channels` interleaved texels, rows top to

@@ -279,7 +279,7 @@ mod tests {
                 d.extend_from_slice(&f(x, y));
             }
         }
-        TexelImage { width: w, height: h, channels: 3, texels: Texels::U8(d) }
+        TexelImage { width: w, height: h, channels: 3, texels: Texels::U8(d.into()) }
     }
 
     fn decoded(t: [u8; 3]) -> Vec3 {
@@ -343,7 +343,7 @@ mod tests {
             width: 8,
             height: 8,
             channels: 3,
-            texels: Texels::F32([0.5, 0.5, 1.0].repeat(64)),
+            texels: Texels::F32([0.5, 0.5, 1.0].repeat(64).into()),
         };
         let m = SlopeMoments::new(&flat, WrapMode::Repeat, WrapMode::Repeat).unwrap();
         let st = m.stats(&fp, &mut cache);

@@ -11,12 +11,14 @@ use super::srgb;
 use super::uri::{self, Resolved};
 use crate::scene::{AlphaMode, Material};
 use crate::texture::{
-    ChannelMask, ColorSpace, MagFilter, MinFilter, Sampler, TexelImage, Texels, Texture, WrapMode,
+    ChannelMask, ColorSpace, MagFilter, MinFilter, Sampler, Store, TexelImage, Texels, Texture,
+    WrapMode,
 };
+use bytemuck::Pod;
 use gltf::json::texture as gt;
 use gltf::json::validation::Checked;
 use gltf::json::Root;
-use image::{DynamicImage, ImageDecoder, ImageFormat, ImageReader};
+use image::{ColorType, DynamicImage, ImageDecoder, ImageFormat, ImageReader};
 use rayon::prelude::*;
 use std::io::Cursor;
 use std::path::PathBuf;
@@ -83,10 +85,12 @@ fn decode(
         let img = ktx2::decode(bytes, max_bytes)
             .map_err(|m| bad(format!("KTX2 image (KHR_texture_basisu): {m}")))?;
         let channels = if img.has_alpha { 4 } else { 3 };
-        let data = if img.has_alpha {
-            img.texels
+        let data: Store<u8> = if img.has_alpha {
+            img.texels.into()
         } else {
-            img.texels.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]]).collect()
+            let rgb: Vec<u8> =
+                img.texels.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]]).collect();
+            rgb.into()
         };
         let texels = eight(data, usize::from(channels), color_space == ColorSpace::Srgb);
         return Ok(TexelImage { width: img.width, height: img.height, channels, texels });
@@ -132,28 +136,20 @@ fn decode(
     let mut limits = image::Limits::default();
     limits.max_alloc = Some(max_bytes);
     decoder.set_limits(limits).map_err(|e| bad(format!("cannot decode: {e}")))?;
-    let img =
-        DynamicImage::from_decoder(decoder).map_err(|e| bad(format!("cannot decode: {e}")))?;
-    Ok(convert(img, color_space))
-}
-
-fn convert(img: DynamicImage, color_space: ColorSpace) -> TexelImage {
-    let (width, height) = (img.width(), img.height());
-    let channels = img.color().channel_count();
     let srgb = color_space == ColorSpace::Srgb;
-    let c = channels as usize;
-    let texels = match img {
-        DynamicImage::ImageLuma8(b) => eight(b.into_raw(), c, srgb),
-        DynamicImage::ImageLumaA8(b) => eight(b.into_raw(), c, srgb),
-        DynamicImage::ImageRgb8(b) => eight(b.into_raw(), c, srgb),
-        DynamicImage::ImageRgba8(b) => eight(b.into_raw(), c, srgb),
-        DynamicImage::ImageLuma16(b) => sixteen(b.into_raw(), c, srgb),
-        DynamicImage::ImageLumaA16(b) => sixteen(b.into_raw(), c, srgb),
-        DynamicImage::ImageRgb16(b) => sixteen(b.into_raw(), c, srgb),
-        DynamicImage::ImageRgba16(b) => sixteen(b.into_raw(), c, srgb),
-        other => {
+    let c = usize::from(ct.channel_count());
+    let cannot = |e: image::ImageError| bad(format!("cannot decode: {e}"));
+    let texels = match ct {
+        ColorType::L8 | ColorType::La8 | ColorType::Rgb8 | ColorType::Rgba8 => {
+            eight(read_texels(decoder).map_err(cannot)?, c, srgb)
+        }
+        ColorType::L16 | ColorType::La16 | ColorType::Rgb16 | ColorType::Rgba16 => {
+            sixteen(read_texels(decoder).map_err(cannot)?, c, srgb)
+        }
+        _ => {
             // Float images (not produced by PNG/JPEG): RGBA f32, sRGB decoded exactly.
-            let mut data = other.into_rgba32f().into_raw();
+            let img = DynamicImage::from_decoder(decoder).map_err(cannot)?;
+            let mut data = img.into_rgba32f().into_raw();
             if srgb {
                 for (i, v) in data.iter_mut().enumerate() {
                     if i % 4 != 3 {
@@ -161,13 +157,35 @@ fn convert(img: DynamicImage, color_space: ColorSpace) -> TexelImage {
                     }
                 }
             }
-            return TexelImage { width, height, channels: 4, texels: Texels::F32(data) };
+            return Ok(TexelImage {
+                width: w,
+                height: h,
+                channels: 4,
+                texels: Texels::F32(data.into()),
+            });
         }
     };
-    TexelImage { width, height, channels, texels }
+    Ok(TexelImage { width: w, height: h, channels: ct.channel_count(), texels })
 }
 
-fn eight(data: Vec<u8>, channels: usize, srgb: bool) -> Texels {
+/// All of a decoder's texels, decoded straight into a [`Store`] (mapped when large, so
+/// that the image's memory goes back to the system when it is dropped). 16-bit data
+/// comes in native byte order (`ImageDecoder::read_image`).
+fn read_texels<T: Pod>(decoder: impl ImageDecoder) -> Result<Store<T>, image::ImageError> {
+    let bytes = usize::try_from(decoder.total_bytes()).unwrap_or(usize::MAX);
+    let len = bytes / std::mem::size_of::<T>();
+    if len.checked_mul(std::mem::size_of::<T>()) != Some(bytes) || bytes == usize::MAX {
+        // `read_image` panics on a buffer of another size: refuse instead.
+        return Err(image::ImageError::Limits(image::error::LimitError::from_kind(
+            image::error::LimitErrorKind::InsufficientMemory,
+        )));
+    }
+    let mut store = Store::<T>::zeroed(len);
+    decoder.read_image(bytemuck::cast_slice_mut(&mut store[..]))?;
+    Ok(store)
+}
+
+fn eight(data: Store<u8>, channels: usize, srgb: bool) -> Texels {
     if srgb {
         Texels::U16(srgb::decode_u8(&data, channels))
     } else {
@@ -175,7 +193,7 @@ fn eight(data: Vec<u8>, channels: usize, srgb: bool) -> Texels {
     }
 }
 
-fn sixteen(data: Vec<u16>, channels: usize, srgb: bool) -> Texels {
+fn sixteen(data: Store<u16>, channels: usize, srgb: bool) -> Texels {
     if srgb {
         Texels::U16(srgb::decode_u16(&data, channels))
     } else {

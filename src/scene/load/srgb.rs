@@ -1,6 +1,7 @@
 //! The sRGB electro-optical transfer function (IEC 61966-2-1:1999, section 5.2),
 //! applied exactly (in f64) through look-up tables to 16-bit linear fixed point.
 
+use crate::texture::Store;
 use std::sync::OnceLock;
 
 /// sRGB-encoded value in [0, 1] to linear light in [0, 1].
@@ -30,29 +31,29 @@ pub(crate) fn lut16() -> &'static [u16] {
 
 /// Decodes interleaved sRGB texels with `channels` channels to linear 16-bit. The
 /// alpha channel (the last of 2 or 4) is linear already and only widened.
-pub(crate) fn decode_u8(data: &[u8], channels: usize) -> Vec<u16> {
+pub(crate) fn decode_u8(data: &[u8], channels: usize) -> Store<u16> {
     let lut = lut8();
     let has_alpha = channels == 2 || channels == 4;
-    data.iter()
-        .enumerate()
-        .map(|(i, &v)| {
-            if has_alpha && i % channels == channels - 1 {
-                u16::from(v) * 257
-            } else {
-                lut[v as usize]
-            }
-        })
-        .collect()
+    let mut out = Store::zeroed(data.len());
+    for (i, (o, &v)) in out.iter_mut().zip(data).enumerate() {
+        *o = if has_alpha && i % channels == channels - 1 {
+            u16::from(v) * 257
+        } else {
+            lut[v as usize]
+        };
+    }
+    out
 }
 
 /// As [`decode_u8`] for 16-bit sRGB texels.
-pub(crate) fn decode_u16(data: &[u16], channels: usize) -> Vec<u16> {
+pub(crate) fn decode_u16(data: &[u16], channels: usize) -> Store<u16> {
     let lut = lut16();
     let has_alpha = channels == 2 || channels == 4;
-    data.iter()
-        .enumerate()
-        .map(|(i, &v)| if has_alpha && i % channels == channels - 1 { v } else { lut[v as usize] })
-        .collect()
+    let mut out = Store::zeroed(data.len());
+    for (i, (o, &v)) in out.iter_mut().zip(data).enumerate() {
+        *o = if has_alpha && i % channels == channels - 1 { v } else { lut[v as usize] };
+    }
+    out
 }
 
 #[cfg(test)]
@@ -73,7 +74,7 @@ mod tests {
 
     #[test]
     fn alpha_is_only_widened() {
-        assert_eq!(decode_u8(&[255, 128], 2), vec![65535, 128 * 257]);
-        assert_eq!(decode_u16(&[65535, 1234, 0, 7], 4), vec![65535, lut16()[1234], 0, 7]);
+        assert_eq!(decode_u8(&[255, 128], 2)[..], [65535, 128 * 257]);
+        assert_eq!(decode_u16(&[65535, 1234, 0, 7], 4)[..], [65535, lut16()[1234], 0, 7]);
     }
 }

@@ -9,7 +9,7 @@
 //! throughout: the table holds every prefix modulo `2^32`, which is all the queries
 //! need (see the module notes of [`super`]).
 
-use super::store::CellStore;
+use crate::texture::store::Store;
 use rayon::prelude::*;
 
 /// One cell type of a table.
@@ -173,12 +173,12 @@ pub(super) const PAD: usize = 3;
 /// [`PAD`] zero cells.
 pub(super) fn build<T: Cell, S: Source<T>, R: Rows<S>, const C: usize>(
     src: &Layout<'_, R>,
-) -> CellStore<T> {
+) -> Store<T> {
     let sel: [usize; C] = std::array::from_fn(|k| src.sel[k]);
     let (w, h, cs) = (src.w, src.h, src.cs);
     let stride = (w + 1) * C;
     let cells = stride * (h + 1);
-    let mut s = CellStore::<T>::zeroed(cells + PAD);
+    let mut s = Store::<T>::zeroed(cells + PAD);
     // One band per thread would leave threads idle behind a slow one; one thread needs
     // no carries at all (nor do computed rows, [`Rows::COMPUTED`]).
     let threads = if R::COMPUTED { 1 } else { rayon::current_num_threads() };

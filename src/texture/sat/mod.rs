@@ -36,13 +36,12 @@
 
 mod build;
 mod cuts;
-mod store;
 mod terms;
 
 use super::{ChannelMask, TexelImage, Texels, WrapMode};
+use crate::texture::store::Store;
 use build::{Cell, Computed, Layout, Rows, Source};
 use cuts::{Cuts, Prefix};
-use store::CellStore;
 use terms::AxisTerms;
 
 /// The element type a table was built with.
@@ -65,8 +64,8 @@ struct Coarse {
 
 #[derive(Clone, Debug)]
 enum Table {
-    U32 { s: CellStore<u32>, coarse: Option<Coarse> },
-    F64(CellStore<f64>),
+    U32 { s: Store<u32>, coarse: Option<Coarse> },
+    F64(Store<f64>),
 }
 
 /// A box resolved against a table's size and wrap modes: the fast path's cuts, or the
@@ -155,9 +154,9 @@ pub fn coarse_tile(max: u64, w: u32, h: u32) -> Option<u32> {
 }
 
 /// Builds the `C`-channel table of `src`.
-fn build_table<T: Cell, S: Source<T>, R: Rows<S>>(src: &Layout<'_, R>, c: usize) -> CellStore<T> {
+fn build_table<T: Cell, S: Source<T>, R: Rows<S>>(src: &Layout<'_, R>, c: usize) -> Store<T> {
     match c {
-        0 => CellStore::zeroed(0),
+        0 => Store::zeroed(0),
         1 => build::build::<T, S, R, 1>(src),
         2 => build::build::<T, S, R, 2>(src),
         3 => build::build::<T, S, R, 3>(src),
@@ -250,7 +249,7 @@ impl SummedAreaTable {
         source: [usize; 4],
         channels: usize,
         max: u64,
-        table: CellStore<u32>,
+        table: Store<u32>,
     ) -> Self {
         let direct_area = (TWO_32 as u64 - 1) / max;
         let mut t = Self::empty(w, h, source, channels, 1.0 / max as f64, direct_area);
@@ -279,7 +278,7 @@ impl SummedAreaTable {
             stride: (w as usize + 1) * channels,
             scale,
             direct_area,
-            table: Table::F64(CellStore::zeroed(0)),
+            table: Table::F64(Store::zeroed(0)),
         }
     }
 

@@ -1,7 +1,7 @@
 use super::*;
 
 fn img(w: u32, h: u32, c: u8, d: Vec<u8>) -> TexelImage {
-    TexelImage { width: w, height: h, channels: c, texels: Texels::U8(d) }
+    TexelImage { width: w, height: h, channels: c, texels: Texels::U8(d.into()) }
 }
 
 fn u32_cells(sat: &SummedAreaTable) -> &[u32] {
@@ -63,9 +63,9 @@ fn parallel_bands_match_a_sequential_prefix() {
 #[test]
 fn storage_follows_data_and_channels() {
     assert_eq!(SummedAreaTable::new(&img(1, 1, 1, vec![7])).storage(), SatStorage::U32);
-    let u16 = TexelImage { width: 1, height: 1, channels: 1, texels: Texels::U16(vec![7]) };
+    let u16 = TexelImage { width: 1, height: 1, channels: 1, texels: Texels::U16(vec![7].into()) };
     assert_eq!(SummedAreaTable::new(&u16).storage(), SatStorage::U32);
-    let f = TexelImage { width: 1, height: 1, channels: 1, texels: Texels::F32(vec![7.0]) };
+    let f = TexelImage { width: 1, height: 1, channels: 1, texels: Texels::F32(vec![7.0].into()) };
     assert_eq!(SummedAreaTable::new(&f).storage(), SatStorage::F64);
     // 4x1 RGBA8: 4 bytes * 4 channels * (5 * 2) cells / 4 texels.
     let s = SummedAreaTable::new(&img(4, 1, 4, vec![0; 16]));
@@ -91,7 +91,7 @@ fn coarse_tables_appear_where_prefixes_could_overflow() {
         width: 2048,
         height: 2048,
         channels: 1,
-        texels: Texels::U16(vec![65535; 2048 * 2048]),
+        texels: Texels::U16(vec![65535; 2048 * 2048].into()),
     };
     let s = SummedAreaTable::new(&u16);
     assert_eq!(s.coarse_tile(), Some(16));
