@@ -3,7 +3,7 @@
 //! Embree and the BVH; and the two backends agree closely with each other.
 
 use satrender::film::{Film, BACKGROUND_DEPTH};
-use satrender::render::{build_accel, Backend, RenderSettings, Renderer, TraceMode};
+use satrender::render::{build_accel, Backend, Background, RenderSettings, Renderer, TraceMode};
 use satrender::scene::{load, LoadOptions, Scene};
 use satrender::texture::FilterKind;
 use std::path::PathBuf;
@@ -88,20 +88,32 @@ fn embree_leaves_the_floating_point_environment_and_the_bvh_film_alone() {
 }
 
 /// Issue 13: the default view of a file without cameras is a three-quarter view from
-/// above, so a flat model is never edge-on: TwoSidedPlane (a plane in z = 0) fills
-/// well over 5% of the frame.
+/// above, so a flat model is never edge-on: TwoSidedPlane (a plane in z = 0) and
+/// MorphPrimitivesTest (a flat morphing sheet) each fill well over 5% of the frame.
 #[test]
-fn a_flat_model_fills_the_default_view() {
-    let path = models_dir().join("features/TwoSidedPlane/glTF/TwoSidedPlane.gltf");
-    if !path.exists() {
-        eprintln!("skipped: {} not found", path.display());
-        return;
+fn flat_models_fill_the_default_view() {
+    for rel in [
+        "features/TwoSidedPlane/glTF/TwoSidedPlane.gltf",
+        "features/MorphPrimitivesTest/glTF-Binary/MorphPrimitivesTest.glb",
+    ] {
+        let path = models_dir().join(rel);
+        if !path.exists() {
+            eprintln!("skipped: {} not found", path.display());
+            continue;
+        }
+        let scene = load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        assert!(scene.cameras.is_empty(), "{rel}");
+        // A transparent background, so alpha is the model's coverage (the sky is opaque).
+        let accel = build_accel(&scene, Backend::Bvh).unwrap_or_else(|e| panic!("{rel}: {e}"));
+        let cam = satrender::camera::choose::default_camera(&scene, 120, 90);
+        let settings =
+            RenderSettings { background: Background::Transparent, ..RenderSettings::default() };
+        let renderer = Renderer::new(&scene, accel.as_ref(), FilterKind::Sat);
+        let film = renderer.render(&cam, &settings, &|_| {}).unwrap_or_else(|e| panic!("{e}")).0;
+        let covered = film.pixels().filter(|p| p.rgba.w > 0.5).count();
+        let share = covered as f64 / film.pixels().len() as f64;
+        eprintln!("{rel} covers {:.1}% of the default view", share * 100.0);
+        assert!(share > 0.05, "{rel}: {share}");
+        assert!(share < 0.95, "{rel}: the background shows around the model ({share})");
     }
-    let scene = load(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-    assert!(scene.cameras.is_empty());
-    let film = render(&scene, Backend::Bvh, TraceMode::SharedCorners);
-    let covered = film.pixels().filter(|p| p.rgba.w > 0.0).count();
-    let share = covered as f64 / film.pixels().len() as f64;
-    eprintln!("TwoSidedPlane covers {:.1}% of the default view", share * 100.0);
-    assert!(share > 0.05, "{share}");
 }
