@@ -147,7 +147,8 @@ mod tests {
 
     #[test]
     fn copies_into_a_map_equal_the_vector_they_came_from() {
-        let values: Vec<u16> = (0..MAP_MIN_BYTES as u32).map(|k| (k * 7919) as u16).collect();
+        let values: Vec<u16> =
+            (0..MAP_MIN_BYTES as u32).map(|k| k.wrapping_mul(7919) as u16).collect();
         let mapped = Store::from(&values[..]);
         assert!(matches!(mapped.cells, Cells::Mapped { .. }));
         let heap = Store::from(values);
