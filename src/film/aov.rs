@@ -178,7 +178,7 @@ pub enum Aov {
     /// the most degraded case.
     #[value(name = "case", aliases = ["bundle", "bundle.case"])]
     BundleCase,
-    /// `aa.samples`: sub-pixel bundles shaded for the pixel (1 for an unrefined pixel,
+    /// `aa.samples`: sub-pixel cells the pixel was resolved into (1 for an unrefined pixel,
     /// up to `4^depth` where adaptive antialiasing refined it; `N` with `--spp N`).
     #[value(name = "aa", aliases = ["samples", "aa.samples"])]
     AaSamples,

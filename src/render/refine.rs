@@ -24,11 +24,13 @@
 //! every tile. New rays are gathered level by level over the whole tile and traced in
 //! 16-ray packets of neighbouring points.
 //!
-//! **Resolve.** Each leaf cell is shaded with its own bundle (centre and corners of the
-//! leaf), so its footprint, SAT filtering and specular antialiasing are those of its
-//! smaller area, and it is weighted by its area. Leaves of the finest level that still
-//! disagree also shade their corners (a quincunx).
-//! Alpha, i.e. coverage, follows.
+//! **Resolve.** Coverage comes from the lattice, shading from few samples: each leaf
+//! gives its area to its centre (leaves of the finest level that still disagree share
+//! it with their corners, a quincunx), and the weighted points of each quarter pixel
+//! are grouped by the surface they see. Each group is shaded once, with a bundle of the
+//! group's area, so its footprint, SAT filtering and specular antialiasing are those of
+//! the area it stands for, and weighted by that area (`Refiner::shade_pixel`). Alpha,
+//! i.e. coverage, follows.
 //!
 //! **Limitation.** An object that none of a pixel's five rays hits (thinner than the
 //! gap between the centre and the corners) is not seen: detection is in image space.
@@ -151,10 +153,6 @@ struct Point {
     /// Lights reaching the hit ([`ShadeContext::light_mask`]), computed when first
     /// needed.
     lights: Option<u32>,
-    /// Where in [`RefineBuffers::shaded`] the point's own sample is (corners of the
-    /// finest cells that still disagree, shaded when first needed; [`ABSENT`]: not yet).
-    /// An index rather than the sample: few points are ever shaded this way.
-    shaded: u32,
 }
 
 /// What the edge tests read of a hit's interpolated surface: its material, ids,
@@ -256,7 +254,7 @@ pub struct Refiner<'c, 'a> {
     /// The lattice index and points, kept by the worker from tile to tile.
     buffers: RefineBuffers,
     rays_traced: u64,
-    /// Samples shaded for refined pixels (leaves and quincunx corners).
+    /// Samples shaded for refined pixels (one per surface group).
     shades: u64,
     /// Shadow rays of the shadow-edge test (not of shading).
     probes: ShadeCounters,
@@ -272,8 +270,36 @@ pub struct Refiner<'c, 'a> {
 pub struct RefineBuffers {
     index: Vec<u32>,
     points: Vec<Point>,
-    /// Samples of points shaded on their own ([`Point::shaded`]).
-    shaded: Vec<PendingSample>,
+    /// A refined pixel's weighted lattice points and its surface groups
+    /// ([`Refiner::shade_pixel`]), kept to avoid allocating per pixel.
+    weighted: Vec<WeightedPoint>,
+    groups: Vec<SurfaceGroup>,
+}
+
+/// A lattice point's share of a refined pixel ([`Refiner::shade_pixel`]).
+#[derive(Clone, Copy)]
+struct WeightedPoint {
+    /// Index into [`RefineBuffers::points`].
+    point: usize,
+    /// Tile-local lattice position.
+    at: (u32, u32),
+    /// Share of the pixel's area.
+    weight: f32,
+    /// Quarter of the pixel its leaf lies in (0..4, row-major).
+    quarter: u32,
+    /// Index of its [`SurfaceGroup`].
+    group: usize,
+}
+
+/// The points of one quarter of a refined pixel that see one surface.
+#[derive(Clone, Copy)]
+struct SurfaceGroup {
+    /// The first point that joined (what later points are compared with).
+    first: usize,
+    quarter: u32,
+    /// Total weight (area) and weighted sum of lattice positions.
+    weight: f32,
+    sum: Vec2,
 }
 
 impl<'c, 'a> Refiner<'c, 'a> {
@@ -294,7 +320,6 @@ impl<'c, 'a> Refiner<'c, 'a> {
         buffers.index.clear();
         buffers.index.resize(stride as usize * rows as usize, ABSENT);
         buffers.points.clear();
-        buffers.shaded.clear();
         Self {
             ctx,
             camera,
@@ -342,7 +367,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             let material = u32::try_from(mesh.material).ok()?;
             interpolate(&mesh, &h).map(|sp| EdgeSurface::new(material, &sp))
         });
-        Point { ray, hit, surface, triangle, lights: None, shaded: ABSENT }
+        Point { ray, hit, surface, triangle, lights: None }
     }
 
     fn insert(&mut self, at: (u32, u32), ray: Ray, hit: Option<Hit>) {
@@ -473,73 +498,108 @@ impl<'c, 'a> Refiner<'c, 'a> {
             .iter()
             .map(|cells| {
                 let first = samples.len();
-                for c in cells {
-                    self.shade_leaf(c, samples, counters, pending);
-                }
+                self.shade_pixel(cells, samples, counters, pending);
                 (first, samples.len() - first, cells.len() as u32)
             })
             .collect()
     }
 
-    /// Shades leaf cell `c` into `out` as `(sample, weight)` pairs. A leaf whose rays
-    /// agree is its centre's sample with the leaf's bundle, weighted by its area. A
-    /// leaf of the finest level whose rays still disagree is resolved with all five:
-    /// the centre (half the weight) and each corner shaded as a point sample (an
-    /// eighth each), a quincunx; for an edge straight across the leaf this bounds the
-    /// coverage error by a quarter of the leaf instead of half, which is what keeps a
-    /// straight edge within 1/16 of a pixel at depth 2.
-    fn shade_leaf(
+    /// Shades one refined pixel from its leaf cells `cells` into `out` as `(sample,
+    /// weight)` pairs: one per surface seen in each quarter of the pixel.
+    ///
+    /// Visibility is resolved on the lattice and shading is done once per surface and
+    /// quarter (the decoupling of multisample antialiasing: coverage from many rays,
+    /// shading from few). Every leaf gives its area to its centre point; a leaf of the
+    /// finest level whose points still disagree gives half to its centre and an eighth
+    /// to each corner (a quincunx: for an edge straight across the leaf this bounds the
+    /// coverage error by a quarter of the leaf, which keeps a straight edge within 1/16
+    /// of a pixel at depth 2). The weighted points of each quarter are grouped by
+    /// surface: a point joins the first group whose first point it agrees with
+    /// ([`pair_disagrees`]: same mesh and material, no depth jump, crease or seam
+    /// between them, and the same lights where both were probed). A group is shaded
+    /// once, at its member nearest its weighted centroid, with a bundle of the group's
+    /// area (so its footprint and SAT average cover what the group covers), and weighted
+    /// by that area. Groups span at most a quarter pixel because grouping the whole
+    /// pixel measured worse (docs/antialiasing.md: DamagedHelmet 600x600 tmRMSE 0.00468
+    /// against 0.00394 per quarter and 0.00388 shading every leaf).
+    fn shade_pixel(
         &mut self,
-        c: &Cell,
+        cells: &[Cell],
         out: &mut Vec<(PendingSample, f32)>,
         counters: &mut ShadeCounters,
         pending: &mut PendingSamples,
     ) {
-        let idx = c.points().map(|p| self.buffers.index[self.point_index(p)] as usize);
-        let rays = idx.map(|i| self.buffers.points[i].ray);
-        let hits = idx.map(|i| self.buffers.points[i].hit);
-        let side = c.size as f32 / self.scale as f32;
-        let spread = self.camera.spread(side);
-        let area = side * side;
-        // Sampled light (environment, paths) draws from the sequence of the leaf's
-        // own raster position, so a leaf's value does not depend on visiting order.
-        let mut sampler = self.leaf_sampler(rays[0].dir);
-        let centre = self.ctx.shade(&rays, &hits, spread, &mut sampler, counters, pending);
-        self.shades += 1;
-        if c.size > 2 || disagree(idx.map(|i| &self.buffers.points[i])).is_none() {
-            out.push((centre, area));
-            return;
+        let mut weighted = std::mem::take(&mut self.buffers.weighted);
+        let mut groups = std::mem::take(&mut self.buffers.groups);
+        weighted.clear();
+        groups.clear();
+        let half = (self.scale / 2).max(1);
+        for c in cells {
+            let at = c.points();
+            let idx = at.map(|p| self.buffers.index[self.point_index(p)] as usize);
+            let side = c.size as f32 / self.scale as f32;
+            let area = side * side;
+            let quarter = (c.x % self.scale / half) + 2 * (c.y % self.scale / half);
+            let mut add = |k: usize, weight: f32| {
+                weighted.push(WeightedPoint { point: idx[k], at: at[k], weight, quarter, group: 0 })
+            };
+            if c.size > 2 || disagree(idx.map(|i| &self.buffers.points[i])).is_none() {
+                add(0, area);
+            } else {
+                add(0, 0.5 * area);
+                (1..5).for_each(|k| add(k, 0.125 * area));
+            }
         }
-        out.push((centre, 0.5 * area));
-        for (k, &i) in idx.iter().enumerate().skip(1) {
-            // A corner on the centre's own smooth surface would shade to almost the
-            // centre's value at 1/16 of a pixel away: reuse it. Only corners across
-            // the edge (background, another surface) are shaded on their own.
-            if pair_disagrees(&self.buffers.points[idx[0]], &self.buffers.points[i]).is_none() {
-                out.push((centre, 0.125 * area));
+        for wp in &mut weighted {
+            let p = &self.buffers.points[wp.point];
+            let found = groups.iter().position(|g: &SurfaceGroup| {
+                let q = &self.buffers.points[g.first];
+                let lights_agree = match (p.lights, q.lights) {
+                    (Some(a), Some(b)) => a == b,
+                    _ => true,
+                };
+                g.quarter == wp.quarter && lights_agree && pair_disagrees(q, p).is_none()
+            });
+            let g = found.unwrap_or_else(|| {
+                groups.push(SurfaceGroup {
+                    first: wp.point,
+                    quarter: wp.quarter,
+                    weight: 0.0,
+                    sum: Vec2::ZERO,
+                });
+                groups.len() - 1
+            });
+            groups[g].weight += wp.weight;
+            groups[g].sum += wp.weight * Vec2::new(wp.at.0 as f32, wp.at.1 as f32);
+            wp.group = g;
+        }
+        for (g, group) in groups.iter().enumerate() {
+            if group.weight <= 0.0 {
                 continue;
             }
-            let v = match self.buffers.shaded.get(self.buffers.points[i].shaded as usize) {
-                Some(&v) => v,
-                None => {
-                    // A bundle of the leaf's size centred on the corner; its own corner
-                    // rays are not traced (the footprint intersects them with the
-                    // hit's tangent plane), so the value depends on the point alone,
-                    // whichever leaf asks first.
-                    let (x, y) = c.points()[k];
-                    let at = self.raster(x, y);
-                    let bundle = self.camera.sub_bundle(at, Vec2::splat(side));
-                    let hit = [self.buffers.points[i].hit, None, None, None, None];
-                    let mut sampler = self.leaf_sampler(bundle[0].dir);
-                    let v = self.ctx.shade(&bundle, &hit, spread, &mut sampler, counters, pending);
-                    self.shades += 1;
-                    self.buffers.points[i].shaded = self.buffers.shaded.len() as u32;
-                    self.buffers.shaded.push(v);
-                    v
+            let centroid = group.sum / group.weight;
+            // The member nearest the centroid (the first of equals: deterministic).
+            let mut best: Option<(f32, &WeightedPoint)> = None;
+            for wp in weighted.iter().filter(|wp| wp.group == g) {
+                let d = (Vec2::new(wp.at.0 as f32, wp.at.1 as f32) - centroid).length_squared();
+                if best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, wp));
                 }
-            };
-            out.push((v, 0.125 * area));
+            }
+            let Some((_, rep)) = best else { continue };
+            let side = group.weight.sqrt();
+            let bundle = self.camera.sub_bundle(self.raster(rep.at.0, rep.at.1), Vec2::splat(side));
+            // Only the centre is traced; the footprint meets the untraced corner rays
+            // with the hit's tangent plane, so the value depends on the point alone.
+            let hit = [self.buffers.points[rep.point].hit, None, None, None, None];
+            let spread = self.camera.spread(side);
+            let mut sampler = self.leaf_sampler(bundle[0].dir);
+            let v = self.ctx.shade(&bundle, &hit, spread, &mut sampler, counters, pending);
+            self.shades += 1;
+            out.push((v, group.weight));
         }
+        self.buffers.weighted = weighted;
+        self.buffers.groups = groups;
     }
 
     /// The sample sequence of a leaf, keyed by the render's seed and its centre ray's
