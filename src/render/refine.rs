@@ -516,7 +516,10 @@ impl<'c, 'a> Refiner<'c, 'a> {
     /// of a pixel at depth 2). The weighted points of each quarter are grouped by
     /// surface: a point joins the first group whose first point it agrees with
     /// ([`pair_disagrees`]: same mesh and material, no depth jump, crease or seam
-    /// between them, and the same lights where both were probed). A group is shaded
+    /// between them). Light masks are not compared: a point has one only where a
+    /// shadow-edge test probed it, which depends on which neighbours share its tile,
+    /// and probing every point costs 21% of the render (docs/antialiasing.md); a shadow
+    /// edge inside a quarter is resolved by that quarter's one sample. A group is shaded
     /// once, at its member nearest its weighted centroid, with a bundle of the group's
     /// area (so its footprint and SAT average cover what the group covers), and weighted
     /// by that area. Groups span at most a quarter pixel because grouping the whole
@@ -534,6 +537,13 @@ impl<'c, 'a> Refiner<'c, 'a> {
         weighted.clear();
         groups.clear();
         let half = (self.scale / 2).max(1);
+        // Positions relative to the pixel's top-left lattice point: the same in every
+        // tiling, so the representative of a group (nearest its centroid, ties included)
+        // does not depend on where tiles or crops start.
+        let origin = cells
+            .first()
+            .map_or((0, 0), |c| (c.x / self.scale * self.scale, c.y / self.scale * self.scale));
+        let in_pixel = |(x, y): (u32, u32)| Vec2::new((x - origin.0) as f32, (y - origin.1) as f32);
         for c in cells {
             let at = c.points();
             let idx = at.map(|p| self.buffers.index[self.point_index(p)] as usize);
@@ -554,11 +564,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             let p = &self.buffers.points[wp.point];
             let found = groups.iter().position(|g: &SurfaceGroup| {
                 let q = &self.buffers.points[g.first];
-                let lights_agree = match (p.lights, q.lights) {
-                    (Some(a), Some(b)) => a == b,
-                    _ => true,
-                };
-                g.quarter == wp.quarter && lights_agree && pair_disagrees(q, p).is_none()
+                g.quarter == wp.quarter && pair_disagrees(q, p).is_none()
             });
             let g = found.unwrap_or_else(|| {
                 groups.push(SurfaceGroup {
@@ -570,7 +576,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
                 groups.len() - 1
             });
             groups[g].weight += wp.weight;
-            groups[g].sum += wp.weight * Vec2::new(wp.at.0 as f32, wp.at.1 as f32);
+            groups[g].sum += wp.weight * in_pixel(wp.at);
             wp.group = g;
         }
         for (g, group) in groups.iter().enumerate() {
@@ -581,7 +587,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             // The member nearest the centroid (the first of equals: deterministic).
             let mut best: Option<(f32, &WeightedPoint)> = None;
             for wp in weighted.iter().filter(|wp| wp.group == g) {
-                let d = (Vec2::new(wp.at.0 as f32, wp.at.1 as f32) - centroid).length_squared();
+                let d = (in_pixel(wp.at) - centroid).length_squared();
                 if best.is_none_or(|(bd, _)| d < bd) {
                     best = Some((d, wp));
                 }
