@@ -83,9 +83,7 @@ impl<T: Pod + PartialEq> PartialEq for Store<T> {
 
 impl<T: Pod> Clone for Store<T> {
     fn clone(&self) -> Self {
-        let mut copy = Self::zeroed(self.len());
-        copy.copy_from_slice(self);
-        copy
+        Self::from(&self[..])
     }
 }
 

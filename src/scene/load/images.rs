@@ -18,7 +18,7 @@ use bytemuck::Pod;
 use gltf::json::texture as gt;
 use gltf::json::validation::Checked;
 use gltf::json::Root;
-use image::{ColorType, DynamicImage, ImageDecoder, ImageFormat, ImageReader};
+use image::{ColorType, ImageDecoder, ImageFormat, ImageReader};
 use rayon::prelude::*;
 use std::io::Cursor;
 use std::path::PathBuf;
@@ -88,9 +88,11 @@ fn decode(
         let data: Store<u8> = if img.has_alpha {
             img.texels.into()
         } else {
-            let rgb: Vec<u8> =
-                img.texels.chunks_exact(4).flat_map(|t| [t[0], t[1], t[2]]).collect();
-            rgb.into()
+            let mut rgb = Store::zeroed(img.texels.len() / 4 * 3);
+            for (o, t) in rgb.chunks_exact_mut(3).zip(img.texels.chunks_exact(4)) {
+                o.copy_from_slice(&t[..3]);
+            }
+            rgb
         };
         let texels = eight(data, usize::from(channels), color_space == ColorSpace::Srgb);
         return Ok(TexelImage { width: img.width, height: img.height, channels, texels });
@@ -138,7 +140,7 @@ fn decode(
     decoder.set_limits(limits).map_err(|e| bad(format!("cannot decode: {e}")))?;
     let srgb = color_space == ColorSpace::Srgb;
     let c = usize::from(ct.channel_count());
-    let cannot = |e: image::ImageError| bad(format!("cannot decode: {e}"));
+    let cannot = |e: String| bad(format!("cannot decode: {e}"));
     let texels = match ct {
         ColorType::L8 | ColorType::La8 | ColorType::Rgb8 | ColorType::Rgba8 => {
             eight(read_texels(decoder).map_err(cannot)?, c, srgb)
@@ -146,24 +148,9 @@ fn decode(
         ColorType::L16 | ColorType::La16 | ColorType::Rgb16 | ColorType::Rgba16 => {
             sixteen(read_texels(decoder).map_err(cannot)?, c, srgb)
         }
-        _ => {
-            // Float images (not produced by PNG/JPEG): RGBA f32, sRGB decoded exactly.
-            let img = DynamicImage::from_decoder(decoder).map_err(cannot)?;
-            let mut data = img.into_rgba32f().into_raw();
-            if srgb {
-                for (i, v) in data.iter_mut().enumerate() {
-                    if i % 4 != 3 {
-                        *v = srgb::eotf(f64::from(*v)) as f32;
-                    }
-                }
-            }
-            return Ok(TexelImage {
-                width: w,
-                height: h,
-                channels: 4,
-                texels: Texels::F32(data.into()),
-            });
-        }
+        // PNG and JPEG decode to 8- or 16-bit integer texels only; anything else would
+        // be a decoder this loader does not know, and it says so.
+        other => return Err(bad(format!("decodes to {other:?} texels, which are not supported"))),
     };
     Ok(TexelImage { width: w, height: h, channels: ct.channel_count(), texels })
 }
@@ -171,17 +158,16 @@ fn decode(
 /// All of a decoder's texels, decoded straight into a [`Store`] (mapped when large, so
 /// that the image's memory goes back to the system when it is dropped). 16-bit data
 /// comes in native byte order (`ImageDecoder::read_image`).
-fn read_texels<T: Pod>(decoder: impl ImageDecoder) -> Result<Store<T>, image::ImageError> {
-    let bytes = usize::try_from(decoder.total_bytes()).unwrap_or(usize::MAX);
-    let len = bytes / std::mem::size_of::<T>();
-    if len.checked_mul(std::mem::size_of::<T>()) != Some(bytes) || bytes == usize::MAX {
+fn read_texels<T: Pod>(decoder: impl ImageDecoder) -> Result<Store<T>, String> {
+    let size = std::mem::size_of::<T>();
+    let bytes = decoder.total_bytes();
+    let len = usize::try_from(bytes / size as u64).map_err(|_| format!("{bytes} bytes"))?;
+    if len as u64 * size as u64 != bytes {
         // `read_image` panics on a buffer of another size: refuse instead.
-        return Err(image::ImageError::Limits(image::error::LimitError::from_kind(
-            image::error::LimitErrorKind::InsufficientMemory,
-        )));
+        return Err(format!("{bytes} bytes are not whole {size}-byte texel channels"));
     }
     let mut store = Store::<T>::zeroed(len);
-    decoder.read_image(bytemuck::cast_slice_mut(&mut store[..]))?;
+    decoder.read_image(bytemuck::cast_slice_mut(&mut store[..])).map_err(|e| e.to_string())?;
     Ok(store)
 }
 

@@ -5,7 +5,7 @@ use crate::texture::Store;
 use std::sync::OnceLock;
 
 /// sRGB-encoded value in [0, 1] to linear light in [0, 1].
-pub(crate) fn eotf(c: f64) -> f64 {
+fn eotf(c: f64) -> f64 {
     if c <= 0.04045 {
         c / 12.92
     } else {
