@@ -41,7 +41,7 @@
 
 use super::pending::{PendingSample, PendingSamples};
 use super::shade::{ShadeContext, ShadeCounters};
-use super::surface::{interpolate, SurfacePoint};
+use super::surface::{center_surface, interpolate, SurfacePoint};
 use crate::accel::MAX_PACKET;
 use crate::camera::{Camera, RayBundle};
 use crate::footprint::validity::corner_is_valid;
@@ -189,14 +189,7 @@ impl EdgeSurface {
 
     /// The surface as a footprint centre ([`SurfacePoint::center_surface`] of UV set 0).
     fn center(&self) -> Option<CenterSurface> {
-        let (uv, (dpdu, dpdv)) = (self.uv?, self.dpduv?);
-        let sample = SurfaceSample {
-            geom_id: self.inst_id,
-            prim_id: self.prim_id,
-            position: self.position,
-            uv,
-        };
-        Some(CenterSurface { sample, normal: self.ng, dpdu, dpdv })
+        center_surface(self.inst_id, self.prim_id, self.position, self.ng, self.uv, self.dpduv)
     }
 }
 

@@ -131,22 +131,34 @@ pub fn corner_sample(obj: &Object<'_>, hit: &Hit, set: usize) -> Option<SurfaceS
     })
 }
 
+/// The footprint's view of a hit: instance `inst_id` (the footprint's object id),
+/// triangle, position, geometric normal, and one UV set with its tangents (`None`
+/// without them). Shared by [`SurfacePoint::center_surface`] and the refiner's compact
+/// lattice points.
+pub(crate) fn center_surface(
+    inst_id: u32,
+    prim_id: u32,
+    position: Vec3,
+    ng: Vec3,
+    uv: Option<Vec2>,
+    dpduv: Option<(Vec3, Vec3)>,
+) -> Option<CenterSurface> {
+    let (uv, (dpdu, dpdv)) = (uv?, dpduv?);
+    let sample = SurfaceSample { geom_id: inst_id, prim_id, position, uv };
+    Some(CenterSurface { sample, normal: ng, dpdu, dpdv })
+}
+
 impl SurfacePoint {
     /// The centre-hit description the footprint needs, for UV set `set`.
     pub fn center_surface(&self, set: usize) -> Option<CenterSurface> {
-        let uv = self.uv[set]?;
-        let (dpdu, dpdv) = self.dpduv[set]?;
-        Some(CenterSurface {
-            sample: SurfaceSample {
-                geom_id: self.inst_id,
-                prim_id: self.prim_id,
-                position: self.position,
-                uv,
-            },
-            normal: self.ng,
-            dpdu,
-            dpdv,
-        })
+        center_surface(
+            self.inst_id,
+            self.prim_id,
+            self.position,
+            self.ng,
+            self.uv[set],
+            self.dpduv[set],
+        )
     }
 
     /// A tangent for normal mapping: the mesh's, else one built from `dP/du` of UV set
