@@ -3,6 +3,7 @@
 //! Backends are the renderer's ([`crate::render::Backend`], built by
 //! [`crate::render::build_accel`]), so the bench measures exactly what `render` uses.
 
+use super::checksum::EDGE_TIE_TOLERANCE;
 use super::Strategy;
 use crate::accel::{Accel, AccelStats};
 pub use crate::render::Backend;
@@ -74,6 +75,7 @@ pub fn build_with_baseline(
             accel: Box::new(c),
             build_seconds: wrapper.build_seconds,
             stats: wrapper.stats.clone(),
+            strategy_ties: 0.0,
         };
         return Ok(vec![wrapper, baseline]);
     }
@@ -90,7 +92,13 @@ impl BuiltAccel {
     ) -> Self {
         let build_seconds = start.elapsed().as_secs_f64();
         let stats = accel.stats();
-        Self { name, strategies, accel, build_seconds, stats }
+        // Embree's single-ray kernel (rtcIntersect1) and its packet kernels
+        // (rtcIntersect4/8/16) are separate code that rounds differently, so a ray through
+        // an edge shared by two triangles may report either (measured: DamagedHelmet
+        // 600x600, one shared corner ray of 1.08 M, triangles 0x817 and 0x8f0). The BVH
+        // runs one test for every strategy and must agree exactly.
+        let strategy_ties = if name == Backend::Embree.name() { EDGE_TIE_TOLERANCE } else { 0.0 };
+        Self { name, strategies, accel, build_seconds, stats, strategy_ties }
     }
 }
 
@@ -106,4 +114,7 @@ pub struct BuiltAccel {
     pub build_seconds: f64,
     /// What the backend reports about itself (memory, triangle count).
     pub stats: AccelStats,
+    /// Largest fraction of rays on which this backend's strategies may disagree with
+    /// its first one: 0 when every strategy runs the same intersection code.
+    pub strategy_ties: f64,
 }

@@ -6,7 +6,9 @@
 //! primitive id) or a miss; `t` and barycentrics are left out of the checksum so that
 //! it does not depend on last-bit differences between SIMD widths.
 //!
-//! Strategies of one backend must agree exactly. Two different backends may
+//! Strategies of one backend must agree exactly, but for Embree's single-ray and packet
+//! kernels, which may split an edge tie differently (as rarely as two backends do). Two
+//! different backends may
 //! disagree on a few rays: a ray through an edge or vertex shared by two triangles
 //! may report either, and a ray grazing a silhouette edge may hit in one watertight
 //! test and miss in another. [`EDGE_TIE_TOLERANCE`] bounds how many.

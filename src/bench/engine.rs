@@ -258,7 +258,7 @@ pub fn bench_built(
                 } else {
                     let (ref_strategy, ref_results) = &reference[bi];
                     let d = ref_results.disagreement(&results);
-                    if d.rays > 0 {
+                    if d.rays > (b.strategy_ties * d.total as f64).floor() as usize {
                         return Err(BenchError::ChecksumMismatch {
                             scene: name.to_string(),
                             backend: b.name,

@@ -24,8 +24,9 @@ pub struct Row {
     pub rays_per_bundle: f64,
     /// Fraction of bundle rays that hit geometry.
     pub hit_fraction: f64,
-    /// Hit checksum over per-pixel bundle results, hex (identical for every strategy
-    /// and thread count of one backend).
+    /// Hit checksum over per-pixel bundle results, hex (identical for every thread
+    /// count, and for every strategy of one backend but Embree's, whose single-ray and
+    /// packet kernels may split an edge tie differently: `BuiltAccel::strategy_ties`).
     pub checksum: String,
     /// Timed runs.
     pub runs: usize,
