@@ -22,7 +22,9 @@
 use super::background::Background;
 use super::pending::{PendingSample, PendingSamples};
 use super::profile::{self, StageTimes};
-use super::surface::{corner_sample, interpolate, shading_normal, SurfacePoint};
+use super::surface::{
+    corner_sample, interpolate, position_and_face_normal, shading_normal, SurfacePoint,
+};
 use crate::accel::Accel;
 use crate::camera::RayBundle;
 use crate::environment::Environment;
@@ -230,13 +232,22 @@ impl ShadeContext<'_> {
             counters.shadow_rays += 1;
             let Some(hit) = self.accel.intersect(&ray) else { return trans };
             let Some((obj, material)) = self.material(&hit) else { return 0.0 };
+            if material.alpha_mode == AlphaMode::Opaque {
+                // An opaque blocker: only its face's orientation matters, so the
+                // surface is not interpolated.
+                let Some((_, ng)) = position_and_face_normal(&obj, &hit) else { return 0.0 };
+                // The ray meets a single-sided face's front: the light is behind the face.
+                let culled = !material.double_sided && ng.dot(dir) < 0.0;
+                if !culled {
+                    return 0.0;
+                }
+                ray = continue_ray(&ray, hit.t);
+                continue;
+            }
             let Some(sp) = interpolate(&obj, &hit) else { return 0.0 };
             // The ray meets a single-sided face's front: the light is behind the face.
             let culled = !material.double_sided && sp.ng.dot(dir) < 0.0;
             if !culled {
-                if material.alpha_mode == AlphaMode::Opaque {
-                    return 0.0;
-                }
                 let fps = sp.uv.map(|uv| uv.map(UvFootprint::point));
                 trans *= 1.0 - self.coverage(material, self.alpha(material, sp.color, &fps));
                 if trans < 1e-3 {
@@ -254,12 +265,12 @@ impl ShadeContext<'_> {
     /// describe; all lights count as reaching when shadows are off.
     pub fn light_mask(&self, ray: &Ray, hit: &Hit, counters: &mut ShadeCounters) -> u32 {
         let Some((obj, _)) = self.material(hit) else { return 0 };
-        let Some(sp) = interpolate(&obj, hit) else { return 0 };
-        let ng = if sp.ng.dot(ray.dir) < 0.0 { sp.ng } else { -sp.ng };
-        let eps = offset_scale(sp.position);
+        let Some((position, ng)) = position_and_face_normal(&obj, hit) else { return 0 };
+        let ng = if ng.dot(ray.dir) < 0.0 { ng } else { -ng };
+        let eps = offset_scale(position);
         let mut mask = 0;
         for (i, light) in self.lighting.lights.iter().take(32).enumerate() {
-            let Some(inc) = incident(light, sp.position) else { continue };
+            let Some(inc) = incident(light, position) else { continue };
             if ng.dot(inc.to_light) <= 0.0 {
                 continue;
             }
@@ -269,7 +280,7 @@ impl ShadeContext<'_> {
                 } else {
                     f32::INFINITY
                 };
-                self.transmittance(sp.position + ng * eps, inc.to_light, tfar, counters) > 0.5
+                self.transmittance(position + ng * eps, inc.to_light, tfar, counters) > 0.5
             };
             if lit {
                 mask |= 1 << i;

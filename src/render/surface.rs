@@ -88,6 +88,15 @@ pub fn interpolate(obj: &Object<'_>, hit: &Hit) -> Option<SurfacePoint> {
     })
 }
 
+/// World position and unit front-face normal at `hit`, as [`interpolate`] gives them
+/// (bit for bit), without the rest of the surface: all that a shadow test reads of an
+/// opaque blocker or of the point it starts from. `None` as for [`interpolate`].
+pub fn position_and_face_normal(obj: &Object<'_>, hit: &Hit) -> Option<(Vec3, Vec3)> {
+    let t = obj.indices(hit.prim_id)?;
+    let p = obj.positions(t);
+    Some((lerp3(p, weights(hit)), geometric_normal(obj, hit, p)))
+}
+
 /// Unit front-face normal of the triangle with world vertices `p` (the hit's own
 /// normal where the triangle degenerates).
 fn geometric_normal(obj: &Object<'_>, hit: &Hit, p: [Vec3; 3]) -> Vec3 {
