@@ -36,6 +36,13 @@ impl<const K: usize> AlbedoTable<K> {
         Self { cosines, roughnesses, values }
     }
 
+    /// The table of precomputed node values, row by row (`cosines x roughnesses`
+    /// of them, as [`AlbedoTable::build`] orders them).
+    pub fn from_nodes(cosines: usize, roughnesses: usize, values: &[[f32; K]]) -> Self {
+        assert!(cosines >= 2 && roughnesses >= 2 && values.len() == cosines * roughnesses);
+        Self { cosines, roughnesses, values: values.to_vec() }
+    }
+
     /// The value at a node (`i` cosine, `j` roughness).
     pub fn node(&self, i: usize, j: usize) -> [f32; K] {
         self.values[i.min(self.cosines - 1) * self.roughnesses + j.min(self.roughnesses - 1)]
@@ -109,18 +116,25 @@ const SPEC_ROUGHNESSES: usize = 16;
 /// Strata per dimension of each table entry's quadrature.
 const SPEC_STEPS: usize = 32;
 
-/// [`SpecularTerms`] at view cosine `n_v` and perceptual `roughness`, bilinear in a
-/// table built on first use.
+/// The [`specular_terms`] table by quadrature: what `albedo_table.rs` holds.
+pub fn specular_table() -> AlbedoTable<4> {
+    AlbedoTable::build(SPEC_COSINES, SPEC_ROUGHNESSES, |c, r| specular_quadrature(c, r, SPEC_STEPS))
+}
+
+/// [`SpecularTerms`] at view cosine `n_v` and perceptual `roughness`, bilinear in the
+/// table [`specular_table`] computes, precomputed in `albedo_table.rs` (its quadrature
+/// took ~30 ms of every render; a test checks the two agree).
 pub fn specular_terms(n_v: f32, roughness: f32) -> SpecularTerms {
     static TABLE: OnceLock<AlbedoTable<4>> = OnceLock::new();
     TABLE
         .get_or_init(|| {
-            AlbedoTable::build(SPEC_COSINES, SPEC_ROUGHNESSES, |c, r| {
-                specular_quadrature(c, r, SPEC_STEPS)
-            })
+            AlbedoTable::from_nodes(SPEC_COSINES, SPEC_ROUGHNESSES, &table::SPECULAR_TERMS)
         })
         .lookup(n_v, roughness)
 }
+
+#[path = "albedo_table.rs"]
+mod table;
 
 #[cfg(test)]
 mod tests {
@@ -128,6 +142,47 @@ mod tests {
     use crate::shading::brdf::ggx_dv;
     use crate::shading::hemisphere_integral;
     use std::f32::consts::PI;
+
+    /// `albedo_table.rs` as [`specular_table`] computes it.
+    fn specular_table_source() -> String {
+        let t = specular_table();
+        let mut src = String::from(
+            "//! Precomputed [`super::specular_table`] (32 view cosines x 16 roughnesses, row by\n\
+             //! row). Generated: `SATRENDER_REGENERATE=1 cargo test --release --lib\n\
+             //! specular_table_is_its_quadrature`; that test fails when it is stale.\n\n\
+             /// Node values of the specular-terms table.\n\
+             #[rustfmt::skip]\n\
+             pub(super) const SPECULAR_TERMS: [[f32; 4]; 512] = [\n",
+        );
+        for i in 0..SPEC_COSINES {
+            for j in 0..SPEC_ROUGHNESSES {
+                let v = t.node(i, j);
+                src += &format!("    [{:?}, {:?}, {:?}, {:?}],\n", v[0], v[1], v[2], v[3]);
+            }
+        }
+        src + "];\n"
+    }
+
+    #[test]
+    fn specular_table_is_its_quadrature() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/shading/albedo_table.rs");
+        if std::env::var_os("SATRENDER_REGENERATE").is_some() {
+            std::fs::write(path, specular_table_source()).expect("albedo_table.rs written");
+        }
+        assert_eq!(table::SPECULAR_TERMS.len(), SPEC_COSINES * SPEC_ROUGHNESSES);
+        let t = specular_table();
+        for i in 0..SPEC_COSINES {
+            for j in 0..SPEC_ROUGHNESSES {
+                let (want, got) = (t.node(i, j), table::SPECULAR_TERMS[i * SPEC_ROUGHNESSES + j]);
+                for k in 0..4 {
+                    // Bit for bit on the machine that wrote it; libm's cos and sin may
+                    // round differently elsewhere.
+                    let err = (want[k] - got[k]).abs();
+                    assert!(err <= 1e-6, "node ({i}, {j}) term {k}: {} vs {}", got[k], want[k]);
+                }
+            }
+        }
+    }
 
     #[test]
     fn table_reads_its_nodes_and_interpolates_linearly() {
