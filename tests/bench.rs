@@ -38,7 +38,14 @@ fn config(width: u32, height: u32) -> BenchConfig {
 fn brute(scene: &Scene, name: &'static str, strategies: &'static [Strategy]) -> BuiltAccel {
     let accel = BruteForce::build(&scene.triangle_meshes()).unwrap();
     let stats = accel.stats();
-    BuiltAccel { name, strategies, accel: Box::new(accel), build_seconds: 0.0, stats }
+    BuiltAccel {
+        name,
+        strategies,
+        accel: Box::new(accel),
+        build_seconds: 0.0,
+        stats,
+        strategy_ties: 0.0,
+    }
 }
 
 #[test]
@@ -203,6 +210,8 @@ fn strategies_that_disagree_are_an_error_not_a_row() {
         accel: Box::new(accel),
         build_seconds: 0.0,
         stats: AccelStats::default(),
+        // The edge-tie allowance Embree's strategies get does not hide a real fault.
+        strategy_ties: satrender::bench::checksum::EDGE_TIE_TOLERANCE,
     }];
     let err = bench_built("tiny", &scene, &built, &config(16, 16), &mut |_| {}).unwrap_err();
     assert!(matches!(err, BenchError::ChecksumMismatch { strategy: "bundle", .. }), "{err}");
@@ -246,6 +255,7 @@ fn backends_are_cross_checked_against_the_first() {
             accel: Box::new(MissesHalf(BruteForce::build(&scene.triangle_meshes()).unwrap())),
             build_seconds: 0.0,
             stats: AccelStats::default(),
+            strategy_ties: 0.0,
         },
     ];
     let err = bench_built("tiny", &scene, &bad, &config(16, 12), &mut |_| {}).unwrap_err();
