@@ -49,6 +49,7 @@ use rayon::prelude::*;
 use refine::Refiner;
 use shade::{SampleValue, ShadeContext, ShadeCounters};
 use std::cell::RefCell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 use trace::TracedTile;
@@ -410,7 +411,15 @@ impl<'a> Renderer<'a> {
             Film::with_aovs(camera.width, camera.height, window, settings.aovs),
             RenderStats::default(),
         ));
-        tiles.par_iter().for_each(|&rect| {
+        // Workers take tiles in raster order from one counter, so at any moment they
+        // render neighbouring tiles, which read the same texels and geometry: a split
+        // into halves (rayon's `par_iter`) had each thread stream its own half of every
+        // texture through the shared cache.
+        let next_tile = AtomicUsize::new(0);
+        let workers = rayon::current_num_threads().min(tiles.len());
+        (0..workers).into_par_iter().for_each(|_| loop {
+            let i = next_tile.fetch_add(1, Ordering::Relaxed);
+            let Some(&rect) = tiles.get(i) else { break };
             let (pixels, mut totals) = with_tile_samples(|b| {
                 render_tile(&ctx, camera, rect, layout, settings, centres_only, b)
             });
