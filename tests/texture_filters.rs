@@ -465,11 +465,14 @@ fn slice_count_follows_the_anisotropy_and_weights_sum_to_one() {
         (DVec2::new(r.cos(), r.sin()), DVec2::new(-r.sin(), r.cos()))
     };
     let c = DVec2::new(5.0, 7.0);
-    // (major length, minor width, expected boxes): ceil(major / max(minor, 1)),
-    // clamped to MAX_SLICES; sub-texel footprints keep one box (magnification).
+    // (major length, minor width, expected boxes): major / max(minor, 1) rounded to
+    // the nearest integer (halves down), clamped to MAX_SLICES; sub-texel footprints
+    // keep one box (magnification), nearly square ones too.
     for (major, minor, want) in [
         (8.0, 2.0, 4),
-        (9.0, 2.0, 5),
+        (9.0, 2.0, 4),
+        (9.4, 2.0, 5),
+        (2.8, 2.0, 1),
         (8.0, 0.25, 8),
         (100.0, 1.0, MAX_SLICES),
         (0.9, 0.05, 1),

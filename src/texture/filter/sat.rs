@@ -11,7 +11,8 @@
 //!
 //! One box is the wrong shape for a long footprint lying diagonally to the texture axes
 //! (its bounding box is nearly square). Such a footprint is cut into
-//! `N = ceil(sigma_major / max(sigma_minor, 1))` pieces along its major axis, at most
+//! `N = round(sigma_major / max(sigma_minor, 1))` pieces (halves down: each piece at most
+//! 1.5 times as long as wide, [`super::slices::PIECE_ANISOTROPY`]) along its major axis, at most
 //! [`MAX_SLICES`] ([`super::slices`]; the multi-probe idea of Feline, McCormack et al.
 //! 1999); each piece gets the same one-box rule (its bounding box shrunk to its area,
 //! widened to a texel, centred on its centroid) and weighs its share of the footprint's

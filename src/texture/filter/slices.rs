@@ -8,7 +8,8 @@
 //! prefiltering such as Crow's summed-area tables for oblique footprints). The fix follows the multi-probe idea of Feline
 //! (McCormack, Perry, Farkas and Jouppi, "Feline: Fast Elliptical Lines for Anisotropic
 //! Texture Mapping", SIGGRAPH 1999): place `N = ceil(anisotropy)` probes along the major
-//! axis. Here each probe is exact rather than Gaussian: the footprint quad is cut by
+//! axis (here the anisotropy rounded to the nearest integer, [`PIECE_ANISOTROPY`]).
+//! Here each probe is exact rather than Gaussian: the footprint quad is cut by
 //! `N - 1` lines perpendicular to its major axis into slabs of equal length; each slab is
 //! a convex piece of the quad (Sutherland and Hodgman 1974 clipping against the slab's two
 //! half-planes: at most six vertices, no recursion) with its own area and centroid.
@@ -180,7 +181,7 @@ impl Jacobian {
     /// [`surely_one_slice`] of this Jacobian.
     pub fn surely_one_slice(&self, min_width: f64) -> bool {
         let lambda = 0.5 * (self.p + self.r) + self.root;
-        let c = RATIO_SLACK;
+        let c = RATIO_SLACK / PIECE_ANISOTROPY;
         lambda <= 0.0
             || lambda * c <= self.dx.perp_dot(self.dy).abs()
             || lambda * c * c <= min_width * min_width
@@ -192,12 +193,23 @@ pub fn singular_values(dx: DVec2, dy: DVec2) -> (f64, f64) {
     Jacobian::new(dx, dy).singular_values()
 }
 
-/// Slack of [`slice_count`]: a ratio a rounding error above an integer needs no extra
-/// slice.
+/// Slack of [`slice_count`]: a ratio a rounding error above a half integer needs no
+/// extra slice.
 const RATIO_SLACK: f64 = 1.0 - 1e-3;
 
+/// Largest anisotropy a piece keeps below [`MAX_SLICES`]: the slice count is the
+/// footprint's anisotropy rounded to the nearest integer (halves down), so pieces are
+/// between 2/3 and 3/2 times as long as wide, rather than rounded up (Feline's
+/// `ceil`), which cut a footprint of anisotropy 1.01 in two. Against 256-sample
+/// references this lowered the error on every scene measured (tone-mapped RMSE:
+/// DamagedHelmet 600x600 0.003936 -> 0.003857, the built-in default scene 0.024718 ->
+/// 0.023731, the checker plane 0.049811 -> 0.049562) with 25% fewer boxes on
+/// DamagedHelmet (docs/antialiasing.md).
+pub const PIECE_ANISOTROPY: f64 = 1.5;
+
 /// Whether [`slice_count`] of `dx, dy`'s singular values is surely 1 (`false`: compute
-/// it), decided on squares: `sigma_major * c <= max(sigma_minor, min_width)` holds iff
+/// it), decided on squares: `sigma_major * c <= max(sigma_minor, min_width)` (with
+/// `c` the slack over [`PIECE_ANISOTROPY`]) holds iff
 /// `lambda c <= |det J|` or `lambda c^2 <= min_width^2`, with `lambda = sigma_major^2`
 /// and `sigma_minor = |det J| / sigma_major`. One square root instead of two and a
 /// division: most footprints are nearly isotropic.
@@ -206,17 +218,18 @@ pub fn surely_one_slice(dx: DVec2, dy: DVec2, min_width: f64) -> bool {
 }
 
 /// How many slices a footprint with these principal extents needs: the anisotropy
-/// `sigma_major / max(sigma_minor, min_width)`, rounded up and clamped to
-/// `1..=max_slices`. Widening the minor axis to `min_width` (one texel in the filter)
-/// keeps magnified footprints in one piece, as the single box's one-texel minimum does.
+/// `sigma_major / max(sigma_minor, min_width)` rounded to the nearest integer (halves
+/// down; [`PIECE_ANISOTROPY`]) and clamped to `1..=max_slices`. Widening the minor axis
+/// to `min_width` (one texel in the filter) keeps magnified footprints in one piece, as
+/// the single box's one-texel minimum does.
 pub fn slice_count(major: f64, minor: f64, min_width: f64, max_slices: usize) -> usize {
-    let ratio = major / minor.max(min_width);
-    if !ratio.is_finite() || ratio <= 1.0 {
+    // A ratio a rounding error above a half integer needs no extra slice. Footprints
+    // come from f32 UVs: a footprint far from the origin can measure 1.5 + 1e-5.
+    let ratio = major / minor.max(min_width) * RATIO_SLACK;
+    if !ratio.is_finite() || ratio <= PIECE_ANISOTROPY {
         return 1;
     }
-    // A ratio a rounding error above an integer needs no extra slice. Footprints come
-    // from f32 UVs: an isotropic one far from the origin can measure 1 + 1e-5.
-    let n = crate::texture::wrap::ceil(ratio * RATIO_SLACK);
+    let n = crate::texture::wrap::ceil(ratio - (PIECE_ANISOTROPY - 1.0));
     (n as usize).clamp(1, max_slices.max(1))
 }
 
@@ -457,12 +470,14 @@ mod tests {
     }
 
     #[test]
-    fn slice_count_rounds_up_clamps_and_respects_the_minimum_width() {
+    fn slice_count_rounds_to_nearest_clamps_and_respects_the_minimum_width() {
         assert_eq!(slice_count(4.0, 1.0, 1.0, 16), 4);
         assert_eq!(slice_count(4.0 + 1e-12, 1.0, 1.0, 16), 4);
-        assert_eq!(slice_count(1.0 + 1e-5, 1.0, 1.0, 16), 1);
-        assert_eq!(slice_count(1.01, 1.0, 1.0, 16), 2);
-        assert_eq!(slice_count(4.5, 1.0, 1.0, 16), 5);
+        assert_eq!(slice_count(1.01, 1.0, 1.0, 16), 1);
+        assert_eq!(slice_count(1.5 + 1e-5, 1.0, 1.0, 16), 1);
+        assert_eq!(slice_count(1.6, 1.0, 1.0, 16), 2);
+        assert_eq!(slice_count(4.5, 1.0, 1.0, 16), 4);
+        assert_eq!(slice_count(4.6, 1.0, 1.0, 16), 5);
         assert_eq!(slice_count(100.0, 1.0, 1.0, 16), 16);
         assert_eq!(slice_count(0.9, 0.01, 1.0, 16), 1);
         assert_eq!(slice_count(8.0, 0.01, 1.0, 16), 8);
