@@ -200,11 +200,10 @@ const RATIO_SLACK: f64 = 1.0 - 1e-3;
 /// Largest anisotropy a piece keeps below [`MAX_SLICES`]: the slice count is the
 /// footprint's anisotropy rounded to the nearest integer (halves down), so pieces are
 /// between 2/3 and 3/2 times as long as wide, rather than rounded up (Feline's
-/// `ceil`), which cut a footprint of anisotropy 1.01 in two. Against 256-sample
-/// references this lowered the error on every scene measured (tone-mapped RMSE:
-/// DamagedHelmet 600x600 0.003936 -> 0.003857, the built-in default scene 0.024718 ->
-/// 0.023731, the checker plane 0.049811 -> 0.049562) with 25% fewer boxes on
-/// DamagedHelmet (docs/antialiasing.md).
+/// `ceil`), which cut a footprint of anisotropy 1.01 in two. 25% fewer boxes on
+/// DamagedHelmet; against 256-sample references the error moved by -4% to +2.4% over
+/// seven scenes (lower on four, e.g. DamagedHelmet 600x600 0.003936 -> 0.003857,
+/// higher on BoomBox, FlightHelmet and the glossy sphere; docs/antialiasing.md).
 pub const PIECE_ANISOTROPY: f64 = 1.5;
 
 /// Whether [`slice_count`] of `dx, dy`'s singular values is surely 1 (`false`: compute
