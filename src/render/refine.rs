@@ -41,7 +41,7 @@
 
 use super::pending::{PendingSample, PendingSamples};
 use super::shade::{ShadeContext, ShadeCounters};
-use super::surface::{center_surface, interpolate, SurfacePoint};
+use super::surface::{center_surface, edge_point, EdgePoint};
 use crate::accel::MAX_PACKET;
 use crate::camera::{Camera, RayBundle};
 use crate::footprint::validity::corner_is_valid;
@@ -156,9 +156,10 @@ struct Point {
 }
 
 /// What the edge tests read of a hit's interpolated surface: its material, ids,
-/// position, normals and first UV set with its tangents. Half the size of the
-/// `SurfacePoint` it comes from, which matters because a refined tile's lattice holds
-/// up to 81 points per pixel (a 16x16 tile of edges at depth 2: ~5 MB instead of ~7).
+/// position, normals and first UV set with its tangents ([`super::surface::edge_point`]
+/// interpolates only these). Half the size of a `SurfacePoint`, which matters because a
+/// refined tile's lattice holds up to 81 points per pixel (a 16x16 tile of edges at
+/// depth 2: ~5 MB instead of ~7).
 #[derive(Clone, Copy)]
 struct EdgeSurface {
     material: u32,
@@ -173,21 +174,21 @@ struct EdgeSurface {
 }
 
 impl EdgeSurface {
-    fn new(material: u32, sp: &SurfacePoint) -> Self {
+    fn new(material: u32, hit: &Hit, e: &EdgePoint) -> Self {
         Self {
             material,
-            geom_id: sp.geom_id,
-            inst_id: sp.inst_id,
-            prim_id: sp.prim_id,
-            position: sp.position,
-            ng: sp.ng,
-            n: sp.n,
-            uv: sp.uv[0],
-            dpduv: sp.dpduv[0],
+            geom_id: hit.geom_id,
+            inst_id: hit.inst_id,
+            prim_id: hit.prim_id,
+            position: e.position,
+            ng: e.ng,
+            n: e.n,
+            uv: e.uv,
+            dpduv: e.dpduv,
         }
     }
 
-    /// The surface as a footprint centre ([`SurfacePoint::center_surface`] of UV set 0).
+    /// The surface as a footprint centre ([`super::surface::SurfacePoint::center_surface`] of UV set 0).
     fn center(&self) -> Option<CenterSurface> {
         center_surface(self.inst_id, self.prim_id, self.position, self.ng, self.uv, self.dpduv)
     }
@@ -289,6 +290,8 @@ struct WeightedPoint {
 struct SurfaceGroup {
     /// The first point that joined (what later points are compared with).
     first: usize,
+    /// The first point's UV map ([`centre_map`]).
+    map: Option<(CenterSurface, UvMap)>,
     quarter: u32,
     /// Total weight (area) and weighted sum of lattice positions.
     weight: f32,
@@ -358,7 +361,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             triangle = mesh.indices.get(h.prim_id as usize).copied()?;
             // A material index past u32 (no real file) leaves the hit undescribed.
             let material = u32::try_from(mesh.material).ok()?;
-            interpolate(&mesh, &h).map(|sp| EdgeSurface::new(material, &sp))
+            edge_point(&mesh, &h).map(|e| EdgeSurface::new(material, &h, &e))
         });
         Point { ray, hit, surface, triangle, lights: None }
     }
@@ -557,11 +560,12 @@ impl<'c, 'a> Refiner<'c, 'a> {
             let p = &self.buffers.points[wp.point];
             let found = groups.iter().position(|g: &SurfaceGroup| {
                 let q = &self.buffers.points[g.first];
-                g.quarter == wp.quarter && pair_disagrees(q, p).is_none()
+                g.quarter == wp.quarter && pair_disagrees(q, g.map.as_ref(), p).is_none()
             });
             let g = found.unwrap_or_else(|| {
                 groups.push(SurfaceGroup {
                     first: wp.point,
+                    map: centre_map(p),
                     quarter: wp.quarter,
                     weight: 0.0,
                     sum: Vec2::ZERO,
@@ -631,12 +635,24 @@ fn disagree(pts: [&Point; 5]) -> Option<EdgeReason> {
         // All miss (or the centre hit is not describable: nothing to compare).
         return pts[1..].iter().any(|p| p.surface.is_some()).then_some(EdgeReason::Object);
     }
-    pts[1..].iter().find_map(|p| pair_disagrees(c, p))
+    let map = centre_map(c);
+    pts[1..].iter().find_map(|p| pair_disagrees(c, map.as_ref(), p))
+}
+
+/// Point `c` as a footprint centre with its UV map, for the seam test of
+/// [`pair_disagrees`] (computed once per centre, not once per pair).
+fn centre_map(c: &Point) -> Option<(CenterSurface, UvMap)> {
+    let cs = c.surface?.center()?;
+    Some((cs, UvMap::new(cs.dpdu, cs.dpdv)))
 }
 
 /// Why corner `p` is on another surface than centre `c` (`None`: the same smooth
 /// surface; both missing counts as the same background).
-fn pair_disagrees(c: &Point, p: &Point) -> Option<EdgeReason> {
+fn pair_disagrees(
+    c: &Point,
+    c_map: Option<&(CenterSurface, UvMap)>,
+    p: &Point,
+) -> Option<EdgeReason> {
     if p.hit.is_some() != c.hit.is_some() {
         return Some(EdgeReason::Silhouette);
     }
@@ -663,11 +679,10 @@ fn pair_disagrees(c: &Point, p: &Point) -> Option<EdgeReason> {
     if is_crease(c_sp.n, &c.triangle, sp.n, &p.triangle) {
         return Some(EdgeReason::Crease);
     }
-    if let (Some(cs), Some(uv)) = (c_sp.center(), sp.uv) {
-        let map = UvMap::new(cs.dpdu, cs.dpdv);
+    if let (Some((cs, map)), Some(uv)) = (c_map, sp.uv) {
         let corner =
             SurfaceSample { geom_id: sp.geom_id, prim_id: sp.prim_id, position: sp.position, uv };
-        if !corner_is_valid(&cs, &map, &corner) {
+        if !corner_is_valid(cs, map, &corner) {
             return Some(EdgeReason::Seam);
         }
     }

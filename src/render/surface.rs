@@ -65,14 +65,8 @@ pub fn interpolate(obj: &Object<'_>, hit: &Hit) -> Option<SurfacePoint> {
         let v = lerp3([ts[0].truncate(), ts[1].truncate(), ts[2].truncate()], w);
         v.extend(if ts[0].w < 0.0 { -1.0 } else { 1.0 })
     });
-    let mut uv = [None; 2];
-    let mut dpduv = [None; 2];
-    for set in 0..2 {
-        if let Some(tc) = obj.texcoords[set].as_ref().and_then(|tc| attr(tc, t)) {
-            uv[set] = Some(lerp3(tc, w));
-            dpduv[set] = Some(triangle_dpdu_dpdv(p, tc));
-        }
-    }
+    let [(uv0, d0), (uv1, d1)] = [0, 1].map(|set| uv_set(obj, t, p, w, set));
+    let (uv, dpduv) = ([uv0, uv1], [d0, d1]);
     let color = obj.colors.as_ref().and_then(|c| attr(c, t)).map_or(Vec4::ONE, |c| lerp3(c, w));
     Some(SurfacePoint {
         geom_id: hit.geom_id,
@@ -95,6 +89,49 @@ pub fn position_and_face_normal(obj: &Object<'_>, hit: &Hit) -> Option<(Vec3, Ve
     let t = obj.indices(hit.prim_id)?;
     let p = obj.positions(t);
     Some((lerp3(p, weights(hit)), geometric_normal(obj, hit, p)))
+}
+
+/// UV set `set` of triangle `t` (world vertices `p`) at weights `w`, with the
+/// triangle's `dP/du`, `dP/dv`; `None`s without that set.
+fn uv_set(
+    obj: &Object<'_>,
+    t: [usize; 3],
+    p: [Vec3; 3],
+    w: [f32; 3],
+    set: usize,
+) -> (Option<Vec2>, Option<(Vec3, Vec3)>) {
+    match obj.texcoords[set].as_ref().and_then(|tc| attr(tc, t)) {
+        Some(tc) => (Some(lerp3(tc, w)), Some(triangle_dpdu_dpdv(p, tc))),
+        None => (None, None),
+    }
+}
+
+/// What edge detection reads of a hit ([`edge_point`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgePoint {
+    /// As [`SurfacePoint::position`].
+    pub position: Vec3,
+    /// As [`SurfacePoint::ng`].
+    pub ng: Vec3,
+    /// As [`SurfacePoint::n`].
+    pub n: Vec3,
+    /// UV set 0 at the hit.
+    pub uv: Option<Vec2>,
+    /// UV set 0's `dP/du`, `dP/dv`.
+    pub dpduv: Option<(Vec3, Vec3)>,
+}
+
+/// [`interpolate`]'s position, normals and UV set 0 with its tangents at `hit` (bit for
+/// bit), without tangents, colours or UV set 1: what antialiasing's edge tests read of
+/// every point of its lattice (most of which are never shaded).
+pub fn edge_point(obj: &Object<'_>, hit: &Hit) -> Option<EdgePoint> {
+    let t = obj.indices(hit.prim_id)?;
+    let w = weights(hit);
+    let p = obj.positions(t);
+    let ng = geometric_normal(obj, hit, p);
+    let n = vertex_normal(obj, t, w).unwrap_or(ng);
+    let (uv, dpduv) = uv_set(obj, t, p, w, 0);
+    Some(EdgePoint { position: lerp3(p, w), ng, n, uv, dpduv })
 }
 
 /// Unit front-face normal of the triangle with world vertices `p` (the hit's own
@@ -233,6 +270,12 @@ mod tests {
         assert_eq!((c.position, c.uv), (s.position, Vec2::new(0.75, 0.5)));
         assert!(corner_sample(&m, &hit, 1).is_none());
         assert_eq!(shading_normal(&m, &hit), Some(s.n));
+        let e = edge_point(&m, &hit).unwrap();
+        assert_eq!(
+            (e.position, e.ng, e.n, e.uv, e.dpduv),
+            (s.position, s.ng, s.n, s.uv[0], s.dpduv[0])
+        );
+        assert!(edge_point(&m, &Hit { prim_id: 7, ..hit }).is_none());
         let bad = Hit { prim_id: 7, ..hit };
         assert!(interpolate(&m, &bad).is_none());
         assert!(shading_normal(&m, &bad).is_none());
