@@ -135,6 +135,30 @@ fn shared_corner_grid_equals_five_rays_per_pixel() {
 }
 
 #[test]
+fn the_image_and_its_counts_do_not_depend_on_the_thread_count() {
+    // Workers take tiles from a shared counter: each tile once, whichever thread and
+    // in whatever order; small tiles so that every worker gets several.
+    let s = busy_scene();
+    let cam = camera(53, 31);
+    let settings = RenderSettings { tile_size: 5, aovs: true, ..RenderSettings::default() };
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| render(&s, &cam, &settings))
+    };
+    let (one, s1) = on(1);
+    for threads in [2, 3, 8] {
+        let (film, stats) = on(threads);
+        assert_eq!(film, one, "{threads} threads");
+        assert_eq!(
+            (stats.camera_rays, stats.shadow_rays, stats.refined_pixels, stats.refine_shades),
+            (s1.camera_rays, s1.shadow_rays, s1.refined_pixels, s1.refine_shades),
+            "{threads} threads"
+        );
+    }
+    assert!(s1.refined_pixels > 0, "the scene has edges to refine");
+}
+
+#[test]
 fn crop_equals_the_full_renders_region() {
     let s = busy_scene();
     let cam = camera(50, 40);
