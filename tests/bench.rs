@@ -404,9 +404,10 @@ fn render_rows_measure_each_filter_with_a_stage_breakdown() {
         assert!(r.rays_per_bundle >= 2.0, "{r:?}");
         assert!(r.ratio_to_tracing.is_some_and(|v| v > 0.0), "{r:?}");
         let b = r.breakdown;
-        let parts = [b.trace, b.footprint, b.filter, b.shade, b.film, b.other];
+        let parts = [b.trace, b.footprint, b.filter, b.shade, b.film, b.detect, b.other];
         assert!(parts.iter().all(|p| (0.0..=1.0).contains(p)), "{b:?}");
-        assert!(b.trace > 0.0 && b.shade > 0.0, "{b:?}");
+        // The default render refines edges: their tests are timed too.
+        assert!(b.trace > 0.0 && b.shade > 0.0 && b.detect > 0.0, "{b:?}");
         assert!(parts.iter().sum::<f64>() >= 0.999, "{b:?}");
     }
     let table = Report::new("m".into(), "c".into(), vec![report]).table();

@@ -5,7 +5,7 @@
 //! Rows (`"strategy": "render"`) give the full render's bundles/s from the median of
 //! unprofiled timed runs (texture preparation excluded, film allocation included),
 //! its ratio to the same backend's shared-corner tracing rate, and the share of each
-//! stage (trace / footprint / filter / shade / film, rest = other) from one extra
+//! stage (trace / footprint / filter / shade / film / detect, rest = other) from one extra
 //! profiled render ([`crate::render::profile`]). One filter's textures are prepared
 //! at a time (mip chains and tables of every filter at once would not fit in memory),
 //! and its configurations are timed round-robin, as the tracing rows are.

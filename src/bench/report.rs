@@ -99,6 +99,9 @@ pub struct Breakdown {
     pub shade: f64,
     /// Copying tiles into the film.
     pub film: f64,
+    /// Adaptive antialiasing's edge tests, light-mask probes, lattice and grouping
+    /// (its rays count as trace, its shading as footprint, filter and shade).
+    pub detect: f64,
     /// Everything else (and idle threads at the end of the render).
     pub other: f64,
 }
@@ -115,6 +118,7 @@ impl Breakdown {
             filter: f(t.filter_ns),
             shade: f(t.shade_ns),
             film: f(t.film_ns),
+            detect: f(t.detect_ns),
             other: (1.0 - f(t.total_ns())).max(0.0),
         }
     }
@@ -255,9 +259,9 @@ impl Report {
             if !s.render_rows.is_empty() {
                 let _ = writeln!(
                     out,
-                    "  render (default settings; Mpath/s: paths traced, one per shaded layer and leaf; Mray/s: camera + bounce + shadow; shares of thread time from one profiled render)\n  {:<8} {:<9} {:<6} {:>3} {:>10} {:>8} {:>7} {:>8} {:>10} {:>7} {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
+                    "  render (default settings; Mpath/s: paths traced, one per shaded layer and leaf; Mray/s: camera + bounce + shadow; shares of thread time from one profiled render)\n  {:<8} {:<9} {:<6} {:>3} {:>10} {:>8} {:>7} {:>8} {:>10} {:>7} {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6} {:>6}",
                     "backend", "filter", "integr", "thr", "Mbundle/s", "Mpath/s", "ray/px", "Mray/s", "median ms", "spread", "vs trace",
-                    "trace", "footprint", "filter", "shade", "film", "other"
+                    "trace", "footprint", "filter", "shade", "film", "detect", "other"
                 );
                 for r in &s.render_rows {
                     let ratio = r.ratio_to_tracing.map_or("-".to_string(), |v| format!("{v:.2}"));
@@ -265,7 +269,7 @@ impl Report {
                     let pct = |v: f64| format!("{:.1}%", 100.0 * v);
                     let _ = writeln!(
                         out,
-                        "  {:<8} {:<9} {:<6} {:>3} {:>10.3} {:>8.3} {:>7.2} {:>8.3} {:>10.2} {:>6.1}% {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6}",
+                        "  {:<8} {:<9} {:<6} {:>3} {:>10.3} {:>8.3} {:>7.2} {:>8.3} {:>10.2} {:>6.1}% {:>8} {:>6} {:>10} {:>7} {:>6} {:>6} {:>6} {:>6}",
                         r.backend,
                         r.filter,
                         r.integrator,
@@ -282,6 +286,7 @@ impl Report {
                         pct(b.filter),
                         pct(b.shade),
                         pct(b.film),
+                        pct(b.detect),
                         pct(b.other)
                     );
                 }

@@ -567,8 +567,11 @@ fn render_tile(
             for x in rect.x0..rect.x1 {
                 let (rays, hits) = tile.bundle(x, y);
                 if let Some(r) = refiner.as_mut() {
+                    let clock = profile::start(ctx.profile);
                     r.seed(x, y, &rays, &hits);
-                    if let Some(reason) = r.edge_reason(x, y) {
+                    let reason = r.edge_reason(x, y);
+                    profile::lap(clock, &mut totals.counters.times.detect_ns);
+                    if let Some(reason) = reason {
                         totals.edge_reasons[reason as usize] += 1;
                         edges.push((x, y));
                         // Filled in below, once the tile's refinement rays are traced.

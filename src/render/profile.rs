@@ -3,11 +3,13 @@
 //! Off by default ([`super::Renderer::set_profiling`]); when on, the renderer reads the
 //! clock at stage boundaries: per tile around tracing and the film copy, per shaded
 //! surface before the footprints, after them, after the material evaluation (texture
-//! filtering) and after lighting. About four clock reads per pixel (tens of ns each),
-//! so a profiled render is a little slower than an unprofiled one; the bench reports
-//! throughput from unprofiled runs and the breakdown from a profiled one. What no
-//! stage covers (bundle reads, surface interpolation, background, sampling, the
-//! per-pixel sample combination, adaptive refinement) is the rest of the wall time.
+//! filtering) and after lighting, per pixel around its edge tests, and per refinement
+//! level around the lattice's rays and tests. About six clock reads per pixel (tens
+//! of ns each), so a profiled render is a little slower than an unprofiled one; the
+//! bench reports throughput from unprofiled runs and the breakdown from a profiled
+//! one. What no stage covers (bundle reads, the shaded hit's surface interpolation,
+//! background, sampling, the per-pixel sample combination) is the rest of the wall
+//! time.
 
 use std::time::Instant;
 
@@ -25,6 +27,11 @@ pub struct StageTimes {
     pub shade_ns: u64,
     /// Copying finished tiles into the film (under its lock).
     pub film_ns: u64,
+    /// Adaptive antialiasing's own work: the edge tests of every pixel (with their
+    /// light-mask shadow probes), describing and testing the refinement lattice, and
+    /// grouping refined pixels' points by surface. The lattice's rays count as
+    /// tracing, the shading of the groups as footprint, filter and shade.
+    pub detect_ns: u64,
 }
 
 impl StageTimes {
@@ -35,11 +42,17 @@ impl StageTimes {
         self.filter_ns += other.filter_ns;
         self.shade_ns += other.shade_ns;
         self.film_ns += other.film_ns;
+        self.detect_ns += other.detect_ns;
     }
 
     /// Sum of the stages.
     pub fn total_ns(&self) -> u64 {
-        self.trace_ns + self.footprint_ns + self.filter_ns + self.shade_ns + self.film_ns
+        self.trace_ns
+            + self.footprint_ns
+            + self.filter_ns
+            + self.shade_ns
+            + self.film_ns
+            + self.detect_ns
     }
 }
 

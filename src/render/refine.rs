@@ -40,6 +40,7 @@
 //! the limitation (`tests/antialias.rs`).
 
 use super::pending::{PendingSample, PendingSamples};
+use super::profile::{self, StageTimes};
 use super::shade::{ShadeContext, ShadeCounters};
 use super::surface::{center_surface, edge_point, EdgePoint};
 use crate::accel::MAX_PACKET;
@@ -430,8 +431,10 @@ impl<'c, 'a> Refiner<'c, 'a> {
         None
     }
 
-    /// Traces the not yet traced lattice points among `wanted`, in 16-ray packets.
-    fn trace(&mut self, wanted: &[(u32, u32)]) {
+    /// Traces the not yet traced lattice points among `wanted`, in 16-ray packets, and
+    /// describes them (the rays timed as tracing, the rest as detection in `times`).
+    fn trace(&mut self, wanted: &[(u32, u32)], times: &mut StageTimes) {
+        let clock = profile::start(self.ctx.profile);
         let mut fresh = Vec::new();
         for &p in wanted {
             let i = self.point_index(p);
@@ -446,12 +449,14 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let mut hits = vec![None; rays.len()];
         self.ctx.accel.intersect_packets(&rays, &mut hits, MAX_PACKET);
         self.rays_traced += rays.len() as u64;
+        let clock = profile::lap(clock, &mut times.trace_ns);
         for (k, &at) in fresh.iter().enumerate() {
             let i = self.point_index(at);
             self.buffers.index[i] = self.buffers.points.len() as u32;
             let p = self.describe(rays[k], hits[k]);
             self.buffers.points.push(p);
         }
+        profile::lap(clock, &mut times.detect_ns);
     }
 
     /// Refines the edge pixels `pixels` (seeded, absolute coordinates): appends each
@@ -472,7 +477,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let mut owner: Vec<usize> = (0..split.len()).collect();
         while !split.is_empty() {
             let wanted: Vec<(u32, u32)> = split.iter().flat_map(Cell::split_points).collect();
-            self.trace(&wanted);
+            self.trace(&wanted, &mut counters.times);
+            let clock = profile::start(self.ctx.profile);
             let mut next = Vec::new();
             let mut next_owner = Vec::new();
             for (cell, &o) in split.iter().zip(&owner) {
@@ -489,6 +495,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             }
             split = next;
             owner = next_owner;
+            profile::lap(clock, &mut counters.times.detect_ns);
         }
         leaves
             .iter()
@@ -528,6 +535,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
         counters: &mut ShadeCounters,
         pending: &mut PendingSamples,
     ) {
+        let clock = profile::start(self.ctx.profile);
         let mut weighted = std::mem::take(&mut self.buffers.weighted);
         let mut groups = std::mem::take(&mut self.buffers.groups);
         weighted.clear();
@@ -576,6 +584,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             groups[g].sum += wp.weight * in_pixel(wp.at);
             wp.group = g;
         }
+        profile::lap(clock, &mut counters.times.detect_ns);
         for (g, group) in groups.iter().enumerate() {
             if group.weight <= 0.0 {
                 continue;
