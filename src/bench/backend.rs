@@ -43,11 +43,24 @@ pub fn strategies(backend: Backend) -> &'static [Strategy] {
     }
 }
 
+/// Largest fraction of rays on which `backend`'s strategies may disagree with its first
+/// one. Embree's single-ray kernel (rtcIntersect1) and its packet kernels
+/// (rtcIntersect4/8/16) are separate code that rounds differently, so a ray through an
+/// edge shared by two triangles may report either (measured: DamagedHelmet 600x600, one
+/// shared corner ray of 1.08 M, triangles 0x817 and 0x8f0). The BVH and brute force run
+/// one test for every strategy and must agree exactly.
+pub fn strategy_ties(backend: Backend) -> f64 {
+    match backend {
+        Backend::Embree => EDGE_TIE_TOLERANCE,
+        Backend::Bvh | Backend::Brute => 0.0,
+    }
+}
+
 /// Builds `backend` over `scene`, timing the build.
 pub fn build(backend: Backend, scene: &Scene) -> Result<BuiltAccel, RenderError> {
     let start = Instant::now();
     let accel = build_accel(scene, backend)?;
-    Ok(BuiltAccel::new(backend.name(), strategies(backend), accel, start))
+    Ok(BuiltAccel::new(backend, accel, start))
 }
 
 /// Name of the raw-C Embree baseline's rows.
@@ -68,7 +81,7 @@ pub fn build_with_baseline(
         let start = Instant::now();
         let accel = crate::accel::embree_backend::EmbreeAccel::build(&scene.triangle_meshes())?;
         let c = accel.c_baseline();
-        let wrapper = BuiltAccel::new(backend.name(), strategies(backend), Box::new(accel), start);
+        let wrapper = BuiltAccel::new(backend, Box::new(accel), start);
         let baseline = BuiltAccel {
             name: EMBREE_C,
             strategies: &[Strategy::SharedCorners],
@@ -83,22 +96,19 @@ pub fn build_with_baseline(
 }
 
 impl BuiltAccel {
-    /// `accel`, whose build started at `start`, with its stats.
-    fn new(
-        name: &'static str,
-        strategies: &'static [Strategy],
-        accel: Box<dyn Accel>,
-        start: Instant,
-    ) -> Self {
+    /// `backend`'s structure `accel`, whose build started at `start`, with its stats,
+    /// strategies and their tie allowance.
+    fn new(backend: Backend, accel: Box<dyn Accel>, start: Instant) -> Self {
         let build_seconds = start.elapsed().as_secs_f64();
         let stats = accel.stats();
-        // Embree's single-ray kernel (rtcIntersect1) and its packet kernels
-        // (rtcIntersect4/8/16) are separate code that rounds differently, so a ray through
-        // an edge shared by two triangles may report either (measured: DamagedHelmet
-        // 600x600, one shared corner ray of 1.08 M, triangles 0x817 and 0x8f0). The BVH
-        // runs one test for every strategy and must agree exactly.
-        let strategy_ties = if name == Backend::Embree.name() { EDGE_TIE_TOLERANCE } else { 0.0 };
-        Self { name, strategies, accel, build_seconds, stats, strategy_ties }
+        Self {
+            name: backend.name(),
+            strategies: strategies(backend),
+            accel,
+            build_seconds,
+            stats,
+            strategy_ties: strategy_ties(backend),
+        }
     }
 }
 
