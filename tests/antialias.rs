@@ -1,6 +1,7 @@
 //! Adaptive antialiasing (`render::refine`) on analytic scenes: coverage of a
 //! half-plane edge against the exact area, thin objects (found, and the documented
-//! limitation), crops across tile boundaries, `--aa off`, and that no camera ray is
+//! limitation), a crease's coverage with its interior resolved against the pixel's
+//! triangles, crops across tile boundaries, `--aa off`, and that no camera ray is
 //! traced twice.
 
 use glam::{Mat4, Vec2, Vec3};
@@ -10,6 +11,7 @@ use satrender::camera::{Camera, CameraModel};
 use satrender::film::Film;
 use satrender::raster::PixelRect;
 use satrender::ray::{Hit, Ray};
+use satrender::render::refine::EdgeReason;
 use satrender::render::{AaMode, Background, RenderSettings, RenderStats, Renderer, TraceMode};
 use satrender::scene::{Light, LightKind, Material, Mesh, Scene};
 use satrender::texture::FilterKind;
@@ -22,13 +24,18 @@ const H: u32 = 10;
 /// Orthographic camera looking down -Z whose raster point `(px, py)` is world
 /// `(px - W/2, H/2 - py)`: a world polygon's pixel coverage is its raster area.
 fn camera() -> Camera {
+    camera_at(5.0)
+}
+
+/// [`camera`] from height `z` (depth jumps are relative to the distance).
+fn camera_at(z: f32) -> Camera {
     Camera::new(
         CameraModel::Orthographic { ymag: H as f32 / 2.0 },
-        Mat4::from_translation(Vec3::new(0.0, 0.0, 5.0)),
+        Mat4::from_translation(Vec3::new(0.0, 0.0, z)),
         W,
         H,
         0.0,
-        100.0,
+        10.0 * z + 100.0,
     )
 }
 
@@ -80,6 +87,11 @@ fn settings(aa: AaMode) -> RenderSettings {
 fn render_with(s: &Scene, acc: &dyn Accel, settings: &RenderSettings) -> (Film, RenderStats) {
     let r = Renderer::new(s, acc, FilterKind::Sat);
     r.render(&camera(), settings, &|_| {}).unwrap()
+}
+
+fn render_from(s: &Scene, camera: &Camera, settings: &RenderSettings) -> (Film, RenderStats) {
+    let acc = BruteForce::build(&s.triangle_meshes()).unwrap();
+    Renderer::new(s, &acc, FilterKind::Sat).render(camera, settings, &|_| {}).unwrap()
 }
 
 fn render(s: &Scene, settings: &RenderSettings) -> (Film, RenderStats) {
@@ -153,6 +165,73 @@ fn half_plane_edges_get_their_exact_coverage_within_a_sixteenth() {
     eprintln!("largest coverage error at depth 2: {worst}");
 }
 
+/// A fold along the raster line `n . p = d`: one mesh of two quads that meet there
+/// with split vertices (a modelled hard edge), flat (normal +Z) on the side `n . p >= d`
+/// and falling away from the camera at `slope` on the other, which the orthographic
+/// camera sees undistorted.
+fn fold(n: Vec2, d: f32, slope: f32) -> Mesh {
+    let n = n.normalize();
+    let t = Vec2::new(-n.y, n.x);
+    let (p0, l) = (n * d, 100.0);
+    let flat = [p0 - t * l, p0 + t * l, p0 + t * l + n * l, p0 - t * l + n * l];
+    let raised = [p0 + t * l, p0 - t * l, p0 - t * l - n * l, p0 + t * l - n * l];
+    let height = |p: Vec2| -slope * (d - n.dot(p)).max(0.0);
+    let mut positions: Vec<Vec3> = flat.iter().map(|&p| world(p)).collect();
+    positions.extend(raised.iter().map(|&p| world(p) + Vec3::Z * height(p)));
+    // The falling side's normal: its height falls at `slope` along -n in raster space,
+    // i.e. along (-n.x, n.y) in world space (raster y runs down, world y up).
+    let away = Vec3::new(-n.x, n.y, 0.0);
+    let raised_n = (Vec3::Z + slope * away).normalize();
+    let mut normals = vec![Vec3::Z; 4];
+    normals.extend([raised_n; 4]);
+    Mesh {
+        name: "fold".into(),
+        positions,
+        normals,
+        indices: vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]],
+        ..Mesh::default()
+    }
+}
+
+#[test]
+fn crease_pixels_get_their_exact_coverage_without_tracing_their_interior() {
+    let mut worst = 0.0f32;
+    for (angle, d) in [(0.0f32, 5.37), (90.0, 4.61), (30.0, 6.2), (63.0, 4.13)] {
+        let n = Vec2::new(angle.to_radians().cos(), angle.to_radians().sin());
+        // The sides' normals differ by 68 degrees (slope 2.5), a crease; from 200 units
+        // a pixel's depth change across it is far below `DEPTH_JUMP`, as in real scenes.
+        let s = scene(vec![fold(n, d, 2.5)]);
+        let cam = camera_at(200.0);
+        let (film, stats) = render_from(&s, &cam, &settings(AaMode::Adaptive { depth: 2 }));
+        assert!(stats.edge_reasons[EdgeReason::Crease as usize] >= 8, "{:?}", stats.edge_reasons);
+        assert!(stats.refine_resolved > 0, "{stats:?}");
+        // Each side's colour is constant: read it from pixels away from the crease.
+        let side = |flat: bool| {
+            let p = (0..H)
+                .flat_map(|y| (0..W).map(move |x| (x, y)))
+                .find(|&(x, y)| exact_coverage(x, y, n, d) == if flat { 1.0 } else { 0.0 })
+                .unwrap();
+            film.get(p.0, p.1).unwrap().rgba.x
+        };
+        let (lit, dim) = (side(true), side(false));
+        assert!(lit > 1.1 * dim, "sides {lit} and {dim} must differ");
+        for y in 0..H {
+            for x in 0..W {
+                let px = film.get(x, y).unwrap();
+                assert_eq!(px.rgba.w, 1.0, "the fold covers pixel {x},{y}");
+                let exact = exact_coverage(x, y, n, d);
+                let a = (px.rgba.x - dim) / (lit - dim);
+                worst = worst.max((a - exact).abs());
+                assert!(
+                    (a - exact).abs() <= 1.0 / 16.0 + 1e-3,
+                    "angle {angle} pixel {x},{y}: flat share {a} vs exact {exact}"
+                );
+            }
+        }
+    }
+    eprintln!("largest crease coverage error at depth 2: {worst}");
+}
+
 #[test]
 fn thin_objects_hit_by_a_bundle_ray_are_found_and_others_are_a_documented_limitation() {
     // A bar 0.1 px wide through the pixel centres of column 4: the centre rays hit it,
@@ -206,6 +285,8 @@ fn crops_of_refined_renders_equal_the_full_frame_across_tiles() {
     let full_settings = RenderSettings { tile_size: 4, ..settings(AaMode::default()) };
     let (full, stats) = render(&s, &full_settings);
     assert!(stats.refined_pixels > 10, "{}", stats.refined_pixels);
+    // Shadow-edge pixels on the floor resolve their interior against its triangles.
+    assert!(stats.refine_resolved > 0, "{stats:?}");
     // Another tile size and a crop whose edges cut tiles and refined pixels.
     let crop = PixelRect { x0: 3, y0: 2, x1: 10, y1: 9 };
     let part_settings = RenderSettings { tile_size: 3, crop: Some(crop), ..full_settings };

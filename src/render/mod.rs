@@ -176,6 +176,9 @@ pub struct RenderStats {
     pub camera_rays: u64,
     /// Of `camera_rays`: rays added by adaptive refinement.
     pub refine_rays: u64,
+    /// Sub-pixel lattice points adaptive refinement resolved against their pixel's own
+    /// triangles instead of tracing them (not in `camera_rays`).
+    pub refine_resolved: u64,
     /// Of `shadow_rays`: rays of adaptive refinement's shadow-edge test.
     pub probe_shadow_rays: u64,
     /// Pixels that adaptive refinement subdivided.
@@ -437,6 +440,7 @@ impl<'a> Renderer<'a> {
                 }
                 stats.camera_rays += totals.camera_rays;
                 stats.refine_rays += totals.refine_rays;
+                stats.refine_resolved += totals.refine_resolved;
                 stats.refined_pixels += totals.refined_pixels;
                 stats.refine_shades += totals.refine_shades;
                 for (s, t) in stats.edge_reasons.iter_mut().zip(totals.edge_reasons) {
@@ -464,6 +468,7 @@ impl<'a> Renderer<'a> {
 struct TileTotals {
     camera_rays: u64,
     refine_rays: u64,
+    refine_resolved: u64,
     probe_shadow_rays: u64,
     refined_pixels: u64,
     refine_shades: u64,
@@ -593,6 +598,7 @@ fn render_tile(
                 b.pixels[i] = range;
             }
             totals.refine_rays = r.rays_traced();
+            totals.refine_resolved = r.rays_resolved();
             totals.probe_shadow_rays = r.probe_shadow_rays();
             totals.counters.shadow_rays += r.probe_shadow_rays();
             totals.refined_pixels = edges.len() as u64;

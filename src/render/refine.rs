@@ -24,6 +24,18 @@
 //! every tile. New rays are gathered level by level over the whole tile and traced in
 //! 16-ray packets of neighbouring points.
 //!
+//! **Points resolved without tracing.** When a pixel's five rays see one continuous
+//! surface (all hit one material of one instance with no depth jump: a crease, a UV
+//! seam or a shadow edge), the triangles they hit cover the pixel but for what lies
+//! between them, so a lattice point strictly inside the pixel (on no pixel border) is
+//! intersected with those triangles and the ones the pixel's traced points add
+//! (watertight test, [`crate::accel::triangle`]); only the points that hit none of them
+//! are traced. Such a point is asked for by its own pixel alone and its candidates come
+//! from that pixel's rays, so the result cannot depend on tiles or crops; points on
+//! pixel borders, shared with neighbours, are always traced. The cost is an occluder
+//! that none of the pixel's traced rays met (0.3% of the resolved points on
+//! DamagedHelmet, in panel bevels a little in front of the triangle found; docs/antialiasing.md).
+//!
 //! **Resolve.** Coverage comes from the lattice, shading from few samples: each leaf
 //! gives its area to its centre (leaves of the finest level that still disagree share
 //! it with their corners, a quincunx), and the weighted points of each quarter pixel
@@ -43,13 +55,14 @@ use super::pending::{PendingSample, PendingSamples};
 use super::profile::{self, StageTimes};
 use super::shade::{ShadeContext, ShadeCounters};
 use super::surface::{center_surface, edge_point, EdgePoint};
+use crate::accel::triangle::{intersect_watertight, WatertightRay};
 use crate::accel::MAX_PACKET;
 use crate::camera::{Camera, RayBundle};
 use crate::footprint::validity::corner_is_valid;
 use crate::footprint::{CenterSurface, SurfaceSample, UvMap};
 use crate::raster::PixelRect;
 use crate::ray::{Hit, Ray};
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 
 /// Largest accepted subdivision depth (16x16 sub-pixels; beyond it one pixel would
 /// cost more than a supersampled reference).
@@ -237,6 +250,68 @@ impl Cell {
 
 const ABSENT: u32 = u32::MAX;
 
+/// Most distinct triangles a refined pixel keeps for resolving its interior lattice
+/// points ([`Refiner::resolve_inside`]); a pixel seldom sees more than three.
+const MAX_CANDIDATES: usize = 8;
+
+/// A triangle a refined pixel's own rays hit, in world space, with the ids its hits
+/// carry.
+#[derive(Clone, Copy)]
+struct Candidate {
+    geom_id: u32,
+    inst_id: u32,
+    prim_id: u32,
+    p: [Vec3; 3],
+}
+
+impl Candidate {
+    const EMPTY: Self = Self { geom_id: 0, inst_id: 0, prim_id: 0, p: [Vec3::ZERO; 3] };
+}
+
+/// The triangles of one refined pixel (the first [`MAX_CANDIDATES`] distinct ones, in
+/// the order its points were traced: a function of the pixel alone).
+#[derive(Clone, Copy)]
+struct Candidates {
+    n: usize,
+    c: [Candidate; MAX_CANDIDATES],
+}
+
+impl Candidates {
+    const EMPTY: Self = Self { n: 0, c: [Candidate::EMPTY; MAX_CANDIDATES] };
+
+    fn push(&mut self, c: Candidate) {
+        let known =
+            self.c[..self.n].iter().any(|k| (k.inst_id, k.prim_id) == (c.inst_id, c.prim_id));
+        if !known && self.n < MAX_CANDIDATES {
+            self.c[self.n] = c;
+            self.n += 1;
+        }
+    }
+
+    /// The closest hit of `ray` on these triangles (ties: the first), with the hit's
+    /// ids and Embree-convention barycentrics and normal.
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let w = WatertightRay::new(ray.dir);
+        let mut best: Option<Hit> = None;
+        for c in &self.c[..self.n] {
+            let tfar = best.map_or(ray.tfar, |h| h.t);
+            let [p0, p1, p2] = c.p;
+            if let Some(th) = intersect_watertight(ray.org, &w, p0, p1, p2, ray.tnear, tfar) {
+                best = Some(Hit {
+                    t: th.t,
+                    geom_id: c.geom_id,
+                    inst_id: c.inst_id,
+                    prim_id: c.prim_id,
+                    u: th.u,
+                    v: th.v,
+                    ng: (p1 - p0).cross(p2 - p0),
+                });
+            }
+        }
+        best
+    }
+}
+
 /// The refinement state of one tile.
 pub struct Refiner<'c, 'a> {
     ctx: &'c ShadeContext<'a>,
@@ -249,6 +324,8 @@ pub struct Refiner<'c, 'a> {
     /// The lattice index and points, kept by the worker from tile to tile.
     buffers: RefineBuffers,
     rays_traced: u64,
+    /// Interior lattice points resolved against their pixel's triangles instead.
+    rays_resolved: u64,
     /// Samples shaded for refined pixels (one per surface group).
     shades: u64,
     /// Shadow rays of the shadow-edge test (not of shading).
@@ -325,6 +402,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             stride,
             buffers,
             rays_traced: 0,
+            rays_resolved: 0,
             shades: 0,
             probes: ShadeCounters::default(),
             seed,
@@ -339,6 +417,12 @@ impl<'c, 'a> Refiner<'c, 'a> {
     /// Camera rays traced for refinement so far (each lattice point at most once).
     pub fn rays_traced(&self) -> u64 {
         self.rays_traced
+    }
+
+    /// Interior lattice points resolved against their pixel's own triangles instead
+    /// of traced ([`Refiner::resolve_inside`]).
+    pub fn rays_resolved(&self) -> u64 {
+        self.rays_resolved
     }
 
     /// Samples shaded for refined pixels so far (leaves and quincunx corners).
@@ -475,10 +559,56 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let mut split: Vec<Cell> = pixels.iter().map(|&(x, y)| self.pixel_cell(x, y)).collect();
         let mut leaves: Vec<Vec<Cell>> = vec![Vec::new(); split.len()];
         let mut owner: Vec<usize> = (0..split.len()).collect();
+        // Pixels whose five rays see one continuous surface (a crease, seam or shadow
+        // edge, no silhouette or depth jump) resolve their interior points against
+        // the triangles their own rays hit.
+        let mut cands: Vec<Option<Candidates>> = split
+            .iter()
+            .map(|cell| {
+                self.continuous(cell).then(|| {
+                    let mut c = Candidates::EMPTY;
+                    for at in cell.points() {
+                        self.add_candidate(&mut c, at);
+                    }
+                    c
+                })
+            })
+            .collect();
         while !split.is_empty() {
-            let wanted: Vec<(u32, u32)> = split.iter().flat_map(Cell::split_points).collect();
-            self.trace(&wanted, &mut counters.times);
+            let mut traced = Vec::new();
+            let mut inside = Vec::new();
+            for (cell, &o) in split.iter().zip(&owner) {
+                for at in cell.split_points() {
+                    if cands[o].is_some() && self.is_inside_pixel(at) {
+                        inside.push((at, o));
+                    } else {
+                        traced.push(at);
+                    }
+                }
+            }
+            self.trace(&traced, &mut counters.times);
             let clock = profile::start(self.ctx.profile);
+            // This level's traced points of a pixel's border join its triangles.
+            for (cell, &o) in split.iter().zip(&owner) {
+                if let Some(mut c) = cands[o] {
+                    for at in cell.split_points().into_iter().filter(|&a| !self.is_inside_pixel(a))
+                    {
+                        self.add_candidate(&mut c, at);
+                    }
+                    cands[o] = Some(c);
+                }
+            }
+            let missed = self.resolve_inside(&inside, &cands);
+            profile::lap(clock, &mut counters.times.detect_ns);
+            let missed_points: Vec<(u32, u32)> = missed.iter().map(|&(at, _)| at).collect();
+            self.trace(&missed_points, &mut counters.times);
+            let clock = profile::start(self.ctx.profile);
+            for &(at, o) in &missed {
+                if let Some(mut c) = cands[o] {
+                    self.add_candidate(&mut c, at);
+                    cands[o] = Some(c);
+                }
+            }
             let mut next = Vec::new();
             let mut next_owner = Vec::new();
             for (cell, &o) in split.iter().zip(&owner) {
@@ -505,6 +635,84 @@ impl<'c, 'a> Refiner<'c, 'a> {
                 (first, samples.len() - first, cells.len() as u32)
             })
             .collect()
+    }
+
+    /// Whether tile-local lattice point `at` lies strictly inside a pixel (on no
+    /// pixel's border), so that only that pixel can ask for it.
+    fn is_inside_pixel(&self, (x, y): (u32, u32)) -> bool {
+        x % self.scale != 0 && y % self.scale != 0
+    }
+
+    /// Whether a cell's five points see one continuous surface: all hit, one
+    /// material and instance, no depth jump off the centre's tangent plane (creases,
+    /// seams and shadow edges remain).
+    fn continuous(&self, cell: &Cell) -> bool {
+        let pts = cell
+            .points()
+            .map(|p| &self.buffers.points[self.buffers.index[self.point_index(p)] as usize]);
+        let c = pts[0];
+        if c.surface.is_none() {
+            return false;
+        }
+        let map = centre_map(c);
+        pts[1..].iter().all(|p| {
+            matches!(
+                pair_disagrees(c, map.as_ref(), p),
+                None | Some(EdgeReason::Crease) | Some(EdgeReason::Seam)
+            )
+        })
+    }
+
+    /// Adds the triangle lattice point `at` hit (if described) to `cands`.
+    fn add_candidate(&self, cands: &mut Candidates, at: (u32, u32)) {
+        let i = self.buffers.index[self.point_index(at)];
+        let Some(p) = self.buffers.points.get(i as usize) else { return };
+        let (Some(hit), Some(_)) = (p.hit, p.surface) else { return };
+        let Some((obj, _)) = self.ctx.mesh_material(&hit) else { return };
+        let Some(t) = obj.indices(hit.prim_id) else { return };
+        let (geom_id, inst_id, prim_id) = (hit.geom_id, hit.inst_id, hit.prim_id);
+        cands.push(Candidate { geom_id, inst_id, prim_id, p: obj.positions(t) });
+    }
+
+    /// Resolves interior lattice points `inside` (with their pixels' indices into
+    /// `cands`) against the triangles of their pixel: a pixel whose rays all see one
+    /// continuous surface is covered by the triangles they hit, so a point inside it
+    /// that lands on one of them sees that triangle (what the backend would return,
+    /// but for an occluder none of the pixel's traced rays met, the limitation of the
+    /// module notes at a finer scale). Returns the points that hit none of them, to be
+    /// traced.
+    fn resolve_inside(
+        &mut self,
+        inside: &[((u32, u32), usize)],
+        cands: &[Option<Candidates>],
+    ) -> Vec<((u32, u32), usize)> {
+        let mut missed = Vec::new();
+        for &(at, o) in inside {
+            let i = self.point_index(at);
+            if self.buffers.index[i] != ABSENT {
+                continue;
+            }
+            let ray = self.camera.ray(self.raster(at.0, at.1));
+            match cands[o].as_ref().and_then(|c| c.intersect(&ray)) {
+                Some(hit) => {
+                    self.buffers.index[i] = self.buffers.points.len() as u32;
+                    let p = self.describe(ray, Some(hit));
+                    self.buffers.points.push(p);
+                    self.rays_resolved += 1;
+                }
+                None => {
+                    // Reserved so that a point wanted twice is listed once.
+                    self.buffers.index[i] = ABSENT - 1;
+                    missed.push((at, o));
+                }
+            }
+        }
+        // `trace` takes only absent points.
+        for &(at, _) in &missed {
+            let i = self.point_index(at);
+            self.buffers.index[i] = ABSENT;
+        }
+        missed
     }
 
     /// Shades one refined pixel from its leaf cells `cells` into `out` as `(sample,
