@@ -140,7 +140,9 @@ fn half_plane_edges_get_their_exact_coverage_within_a_sixteenth() {
     for (angle, d) in [(0.0f32, 5.37), (90.0, 4.61), (30.0, 6.2), (45.0, 5.9), (63.0, 4.13)] {
         let n = Vec2::new(angle.to_radians().cos(), angle.to_radians().sin());
         let s = scene(vec![half_plane(n, d)]);
-        let (film, _) = render(&s, &settings(AaMode::Adaptive { depth: 2 }));
+        let (film, stats) = render(&s, &settings(AaMode::Adaptive { depth: 2 }));
+        // Sub-cells wholly on one triangle of the quad resolve their new points against it.
+        assert!(stats.refine_resolved > 0, "{stats:?}");
         let (one, _) = render(&s, &settings(AaMode::Off));
         let mut edge_pixels = 0;
         for y in 0..H {

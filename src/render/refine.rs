@@ -24,17 +24,22 @@
 //! every tile. New rays are gathered level by level over the whole tile and traced in
 //! 16-ray packets of neighbouring points.
 //!
-//! **Points resolved without tracing.** When a pixel's five rays see one continuous
-//! surface (all hit one material of one instance with no depth jump: a crease, a UV
-//! seam or a shadow edge), the triangles they hit cover the pixel but for what lies
-//! between them, so a lattice point strictly inside the pixel (on no pixel border) is
-//! intersected with those triangles and the ones the pixel's traced points add
-//! (watertight test, [`crate::accel::triangle`]); only the points that hit none of them
-//! are traced. Such a point is asked for by its own pixel alone and its candidates come
-//! from that pixel's rays, so the result cannot depend on tiles or crops; points on
-//! pixel borders, shared with neighbours, are always traced. The cost is an occluder
-//! that none of the pixel's traced rays met (0.3% of the resolved points on
-//! DamagedHelmet, in panel bevels a little in front of the triangle found; docs/antialiasing.md).
+//! **Points resolved without tracing.** A new point whose surrounding known points
+//! (an edge midpoint: the edge's ends; a sub-cell centre: the sub-cell's corners) all
+//! hit one triangle lies inside that triangle's image, which is convex, so it is
+//! intersected with that triangle instead of traced (`Refiner::resolve_within`). When a
+//! pixel's five rays see one continuous surface (all hit one material of one instance
+//! with no depth jump: a crease, a UV seam or a shadow edge), a point strictly inside
+//! the pixel (on no pixel border) is also intersected with the triangles the pixel's own
+//! points hit (`Refiner::resolve_inside`, watertight test, [`crate::accel::triangle`]);
+//! only points that hit none of them are traced. Either way a point's value is a
+//! function of points every tiling has (the surrounding points; the pixel's own
+//! points, for a point only that pixel asks for), so crops stay bit-identical. The cost
+//! is an occluder that none of those rays met (on DamagedHelmet 0.3% of the points
+//! resolved inside continuous pixels, in panel bevels a little in front of the triangle
+//! found; docs/antialiasing.md). Points on pixel borders between different triangles
+//! are traced: resolving them against their edge's two triangles missed a nearer
+//! triangle for 2.2% of them and raised the error to 16 spp's.
 //!
 //! **Resolve.** Coverage comes from the lattice, shading from few samples: each leaf
 //! gives its area to its centre (leaves of the finest level that still disagree share
@@ -241,6 +246,38 @@ impl Cell {
         ]
     }
 
+    /// The ends of the edge each of the first four [`Cell::split_points`] (the edge
+    /// midpoints) halves.
+    fn edge_ends(&self) -> [[(u32, u32); 2]; 4] {
+        let (x, y, s) = (self.x, self.y, self.size);
+        [
+            [(x, y), (x + s, y)],
+            [(x + s, y), (x + s, y + s)],
+            [(x, y + s), (x + s, y + s)],
+            [(x, y), (x, y + s)],
+        ]
+    }
+
+    /// The new points of a split that `pass` adds, each with the points around it that
+    /// are known by then: an edge midpoint with the edge's ends (the last repeated), a
+    /// sub-cell centre with the sub-cell's corners.
+    fn pass_points(&self, pass: SplitPass) -> [(LatticePoint, [LatticePoint; 4]); 4] {
+        let p = self.split_points();
+        match pass {
+            SplitPass::Midpoints => {
+                let e = self.edge_ends();
+                std::array::from_fn(|k| (p[k], [e[k][0], e[k][1], e[k][1], e[k][1]]))
+            }
+            SplitPass::Centres => {
+                let c = self.children();
+                std::array::from_fn(|k| {
+                    let q = c[k].points();
+                    (p[4 + k], [q[1], q[2], q[3], q[4]])
+                })
+            }
+        }
+    }
+
     fn children(&self) -> [Cell; 4] {
         let h = self.size / 2;
         let c = |x, y| Cell { pixel: self.pixel, x, y, size: h };
@@ -249,6 +286,17 @@ impl Cell {
 }
 
 const ABSENT: u32 = u32::MAX;
+
+/// Tile-local lattice coordinates of a point.
+type LatticePoint = (u32, u32);
+
+/// The two passes of a split: its edge midpoints, then its sub-cells' centres (whose
+/// cells' corners include the midpoints).
+#[derive(Clone, Copy)]
+enum SplitPass {
+    Midpoints,
+    Centres,
+}
 
 /// Most distinct triangles a refined pixel keeps for resolving its interior lattice
 /// points ([`Refiner::resolve_inside`]); a pixel seldom sees more than three.
@@ -279,10 +327,15 @@ struct Candidates {
 impl Candidates {
     const EMPTY: Self = Self { n: 0, c: [Candidate::EMPTY; MAX_CANDIDATES] };
 
+    /// Whether the set takes triangle `prim_id` of instance `inst_id` (not there yet,
+    /// and room for it).
+    fn wants(&self, inst_id: u32, prim_id: u32) -> bool {
+        self.n < MAX_CANDIDATES
+            && !self.c[..self.n].iter().any(|k| (k.inst_id, k.prim_id) == (inst_id, prim_id))
+    }
+
     fn push(&mut self, c: Candidate) {
-        let known =
-            self.c[..self.n].iter().any(|k| (k.inst_id, k.prim_id) == (c.inst_id, c.prim_id));
-        if !known && self.n < MAX_CANDIDATES {
+        if self.wants(c.inst_id, c.prim_id) {
             self.c[self.n] = c;
             self.n += 1;
         }
@@ -575,40 +628,48 @@ impl<'c, 'a> Refiner<'c, 'a> {
             })
             .collect();
         while !split.is_empty() {
-            let mut traced = Vec::new();
-            let mut inside = Vec::new();
-            for (cell, &o) in split.iter().zip(&owner) {
-                for at in cell.split_points() {
-                    if cands[o].is_some() && self.is_inside_pixel(at) {
-                        inside.push((at, o));
-                    } else {
-                        traced.push(at);
+            for pass in [SplitPass::Midpoints, SplitPass::Centres] {
+                let clock = profile::start(self.ctx.profile);
+                let mut traced = Vec::new();
+                let mut inside = Vec::new();
+                for (cell, &o) in split.iter().zip(&owner) {
+                    for (at, around) in cell.pass_points(pass) {
+                        if self.resolve_within(at, &around) {
+                            continue;
+                        }
+                        if cands[o].is_some() && self.is_inside_pixel(at) {
+                            inside.push((at, o));
+                        } else {
+                            traced.push(at);
+                        }
                     }
                 }
-            }
-            self.trace(&traced, &mut counters.times);
-            let clock = profile::start(self.ctx.profile);
-            // This level's traced points of a pixel's border join its triangles.
-            for (cell, &o) in split.iter().zip(&owner) {
-                if let Some(mut c) = cands[o] {
-                    for at in cell.split_points().into_iter().filter(|&a| !self.is_inside_pixel(a))
-                    {
+                profile::lap(clock, &mut counters.times.detect_ns);
+                self.trace(&traced, &mut counters.times);
+                let clock = profile::start(self.ctx.profile);
+                // This pass's points on a pixel's border join its triangles.
+                for (cell, &o) in split.iter().zip(&owner) {
+                    if let Some(mut c) = cands[o] {
+                        for (at, _) in cell.pass_points(pass) {
+                            if !self.is_inside_pixel(at) {
+                                self.add_candidate(&mut c, at);
+                            }
+                        }
+                        cands[o] = Some(c);
+                    }
+                }
+                let missed = self.resolve_inside(&inside, &cands);
+                profile::lap(clock, &mut counters.times.detect_ns);
+                let missed_points: Vec<(u32, u32)> = missed.iter().map(|&(at, _)| at).collect();
+                self.trace(&missed_points, &mut counters.times);
+                for &(at, o) in &missed {
+                    if let Some(mut c) = cands[o] {
                         self.add_candidate(&mut c, at);
+                        cands[o] = Some(c);
                     }
-                    cands[o] = Some(c);
                 }
             }
-            let missed = self.resolve_inside(&inside, &cands);
-            profile::lap(clock, &mut counters.times.detect_ns);
-            let missed_points: Vec<(u32, u32)> = missed.iter().map(|&(at, _)| at).collect();
-            self.trace(&missed_points, &mut counters.times);
             let clock = profile::start(self.ctx.profile);
-            for &(at, o) in &missed {
-                if let Some(mut c) = cands[o] {
-                    self.add_candidate(&mut c, at);
-                    cands[o] = Some(c);
-                }
-            }
             let mut next = Vec::new();
             let mut next_owner = Vec::new();
             for (cell, &o) in split.iter().zip(&owner) {
@@ -663,11 +724,43 @@ impl<'c, 'a> Refiner<'c, 'a> {
         })
     }
 
+    /// Resolves lattice point `at` without tracing when the known points `around` it
+    /// (their convex hull contains it) all hit one triangle: a triangle's image is
+    /// convex, so `at` sees that triangle too, unless something none of them met lies
+    /// in front. Such a point's value is a function of the points around it, which every
+    /// tiling has, so it is the same in every tile (also on pixel borders). True when
+    /// `at` is known afterwards (also when it was before).
+    fn resolve_within(&mut self, at: (u32, u32), around: &[(u32, u32); 4]) -> bool {
+        let i = self.point_index(at);
+        if self.buffers.index[i] != ABSENT {
+            return true;
+        }
+        let triangle = |p: &Point| p.surface.and(p.hit).map(|h| (h.inst_id, h.prim_id));
+        let first = around.map(|e| {
+            triangle(&self.buffers.points[self.buffers.index[self.point_index(e)] as usize])
+        });
+        if first[0].is_none() || first[1..].iter().any(|t| *t != first[0]) {
+            return false;
+        }
+        let mut c = Candidates::EMPTY;
+        self.add_candidate(&mut c, around[0]);
+        let ray = self.camera.ray(self.raster(at.0, at.1));
+        let Some(hit) = c.intersect(&ray) else { return false };
+        self.buffers.index[i] = self.buffers.points.len() as u32;
+        let p = self.describe(ray, Some(hit));
+        self.buffers.points.push(p);
+        self.rays_resolved += 1;
+        true
+    }
+
     /// Adds the triangle lattice point `at` hit (if described) to `cands`.
     fn add_candidate(&self, cands: &mut Candidates, at: (u32, u32)) {
         let i = self.buffers.index[self.point_index(at)];
         let Some(p) = self.buffers.points.get(i as usize) else { return };
         let (Some(hit), Some(_)) = (p.hit, p.surface) else { return };
+        if !cands.wants(hit.inst_id, hit.prim_id) {
+            return;
+        }
         let Some((obj, _)) = self.ctx.mesh_material(&hit) else { return };
         let Some(t) = obj.indices(hit.prim_id) else { return };
         let (geom_id, inst_id, prim_id) = (hit.geom_id, hit.inst_id, hit.prim_id);
