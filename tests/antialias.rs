@@ -235,6 +235,52 @@ fn crease_pixels_get_their_exact_coverage_without_tracing_their_interior() {
 }
 
 #[test]
+fn shadow_edges_are_resolved_to_quarter_pixels() {
+    let mut worst = (0.0f32, 0.0f32);
+    for (angle, d) in [(0.0f32, 5.37), (90.0, 4.61), (30.0, 6.2), (63.0, 4.13)] {
+        let n = Vec2::new(angle.to_radians().cos(), angle.to_radians().sin());
+        // A floor under the sun, shaded where `n . p < d` by a plane above the camera
+        // (z = 6; the camera looks down from z = 5, so it sees only the floor).
+        let floor = quad([
+            Vec2::new(-50.0, -50.0),
+            Vec2::new(60.0, -50.0),
+            Vec2::new(60.0, 60.0),
+            Vec2::new(-50.0, 60.0),
+        ]);
+        let mut blocker = half_plane(-n, -d);
+        blocker.positions.iter_mut().for_each(|p| p.z = 6.0);
+        let s = scene(vec![floor, blocker]);
+        let (film, stats) = render(&s, &settings(AaMode::Adaptive { depth: 2 }));
+        let (one, _) = render(&s, &settings(AaMode::Off));
+        assert!(stats.edge_reasons[EdgeReason::Shadow as usize] >= 8, "{:?}", stats.edge_reasons);
+        let value = |f: &Film, p: (u32, u32)| f.get(p.0, p.1).unwrap().rgba.x;
+        let pixel_where = |lit: f32| {
+            (0..H)
+                .flat_map(|y| (0..W).map(move |x| (x, y)))
+                .find(|&(x, y)| exact_coverage(x, y, n, d) == lit)
+                .unwrap()
+        };
+        let (lit, dark) = (value(&film, pixel_where(1.0)), value(&film, pixel_where(0.0)));
+        assert!(lit > 2.0 * dark, "lit {lit}, shadowed {dark}");
+        for y in 0..H {
+            for x in 0..W {
+                let exact = exact_coverage(x, y, n, d);
+                let share = |f: &Film| (value(f, (x, y)) - dark) / (lit - dark);
+                let (a, a1) = (share(&film), share(&one));
+                worst = (worst.0.max((a - exact).abs()), worst.1.max((a1 - exact).abs()));
+                assert!(
+                    (a - exact).abs() <= 0.25,
+                    "angle {angle} pixel {x},{y}: lit share {a} vs exact {exact}"
+                );
+            }
+        }
+    }
+    // One bundle decides a whole pixel: about half a pixel off somewhere.
+    assert!(worst.1 > 0.4, "{worst:?}");
+    eprintln!("largest lit-share error: refined {}, one bundle {}", worst.0, worst.1);
+}
+
+#[test]
 fn thin_objects_hit_by_a_bundle_ray_are_found_and_others_are_a_documented_limitation() {
     // A bar 0.1 px wide through the pixel centres of column 4: the centre rays hit it,
     // the corners do not, so the column is refined and gets about its true coverage.

@@ -9,7 +9,8 @@
 //! mesh), interpolated normals turn by more than [`NORMAL_ANGLE_DEG`] between triangles
 //! that share no vertex (creases: hard edges split their vertices), a
 //! corner lands on another UV chart ([`crate::footprint::validity`], seams), or the
-//! corners' shadow rays disagree about which lights they see (shadow edges; these
+//! corners' shadow rays disagree about which lights they see (shadow edges, tested for
+//! whole pixels only: the resolve does not split a quarter pixel by light; these
 //! shadow rays start at corners only, which are never shaded, so no shadow ray is
 //! traced twice). The test uses nothing but the cell's own rays, so whether a pixel is
 //! refined cannot depend on tiles, crops or threads.
@@ -542,8 +543,13 @@ impl<'c, 'a> Refiner<'c, 'a> {
         if let Some(reason) = disagree(idx.map(|i| &self.buffers.points[i])) {
             return Some(reason);
         }
-        // Shadow edges: only when every corner saw the same lit surface.
-        if self.buffers.points[idx[0]].hit.is_none()
+        // Shadow edges: only when every corner saw the same lit surface, and only for
+        // whole pixels. The resolve shades one sample per surface and quarter pixel
+        // without comparing light masks (`Refiner::shade_pixel`), so splitting a quarter
+        // again for a shadow edge adds rays but nothing the resolve uses (measured: the
+        // error fell slightly on every scene without it, docs/antialiasing.md).
+        if cell.size < self.scale
+            || self.buffers.points[idx[0]].hit.is_none()
             || self.ctx.lighting.lights.is_empty()
             || !self.ctx.shadows
         {
