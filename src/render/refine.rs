@@ -395,6 +395,11 @@ pub struct Refiner<'c, 'a> {
 #[derive(Default)]
 pub struct RefineBuffers {
     index: Vec<u32>,
+    /// `index`'s row length and row count, and the entries set (reset for the next tile
+    /// of the same shape instead of clearing all of it: a 16x16 tile's index has 16,641
+    /// entries, of which an unrefined tile sets 545).
+    shape: (usize, usize),
+    slots: Vec<u32>,
     points: Vec<Point>,
     /// A refined pixel's weighted lattice points and its surface groups
     /// ([`Refiner::shade_pixel`]), kept to avoid allocating per pixel.
@@ -445,8 +450,17 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let scale = 2u32 << depth.min(MAX_AA_DEPTH);
         let stride = rect.width() * scale + 1;
         let rows = rect.height() * scale + 1;
-        buffers.index.clear();
-        buffers.index.resize(stride as usize * rows as usize, ABSENT);
+        let shape = (stride as usize, rows as usize);
+        if buffers.shape == shape {
+            for &i in &buffers.slots {
+                buffers.index[i as usize] = ABSENT;
+            }
+        } else {
+            buffers.index.clear();
+            buffers.index.resize(shape.0 * shape.1, ABSENT);
+            buffers.shape = shape;
+        }
+        buffers.slots.clear();
         buffers.points.clear();
         Self {
             ctx,
@@ -505,12 +519,18 @@ impl<'c, 'a> Refiner<'c, 'a> {
         Point { ray, hit, surface, triangle, lights: None }
     }
 
+    /// Stores `p` as the point of index slot `i`.
+    fn push_point(&mut self, i: usize, p: Point) {
+        self.buffers.index[i] = self.buffers.points.len() as u32;
+        self.buffers.slots.push(i as u32);
+        self.buffers.points.push(p);
+    }
+
     fn insert(&mut self, at: (u32, u32), ray: Ray, hit: Option<Hit>) {
         let i = self.point_index(at);
         if self.buffers.index[i] == ABSENT {
-            self.buffers.index[i] = self.buffers.points.len() as u32;
             let p = self.describe(ray, hit);
-            self.buffers.points.push(p);
+            self.push_point(i, p);
         }
     }
 
@@ -595,9 +615,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
         let clock = profile::lap(clock, &mut times.trace_ns);
         for (k, &at) in fresh.iter().enumerate() {
             let i = self.point_index(at);
-            self.buffers.index[i] = self.buffers.points.len() as u32;
             let p = self.describe(rays[k], hits[k]);
-            self.buffers.points.push(p);
+            self.push_point(i, p);
         }
         profile::lap(clock, &mut times.detect_ns);
     }
@@ -752,9 +771,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
         self.add_candidate(&mut c, around[0]);
         let ray = self.camera.ray(self.raster(at.0, at.1));
         let Some(hit) = c.intersect(&ray) else { return false };
-        self.buffers.index[i] = self.buffers.points.len() as u32;
         let p = self.describe(ray, Some(hit));
-        self.buffers.points.push(p);
+        self.push_point(i, p);
         self.rays_resolved += 1;
         true
     }
@@ -794,9 +812,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
             let ray = self.camera.ray(self.raster(at.0, at.1));
             match cands[o].as_ref().and_then(|c| c.intersect(&ray)) {
                 Some(hit) => {
-                    self.buffers.index[i] = self.buffers.points.len() as u32;
                     let p = self.describe(ray, Some(hit));
-                    self.buffers.points.push(p);
+                    self.push_point(i, p);
                     self.rays_resolved += 1;
                 }
                 None => {
