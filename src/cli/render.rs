@@ -760,7 +760,7 @@ fn render_loaded(
     let reasons =
         if reasons.is_empty() { String::new() } else { format!(" [{}]", reasons.join(", ")) };
     say(0, &format!(
-        "rendered {}x{} ({} spp, {}, {}) in {:.3} s: {:.3} M bundles/s, {:.3} M rays/s ({} camera + {} shadow rays); aa: {} pixels refined ({:.2}%){} with {} sub-pixel samples, {:.3} extra camera rays/pixel ({:.3} more resolved against the pixel's triangles), {:.3} shadow-edge rays/pixel -> {}",
+        "rendered {}x{} ({} spp, {}, {}) in {:.3} s: {:.3} M bundles/s, {:.3} M rays/s ({} camera + {} shadow rays); aa: {} pixels refined ({:.2}%){} with {} sub-pixel samples, {:.3} extra camera rays/pixel ({:.3} more resolved without tracing), {:.3} shadow-edge rays/pixel -> {}",
         film.window.width(),
         film.window.height(),
         args.spp,

@@ -19,7 +19,7 @@
 //! rays that start close together and point the same way (the ordering of Pharr,
 //! Jakob and Humphreys, PBRT 4th ed., section 15.3 "wavefront" queues, and of Embree's
 //! ray streams). Nothing in a path's result depends on the batch: every path draws its
-//! dimensions from its own [`PixelSampler`] in path order, and packet traversal
+//! dimensions from its own `PixelSampler` in path order, and packet traversal
 //! returns what single rays would. Requests of one sample that shade several layers
 //! (blends) form a chain: the next starts with the sampler where the previous ended.
 

@@ -176,8 +176,9 @@ pub struct RenderStats {
     pub camera_rays: u64,
     /// Of `camera_rays`: rays added by adaptive refinement.
     pub refine_rays: u64,
-    /// Sub-pixel lattice points adaptive refinement resolved against their pixel's own
-    /// triangles instead of tracing them (not in `camera_rays`).
+    /// Sub-pixel lattice points adaptive refinement intersected with triangles its
+    /// neighbouring points or its pixel hit instead of tracing them (not in
+    /// `camera_rays`).
     pub refine_resolved: u64,
     /// Of `shadow_rays`: rays of adaptive refinement's shadow-edge test.
     pub probe_shadow_rays: u64,

@@ -378,7 +378,7 @@ pub struct Refiner<'c, 'a> {
     /// The lattice index and points, kept by the worker from tile to tile.
     buffers: RefineBuffers,
     rays_traced: u64,
-    /// Interior lattice points resolved against their pixel's triangles instead.
+    /// Lattice points intersected with known triangles instead of traced.
     rays_resolved: u64,
     /// Samples shaded for refined pixels (one per surface group).
     shades: u64,
@@ -487,8 +487,9 @@ impl<'c, 'a> Refiner<'c, 'a> {
         self.rays_traced
     }
 
-    /// Interior lattice points resolved against their pixel's own triangles instead
-    /// of traced ([`Refiner::resolve_inside`]).
+    /// Lattice points intersected with the triangles of the points around them or of
+    /// their pixel instead of traced (`Refiner::resolve_within`,
+    /// `Refiner::resolve_inside`).
     pub fn rays_resolved(&self) -> u64 {
         self.rays_resolved
     }

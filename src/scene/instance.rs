@@ -106,7 +106,7 @@ impl Instance {
 }
 
 /// One instance of a mesh as the renderer sees it: the mesh (dereferences to it) and
-/// its placement. [`Object::triangle`] and the attribute helpers give world space.
+/// its placement. [`Object::positions`] and the attribute helpers give world space.
 #[derive(Clone, Copy, Debug)]
 pub struct Object<'a> {
     /// The placed mesh.

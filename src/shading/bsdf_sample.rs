@@ -33,7 +33,7 @@
 //! `KHR_materials_volume`) instead draws its reflection and refraction together: with
 //! probability `p_g = (Y(F) + T) / (Y(F) + T + Y(c_diff (1 - F)))` one visible normal
 //! `h`, then reflection with the odds `Y(F(v.h)) / (Y(F(v.h)) + Y(tint (1 - F(v.h))))`
-//! of that microfacet, else refraction ([`MetalRoughBrdf::sample_interface`]); a lobe
+//! of that microfacet, else refraction (`MetalRoughBrdf::sample_interface`); a lobe
 //! probability fixed before `h` is known would weigh rare refractions past the macro
 //! normal's critical angle up to tenfold. Materials without transmission skip all of
 //! it.
