@@ -527,6 +527,13 @@ impl<'c, 'a> Refiner<'c, 'a> {
         self.buffers.points.push(p);
     }
 
+    /// Stores the hit a lattice point was resolved to without tracing, at slot `i`.
+    fn store_resolved(&mut self, i: usize, ray: Ray, hit: Hit) {
+        let p = self.describe(ray, Some(hit));
+        self.push_point(i, p);
+        self.rays_resolved += 1;
+    }
+
     fn insert(&mut self, at: (u32, u32), ray: Ray, hit: Option<Hit>) {
         let i = self.point_index(at);
         if self.buffers.index[i] == ABSENT {
@@ -675,13 +682,12 @@ impl<'c, 'a> Refiner<'c, 'a> {
                 let clock = profile::start(self.ctx.profile);
                 // This pass's points on a pixel's border join its triangles.
                 for (cell, &o) in split.iter().zip(&owner) {
-                    if let Some(mut c) = cands[o] {
+                    if let Some(c) = cands[o].as_mut() {
                         for (at, _) in cell.pass_points(pass) {
                             if !self.is_inside_pixel(at) {
-                                self.add_candidate(&mut c, at);
+                                self.add_candidate(c, at);
                             }
                         }
-                        cands[o] = Some(c);
                     }
                 }
                 let missed = self.resolve_inside(&inside, &cands);
@@ -689,9 +695,8 @@ impl<'c, 'a> Refiner<'c, 'a> {
                 let missed_points: Vec<(u32, u32)> = missed.iter().map(|&(at, _)| at).collect();
                 self.trace(&missed_points, &mut counters.times);
                 for &(at, o) in &missed {
-                    if let Some(mut c) = cands[o] {
-                        self.add_candidate(&mut c, at);
-                        cands[o] = Some(c);
+                    if let Some(c) = cands[o].as_mut() {
+                        self.add_candidate(c, at);
                     }
                 }
             }
@@ -772,9 +777,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
         self.add_candidate(&mut c, around[0]);
         let ray = self.camera.ray(self.raster(at.0, at.1));
         let Some(hit) = c.intersect(&ray) else { return false };
-        let p = self.describe(ray, Some(hit));
-        self.push_point(i, p);
-        self.rays_resolved += 1;
+        self.store_resolved(i, ray, hit);
         true
     }
 
@@ -813,9 +816,7 @@ impl<'c, 'a> Refiner<'c, 'a> {
             let ray = self.camera.ray(self.raster(at.0, at.1));
             match cands[o].as_ref().and_then(|c| c.intersect(&ray)) {
                 Some(hit) => {
-                    let p = self.describe(ray, Some(hit));
-                    self.push_point(i, p);
-                    self.rays_resolved += 1;
+                    self.store_resolved(i, ray, hit);
                 }
                 None => {
                     // Reserved so that a point wanted twice is listed once.
